@@ -1,0 +1,271 @@
+//! BFT commands and their prefix codes. Parsing is pure: it reads a copy of the bit reader and returns the
+//! command with the reader advanced; nothing else changes.
+
+use crate::bits::{BitReader, BitWriter, OutOfBits};
+use crate::format::CommandErrorKind;
+
+/// The command kinds, in the order of their codes' lengths.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
+pub enum Opcode {
+    New,
+    CloseRight,
+    CloseLeft,
+    Null,
+    Ref,
+    Old,
+    CloseBoth,
+    Start,
+    End,
+}
+
+impl Opcode {
+    pub const ALL: [Opcode; 9] = [
+        Opcode::New,
+        Opcode::CloseRight,
+        Opcode::CloseLeft,
+        Opcode::Null,
+        Opcode::Ref,
+        Opcode::Old,
+        Opcode::CloseBoth,
+        Opcode::Start,
+        Opcode::End,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Opcode::New => "NEW",
+            Opcode::CloseRight => "CLOSE_RIGHT",
+            Opcode::CloseLeft => "CLOSE_LEFT",
+            Opcode::Null => "NULL",
+            Opcode::Ref => "REF",
+            Opcode::Old => "OLD",
+            Opcode::CloseBoth => "CLOSE_BOTH",
+            Opcode::Start => "START",
+            Opcode::End => "END",
+        }
+    }
+
+    /// The code: `rank` ones then a zero; the last opcode is `rank` ones with no zero.
+    pub fn rank(self) -> u32 {
+        self as u32
+    }
+
+    pub fn code_len(self) -> u32 {
+        let r = self.rank();
+        if r == MAX_RANK {
+            r
+        } else {
+            r + 1
+        }
+    }
+
+    /// Commands that enumerate a face carry a status bit right after their opcode.
+    pub fn enumerates_face(self) -> bool {
+        !matches!(self, Opcode::Null | Opcode::End)
+    }
+
+    fn from_rank(r: u32) -> Opcode {
+        Opcode::ALL[r as usize]
+    }
+}
+
+const MAX_RANK: u32 = 8;
+
+/// A seed-triangle corner: a vertex appearing for the first time, or one seen before.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Corner {
+    New,
+    Old(u32),
+}
+
+/// One parsed command. `status` is the status bit (true = face deleted); streams without status bits
+/// parse it as false.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Command {
+    New { status: bool },
+    CloseRight { status: bool },
+    CloseLeft { status: bool },
+    CloseBoth { status: bool },
+    Null,
+    /// Third vertex at signed frontier distance `offset` (from the head if positive, from the tail if
+    /// negative); `kill_right` / `kill_left` mark the twin edge pairs dead.
+    Ref { status: bool, offset: i64, kill_right: bool, kill_left: bool },
+    Old { status: bool, vertex: u32 },
+    Start { status: bool, corners: [Corner; 3] },
+    End,
+}
+
+impl Command {
+    pub fn opcode(&self) -> Opcode {
+        match self {
+            Command::New { .. } => Opcode::New,
+            Command::CloseRight { .. } => Opcode::CloseRight,
+            Command::CloseLeft { .. } => Opcode::CloseLeft,
+            Command::CloseBoth { .. } => Opcode::CloseBoth,
+            Command::Null => Opcode::Null,
+            Command::Ref { .. } => Opcode::Ref,
+            Command::Old { .. } => Opcode::Old,
+            Command::Start { .. } => Opcode::Start,
+            Command::End => Opcode::End,
+        }
+    }
+
+    pub fn status(&self) -> bool {
+        match *self {
+            Command::New { status }
+            | Command::CloseRight { status }
+            | Command::CloseLeft { status }
+            | Command::CloseBoth { status }
+            | Command::Ref { status, .. }
+            | Command::Old { status, .. }
+            | Command::Start { status, .. } => status,
+            Command::Null | Command::End => false,
+        }
+    }
+}
+
+/// What the parser needs to know about the stream: whether status bits are present and the width of a
+/// vertex id.
+#[derive(Clone, Copy, Debug)]
+pub struct CodeContext {
+    pub status_bits: bool,
+    pub vertex_id_bits: u32,
+}
+
+/// REF distances: magnitude m >= 1 (m = d - 1 from the head, m = -d from the tail), sign, then m as
+/// Elias-gamma. A short code would go here once measured.
+fn write_ref_offset(w: &mut BitWriter, d: i64) {
+    let (neg, m) = if d < 0 { (true, (-d) as u64) } else { (false, (d - 1) as u64) };
+    w.write_bit(neg);
+    w.write_gamma(m);
+}
+
+fn read_ref_offset(r: &mut BitReader) -> Result<Option<i64>, OutOfBits> {
+    let neg = r.read_bit()?;
+    let m = r.read_gamma()?;
+    if m == 0 || m > (1 << 31) {
+        return Ok(None);
+    }
+    Ok(Some(if neg { -(m as i64) } else { m as i64 + 1 }))
+}
+
+pub fn write_command(w: &mut BitWriter, ctx: &CodeContext, cmd: &Command) {
+    let op = cmd.opcode();
+    let r = op.rank();
+    w.write_ones(r, r != MAX_RANK);
+    if op.enumerates_face() && ctx.status_bits {
+        w.write_bit(cmd.status());
+    }
+    match *cmd {
+        Command::Ref { offset, kill_right, kill_left, .. } => {
+            w.write_bit(kill_right);
+            w.write_bit(kill_left);
+            write_ref_offset(w, offset);
+        }
+        Command::Old { vertex, .. } => w.write(vertex as u64, ctx.vertex_id_bits),
+        Command::Start { corners, .. } => {
+            for c in corners {
+                match c {
+                    Corner::New => w.write_bit(false),
+                    Corner::Old(v) => {
+                        w.write_bit(true);
+                        w.write(v as u64, ctx.vertex_id_bits);
+                    }
+                }
+            }
+        }
+        _ => {}
+    }
+}
+
+/// Bit length of a command's encoding.
+pub fn command_bits(ctx: &CodeContext, cmd: &Command) -> u64 {
+    let mut w = BitWriter::new();
+    write_command(&mut w, ctx, cmd);
+    w.bit_len()
+}
+
+fn trunc(e: OutOfBits) -> CommandErrorKind {
+    CommandErrorKind::Truncated { needed: e.needed, left: e.left }
+}
+
+/// Parses one command at `r`'s position. Pure: `r` is advanced only on success.
+#[inline]
+pub fn parse_command(r: &mut BitReader, ctx: &CodeContext) -> Result<Command, CommandErrorKind> {
+    let mut c = *r;
+    let ones = (!c.peek64()).leading_zeros().min(MAX_RANK);
+    let len = if ones == MAX_RANK { ones } else { ones + 1 };
+    if len as u64 > c.left() {
+        // Distinguish a cut-off prefix from one whose bits are all there.
+        return Err(trunc(OutOfBits { needed: len, left: c.left() }));
+    }
+    c.consume(len).map_err(trunc)?;
+    let op = Opcode::from_rank(ones);
+    let status = if op.enumerates_face() && ctx.status_bits { c.read_bit().map_err(trunc)? } else { false };
+    let cmd = match op {
+        Opcode::New => Command::New { status },
+        Opcode::CloseRight => Command::CloseRight { status },
+        Opcode::CloseLeft => Command::CloseLeft { status },
+        Opcode::CloseBoth => Command::CloseBoth { status },
+        Opcode::Null => Command::Null,
+        Opcode::End => Command::End,
+        Opcode::Ref => {
+            let kill_right = c.read_bit().map_err(trunc)?;
+            let kill_left = c.read_bit().map_err(trunc)?;
+            let offset = read_ref_offset(&mut c).map_err(trunc)?.ok_or(CommandErrorKind::BadOpcode)?;
+            Command::Ref { status, offset, kill_right, kill_left }
+        }
+        Opcode::Old => {
+            let vertex = c.read(ctx.vertex_id_bits).map_err(trunc)? as u32;
+            Command::Old { status, vertex }
+        }
+        Opcode::Start => {
+            let mut corners = [Corner::New; 3];
+            for corner in &mut corners {
+                if c.read_bit().map_err(trunc)? {
+                    *corner = Corner::Old(c.read(ctx.vertex_id_bits).map_err(trunc)? as u32);
+                }
+            }
+            Command::Start { status, corners }
+        }
+    };
+    *r = c;
+    Ok(cmd)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_command_round_trips() {
+        for status_bits in [false, true] {
+            let ctx = CodeContext { status_bits, vertex_id_bits: 17 };
+            let cmds = vec![
+                Command::New { status: status_bits },
+                Command::CloseRight { status: false },
+                Command::CloseLeft { status: status_bits },
+                Command::CloseBoth { status: false },
+                Command::Null,
+                Command::Ref { status: false, offset: 2, kill_right: true, kill_left: false },
+                Command::Ref { status: status_bits, offset: -1, kill_right: false, kill_left: true },
+                Command::Ref { status: false, offset: -300, kill_right: false, kill_left: false },
+                Command::Ref { status: false, offset: 1000, kill_right: true, kill_left: true },
+                Command::Old { status: false, vertex: 131_071 },
+                Command::Start { status: status_bits, corners: [Corner::New, Corner::Old(5), Corner::New] },
+                Command::End,
+            ];
+            let mut w = BitWriter::new();
+            for c in &cmds {
+                w.write(0, 0);
+                write_command(&mut w, &ctx, c);
+            }
+            let (bytes, len) = w.finish();
+            let mut r = BitReader::new(&bytes, len);
+            for c in &cmds {
+                assert_eq!(parse_command(&mut r, &ctx).unwrap(), *c);
+            }
+            assert_eq!(r.left(), 0);
+        }
+    }
+}

@@ -1,0 +1,381 @@
+//! The golden decoder: the simple, readable reference that the cycle model and the editor are judged
+//! against. Sans-IO: [`Decoder::step`] yields one event per command; [`decode_all`] collects them.
+//! Every read is fallible, nothing is sized from an unchecked header field, and a decoder that hit an
+//! error stays failed.
+
+use crate::bits::BitReader;
+use crate::command::{parse_command, CodeContext, Command, Corner, Opcode};
+use crate::format::{self, CommandError, CommandErrorKind, FormatError, Header, StreamError, CRC_LEN};
+use crate::frontier::{offset_from_signed, Frontier};
+use crate::mesh::Mesh;
+
+/// One decoded event.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Event {
+    /// A face. `deleted` is its status bit: a deleted face updates the frontier but is not rendered.
+    Triangle { v: [u32; 3], deleted: bool, op: Opcode, command: u64, bit: u64 },
+    /// A NULL: the current edge has no unvisited triangle.
+    NullEdge { command: u64, bit: u64 },
+    /// End of the stream; every later `step` returns `Finished` again.
+    Finished,
+}
+
+/// The decoder's state between commands.
+#[derive(Clone, Debug)]
+pub struct Decoder<'a> {
+    header: Header,
+    ctx: CodeContext,
+    reader: BitReader<'a>,
+    vertex_bytes: &'a [u8],
+    frontier: Frontier,
+    next_vertex: u32,
+    command: u64,
+    triangles: u64,
+    deleted: u64,
+    components: u64,
+    in_component: bool,
+    finished: bool,
+    failed: Option<CommandError>,
+}
+
+impl<'a> Decoder<'a> {
+    /// Validates the header, lengths and the CRC-32, then positions at the first command.
+    pub fn new(bytes: &'a [u8]) -> Result<Self, FormatError> {
+        let header = Header::parse(bytes)?;
+        let body = &bytes[..bytes.len() - CRC_LEN];
+        let stored = u32::from_le_bytes(bytes[bytes.len() - CRC_LEN..].try_into().unwrap());
+        let computed = format::stream_crc(body);
+        if stored != computed {
+            return Err(FormatError::CrcMismatch { stored, computed });
+        }
+        let voff = header.vertex_array_offset();
+        let coff = header.command_offset();
+        let ctx = CodeContext { status_bits: header.status_bits(), vertex_id_bits: header.vertex_id_bits() };
+        Ok(Decoder {
+            header,
+            ctx,
+            reader: BitReader::new(&body[coff..], header.command_bits),
+            vertex_bytes: &body[voff..coff],
+            frontier: Frontier::new(),
+            next_vertex: 0,
+            command: 0,
+            triangles: 0,
+            deleted: 0,
+            components: 0,
+            in_component: false,
+            finished: false,
+            failed: None,
+        })
+    }
+
+    pub fn header(&self) -> &Header {
+        &self.header
+    }
+    /// Bit offset of the next command in the command stream.
+    pub fn bit(&self) -> u64 {
+        self.reader.pos()
+    }
+    /// Index of the next command.
+    pub fn command_index(&self) -> u64 {
+        self.command
+    }
+    pub fn frontier(&self) -> &Frontier {
+        &self.frontier
+    }
+    pub fn vertices_seen(&self) -> u32 {
+        self.next_vertex
+    }
+    pub fn components(&self) -> u64 {
+        self.components
+    }
+
+    /// Quantized coordinates (and 5:5:5 colour word, 0 without colours) of stream vertex `i`.
+    pub fn vertex_record(&self, i: u32) -> Option<([u32; 3], u16)> {
+        read_vertex_record(&self.header, self.vertex_bytes, i)
+    }
+
+    /// Decoded position of stream vertex `i`.
+    pub fn position(&self, i: u32) -> Option<[f64; 3]> {
+        let (q, _) = self.vertex_record(i)?;
+        let step = self.header.step();
+        Some([0, 1, 2].map(|k| format::dequantize(q[k], self.header.bbox_min[k], step)))
+    }
+
+    fn fail(&mut self, bit: u64, kind: CommandErrorKind) -> CommandError {
+        let e = CommandError { bit, command: self.command, kind };
+        self.failed = Some(e.clone());
+        e
+    }
+
+    /// Decodes the next command.
+    pub fn step(&mut self) -> Result<Event, CommandError> {
+        if let Some(e) = &self.failed {
+            return Err(e.clone());
+        }
+        if self.finished {
+            return Ok(Event::Finished);
+        }
+        // Implicit steps: dead heads are skipped or dropped without a command.
+        self.frontier.settle();
+        if self.in_component && self.frontier.live() == 0 {
+            self.in_component = false;
+        }
+        let bit = self.reader.pos();
+        if self.reader.left() == 0 {
+            return Err(self.fail(bit, CommandErrorKind::MissingEnd));
+        }
+        let cmd = match parse_command(&mut self.reader, &self.ctx) {
+            Ok(c) => c,
+            Err(kind) => return Err(self.fail(bit, kind)),
+        };
+        match self.apply(cmd, bit) {
+            Ok(ev) => {
+                self.command += 1;
+                Ok(ev)
+            }
+            Err(kind) => Err(self.fail(bit, kind)),
+        }
+    }
+
+    fn new_vertex(&mut self) -> Result<u32, CommandErrorKind> {
+        if self.next_vertex >= self.header.vertex_count {
+            return Err(CommandErrorKind::TooManyVertices {
+                index: self.next_vertex,
+                count: self.header.vertex_count,
+            });
+        }
+        self.next_vertex += 1;
+        Ok(self.next_vertex - 1)
+    }
+
+    fn old_vertex(&self, vertex: u32) -> Result<u32, CommandErrorKind> {
+        if vertex >= self.next_vertex {
+            return Err(CommandErrorKind::OldOutOfRange { vertex, seen: self.next_vertex });
+        }
+        Ok(vertex)
+    }
+
+    fn check_growth(&self) -> Result<(), CommandErrorKind> {
+        let len = self.frontier.len() as u32 + 1;
+        if len > self.header.max_frontier {
+            return Err(CommandErrorKind::FrontierOverflow { len, max: self.header.max_frontier });
+        }
+        Ok(())
+    }
+
+    fn need(&self, op: &'static str, need: u32) -> Result<(), CommandErrorKind> {
+        let len = self.frontier.len() as u32;
+        if len < need {
+            return Err(CommandErrorKind::FrontierTooShort { op, need, len });
+        }
+        Ok(())
+    }
+
+    /// Applies a parsed command: the only state change.
+    fn apply(&mut self, cmd: Command, bit: u64) -> Result<Event, CommandErrorKind> {
+        let command = self.command;
+        let op = cmd.opcode();
+        match cmd {
+            Command::End => {
+                if self.in_component {
+                    return Err(CommandErrorKind::UnexpectedStart { what: "END" });
+                }
+                self.check_end()?;
+                self.finished = true;
+                return Ok(Event::Finished);
+            }
+            Command::Start { corners, .. } => {
+                if self.in_component {
+                    return Err(CommandErrorKind::UnexpectedStart { what: "START" });
+                }
+                let mut v = [0u32; 3];
+                for (slot, c) in v.iter_mut().zip(corners) {
+                    *slot = match c {
+                        Corner::New => self.new_vertex()?,
+                        Corner::Old(x) => self.old_vertex(x)?,
+                    };
+                }
+                if v[0] == v[1] || v[1] == v[2] || v[0] == v[2] {
+                    let vertex = if v[0] == v[1] || v[0] == v[2] { v[0] } else { v[1] };
+                    return Err(CommandErrorKind::DegenerateSeed { vertex });
+                }
+                if self.header.max_frontier < 3 {
+                    return Err(CommandErrorKind::FrontierOverflow { len: 3, max: self.header.max_frontier });
+                }
+                self.frontier.seed(v);
+                self.in_component = true;
+                self.components += 1;
+                return Ok(self.face(v, cmd.status(), op, command, bit));
+            }
+            _ => {}
+        }
+        if !self.in_component {
+            return Err(CommandErrorKind::NoComponent);
+        }
+        let f = &self.frontier;
+        let len = f.len();
+        if len < 2 {
+            return Err(CommandErrorKind::FrontierTooShort { op: op.name(), need: 2, len: len as u32 });
+        }
+        let (a, b) = (f.vertex(0), f.vertex(1));
+        let v = match cmd {
+            Command::Null => {
+                self.frontier.null();
+                return Ok(Event::NullEdge { command, bit });
+            }
+            Command::New { .. } => {
+                self.check_growth()?;
+                let w = self.new_vertex()?;
+                self.frontier.extend(w);
+                [a, b, w]
+            }
+            Command::Old { vertex, .. } => {
+                self.check_growth()?;
+                let w = self.old_vertex(vertex)?;
+                self.frontier.extend(w);
+                [a, b, w]
+            }
+            Command::Ref { offset, kill_right, kill_left, .. } => {
+                let k = offset_from_signed(offset, len)
+                    .ok_or(CommandErrorKind::RefOutOfRange { offset, len: len as u32 })?;
+                self.check_growth()?;
+                let w = self.frontier.reference(k, kill_right, kill_left);
+                [a, b, w]
+            }
+            Command::CloseRight { .. } => {
+                self.need("CLOSE_RIGHT", 3)?;
+                let w = f.vertex(2);
+                self.frontier.close_right();
+                [a, b, w]
+            }
+            Command::CloseLeft { .. } => {
+                self.need("CLOSE_LEFT", 3)?;
+                let w = f.vertex(len - 1);
+                self.frontier.close_left();
+                [a, b, w]
+            }
+            Command::CloseBoth { .. } => {
+                if len != 3 {
+                    return Err(CommandErrorKind::FrontierTooShort { op: "CLOSE_BOTH (exactly)", need: 3, len: len as u32 });
+                }
+                let w = f.vertex(2);
+                self.frontier.close_both();
+                [a, b, w]
+            }
+            Command::Start { .. } | Command::End => unreachable!("handled above"),
+        };
+        Ok(self.face(v, cmd.status(), op, command, bit))
+    }
+
+    fn face(&mut self, v: [u32; 3], deleted: bool, op: Opcode, command: u64, bit: u64) -> Event {
+        self.triangles += 1;
+        self.deleted += deleted as u64;
+        Event::Triangle { v, deleted, op, command, bit }
+    }
+
+    fn check_end(&self) -> Result<(), CommandErrorKind> {
+        let h = &self.header;
+        let checks = [
+            ("vertices", self.next_vertex as u64, h.vertex_count as u64),
+            ("triangles", self.triangles, h.triangle_count as u64),
+            ("commands", self.command + 1, h.command_count as u64),
+            ("components", self.components, h.component_count as u64),
+        ];
+        for (what, found, expected) in checks {
+            if found != expected {
+                return Err(CommandErrorKind::CountMismatch { what, found, expected });
+            }
+        }
+        if self.reader.left() != 0 {
+            return Err(CommandErrorKind::TrailingBits(self.reader.left()));
+        }
+        Ok(())
+    }
+}
+
+/// Reads vertex record `i` from a vertex array.
+pub fn read_vertex_record(h: &Header, bytes: &[u8], i: u32) -> Option<([u32; 3], u16)> {
+    if i >= h.vertex_count {
+        return None;
+    }
+    let rb = h.vertex_record_bits();
+    let mut r = BitReader::at(bytes, bytes.len() as u64 * 8, i as u64 * rb);
+    let q = h.quant_bits as u32;
+    let x = r.read(q).ok()? as u32;
+    let y = r.read(q).ok()? as u32;
+    let z = r.read(q).ok()? as u32;
+    let c = if h.colours() { r.read(16).ok()? as u16 } else { 0 };
+    Some(([x, y, z], c))
+}
+
+/// A whole decoded stream.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Decoded {
+    /// Vertices in stream order; live triangles only (deleted faces left out).
+    pub mesh: Mesh,
+    /// Every face command's triangle with its status bit, in stream order.
+    pub faces: Vec<([u32; 3], bool)>,
+    pub stats: DecodeStats,
+}
+
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct DecodeStats {
+    pub vertices: u64,
+    pub triangles: u64,
+    pub deleted: u64,
+    pub commands: u64,
+    pub components: u64,
+    pub max_frontier: u64,
+    pub connectivity_bits: u64,
+    pub histogram: std::collections::BTreeMap<Opcode, u64>,
+    /// Face commands with their status bit set, per opcode.
+    pub deleted_histogram: std::collections::BTreeMap<Opcode, u64>,
+}
+
+/// Decodes a whole stream.
+pub fn decode_all(bytes: &[u8]) -> Result<Decoded, StreamError> {
+    let mut d = Decoder::new(bytes)?;
+    let h = *d.header();
+    let mut faces = Vec::with_capacity((h.triangle_count as usize).min(bytes.len() * 8));
+    let mut stats = DecodeStats { connectivity_bits: h.command_bits, ..Default::default() };
+    let mut hist = [0u64; 9];
+    let mut del_hist = [0u64; 9];
+    loop {
+        match d.step()? {
+            Event::Triangle { v, deleted, op, .. } => {
+                faces.push((v, deleted));
+                hist[op as usize] += 1;
+                del_hist[op as usize] += deleted as u64;
+            }
+            Event::NullEdge { .. } => hist[Opcode::Null as usize] += 1,
+            Event::Finished => break,
+        }
+    }
+    hist[Opcode::End as usize] += 1;
+    let step = h.step();
+    let mut positions = Vec::with_capacity(h.vertex_count as usize);
+    let mut colors = h.colours().then(|| Vec::with_capacity(h.vertex_count as usize));
+    for i in 0..h.vertex_count {
+        let (q, c) = d.vertex_record(i).expect("vertex array length was validated");
+        positions.push([0, 1, 2].map(|k| format::dequantize(q[k], h.bbox_min[k], step)));
+        if let Some(cs) = &mut colors {
+            cs.push(format::unpack_colour(c));
+        }
+    }
+    stats.vertices = h.vertex_count as u64;
+    stats.triangles = faces.len() as u64;
+    stats.deleted = faces.iter().filter(|f| f.1).count() as u64;
+    stats.commands = d.command_index();
+    stats.components = d.components();
+    stats.max_frontier = d.frontier().max_len() as u64;
+    for op in Opcode::ALL {
+        if hist[op as usize] > 0 {
+            stats.histogram.insert(op, hist[op as usize]);
+        }
+        if del_hist[op as usize] > 0 {
+            stats.deleted_histogram.insert(op, del_hist[op as usize]);
+        }
+    }
+    let triangles = faces.iter().filter(|f| !f.1).map(|f| f.0).collect();
+    Ok(Decoded { mesh: Mesh { positions, colors, triangles }, faces, stats })
+}

@@ -1,0 +1,381 @@
+//! The BFT compressor: a breadth-first traversal over directed half-edges that takes dirty input
+//! (non-manifold edges and vertices, duplicates, inconsistent orientation) and loses no triangle.
+//!
+//! Every triangle the traversal cannot reach from the frontier is picked up later as the seed of a new
+//! component, so any choice the traversal makes (a forced NULL under a frontier limit, a twin kill) costs
+//! bits, never triangles.
+
+use crate::bits::BitWriter;
+use crate::command::{write_command, CodeContext, Command, Corner, Opcode};
+use crate::format::{self, Header, FLAG_COLOURS, FLAG_STATUS_BITS, HEADER_LEN, MAX_VERTICES};
+use crate::frontier::Frontier;
+use crate::mesh::Mesh;
+use std::collections::BTreeMap;
+use thiserror::Error;
+
+#[derive(Clone, Debug)]
+pub struct EncodeOptions {
+    /// Bits per quantized coordinate (1..=16).
+    pub quant_bits: u8,
+    /// Largest frontier the stream may need (the decoder's RAM depth); at least 3.
+    pub max_frontier: usize,
+    /// Give every face command a status bit (all clear), as the editor and the hardware need.
+    pub status_bits: bool,
+}
+
+impl Default for EncodeOptions {
+    fn default() -> Self {
+        EncodeOptions { quant_bits: 16, max_frontier: 1 << 20, status_bits: false }
+    }
+}
+
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum EncodeError {
+    #[error("quantization bits {0} out of range 1..=16")]
+    QuantBits(u8),
+    #[error("max frontier {0} is below 3 (a seed triangle needs three entries)")]
+    MaxFrontier(usize),
+    #[error("face {face} refers to vertex {vertex}, but there are {count} vertices")]
+    VertexOutOfRange { face: usize, vertex: u32, count: usize },
+    #[error("vertex {vertex} has a non-finite coordinate")]
+    NonFinite { vertex: usize },
+    #[error("{what} {count} exceeds the format's limit")]
+    TooLarge { what: &'static str, count: u64 },
+}
+
+/// Statistics of one compression.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct EncodeStats {
+    pub input_vertices: usize,
+    pub input_triangles: usize,
+    pub vertices: usize,
+    pub triangles: usize,
+    pub degenerate_dropped: usize,
+    pub unreferenced_dropped: usize,
+    pub components: usize,
+    pub commands: usize,
+    pub max_frontier: usize,
+    /// NULLs emitted on an edge that still had a triangle because the frontier was at its limit.
+    pub forced_nulls: usize,
+    pub connectivity_bits: u64,
+    pub histogram: BTreeMap<Opcode, u64>,
+    /// REF distances (signed), for the format's rationale.
+    pub ref_offsets: BTreeMap<i64, u64>,
+    pub twin_kills: u64,
+}
+
+impl EncodeStats {
+    pub fn bits_per_triangle(&self) -> f64 {
+        if self.triangles == 0 {
+            0.0
+        } else {
+            self.connectivity_bits as f64 / self.triangles as f64
+        }
+    }
+}
+
+/// A compressed stream plus what the compressor saw.
+#[derive(Clone, Debug)]
+pub struct Encoded {
+    pub bytes: Vec<u8>,
+    pub stats: EncodeStats,
+    /// For each input vertex, its index in the stream's vertex array, or -1 when dropped.
+    pub index_map: Vec<i64>,
+}
+
+/// Outgoing half-edges of every vertex: (target, face), in CSR form.
+struct HalfEdges {
+    start: Vec<u32>,
+    to: Vec<u32>,
+    face: Vec<u32>,
+}
+
+impl HalfEdges {
+    fn new(vertices: usize, tris: &[[u32; 3]]) -> Self {
+        let mut start = vec![0u32; vertices + 1];
+        for t in tris {
+            for &v in t {
+                start[v as usize + 1] += 1;
+            }
+        }
+        for i in 0..vertices {
+            start[i + 1] += start[i];
+        }
+        let mut fill = start.clone();
+        let n = tris.len() * 3;
+        let mut to = vec![0u32; n];
+        let mut face = vec![0u32; n];
+        for (f, t) in tris.iter().enumerate() {
+            for i in 0..3 {
+                let a = t[i] as usize;
+                let slot = fill[a] as usize;
+                fill[a] += 1;
+                to[slot] = t[(i + 1) % 3];
+                face[slot] = f as u32;
+            }
+        }
+        HalfEdges { start, to, face }
+    }
+
+    /// An unvisited face containing the directed edge a -> b.
+    #[inline]
+    fn find(&self, a: u32, b: u32, visited: &[bool]) -> Option<u32> {
+        let (s, e) = (self.start[a as usize] as usize, self.start[a as usize + 1] as usize);
+        (s..e).find(|&i| self.to[i] == b && !visited[self.face[i] as usize]).map(|i| self.face[i])
+    }
+}
+
+/// The third vertex of `tri` after the directed edge a -> b.
+#[inline]
+fn third(tri: [u32; 3], a: u32) -> u32 {
+    if tri[0] == a {
+        tri[2]
+    } else if tri[1] == a {
+        tri[0]
+    } else {
+        tri[1]
+    }
+}
+
+/// Compresses `mesh` into a BFT stream.
+pub fn compress(mesh: &Mesh, opts: &EncodeOptions) -> Result<Encoded, EncodeError> {
+    if !(1..=16).contains(&opts.quant_bits) {
+        return Err(EncodeError::QuantBits(opts.quant_bits));
+    }
+    if opts.max_frontier < 3 {
+        return Err(EncodeError::MaxFrontier(opts.max_frontier));
+    }
+    let nv = mesh.positions.len();
+    let mut stats = EncodeStats { input_vertices: nv, input_triangles: mesh.triangles.len(), ..Default::default() };
+
+    // Drop faces with a repeated vertex; check indices.
+    let mut tris = Vec::with_capacity(mesh.triangles.len());
+    for (f, t) in mesh.triangles.iter().enumerate() {
+        for &v in t {
+            if v as usize >= nv {
+                return Err(EncodeError::VertexOutOfRange { face: f, vertex: v, count: nv });
+            }
+        }
+        if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
+            stats.degenerate_dropped += 1;
+        } else {
+            tris.push(*t);
+        }
+    }
+    if tris.len() as u64 > u32::MAX as u64 / 2 || nv as u64 > MAX_VERTICES as u64 {
+        return Err(EncodeError::TooLarge { what: "mesh size", count: tris.len().max(nv) as u64 });
+    }
+    let mut referenced = vec![false; nv];
+    for t in &tris {
+        for &v in t {
+            referenced[v as usize] = true;
+        }
+    }
+    stats.unreferenced_dropped = referenced.iter().filter(|&&r| !r).count();
+
+    // Bounding box of the referenced vertices.
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for (v, p) in mesh.positions.iter().enumerate() {
+        if !referenced[v] {
+            continue;
+        }
+        for i in 0..3 {
+            if !p[i].is_finite() {
+                return Err(EncodeError::NonFinite { vertex: v });
+            }
+            lo[i] = lo[i].min(p[i]);
+            hi[i] = hi[i].max(p[i]);
+        }
+    }
+    if tris.is_empty() {
+        lo = [0.0; 3];
+        hi = [0.0; 3];
+    }
+
+    let ctx = CodeContext { status_bits: opts.status_bits, vertex_id_bits: format::id_bits((nv as u32).max(1)) };
+    let traversal = traverse(nv, &tris, opts.max_frontier, &mut stats);
+    // The vertex-id width depends on the final vertex count, so the commands are written after the
+    // traversal.
+    let vcount = traversal.order.len() as u32;
+    let ctx = CodeContext { vertex_id_bits: format::id_bits(vcount.max(1)), ..ctx };
+    let mut w = BitWriter::new();
+    for cmd in &traversal.commands {
+        write_command(&mut w, &ctx, cmd);
+    }
+    let (cmd_bytes, cmd_bits) = w.finish();
+    stats.connectivity_bits = cmd_bits;
+    stats.vertices = vcount as usize;
+    stats.triangles = tris.len();
+    stats.commands = traversal.commands.len();
+
+    let header = Header {
+        flags: if opts.status_bits { FLAG_STATUS_BITS } else { 0 }
+            | if mesh.colors.is_some() { FLAG_COLOURS } else { 0 },
+        quant_bits: opts.quant_bits,
+        bbox_min: lo,
+        bbox_max: hi,
+        vertex_count: vcount,
+        triangle_count: tris.len() as u32,
+        command_count: traversal.commands.len() as u32,
+        component_count: stats.components as u32,
+        max_frontier: stats.max_frontier as u32,
+        command_bits: cmd_bits,
+    };
+    let step = header.step();
+    let mut vw = BitWriter::new();
+    for &v in &traversal.order {
+        let p = mesh.positions[v as usize];
+        for i in 0..3 {
+            vw.write(format::quantize(p[i], lo[i], step, opts.quant_bits) as u64, opts.quant_bits as u32);
+        }
+        if let Some(c) = &mesh.colors {
+            vw.write(format::pack_colour(c[v as usize]) as u64, 16);
+        }
+    }
+    let (varray, _) = vw.finish();
+    debug_assert_eq!(varray.len() as u64, header.vertex_array_bytes());
+
+    let mut bytes = Vec::with_capacity(HEADER_LEN + varray.len() + cmd_bytes.len() + 4);
+    bytes.extend_from_slice(&header.to_bytes());
+    bytes.extend_from_slice(&varray);
+    bytes.extend_from_slice(&cmd_bytes);
+    let crc = format::stream_crc(&bytes);
+    bytes.extend_from_slice(&crc.to_le_bytes());
+
+    let mut index_map = vec![-1i64; nv];
+    for (i, &v) in traversal.order.iter().enumerate() {
+        index_map[v as usize] = i as i64;
+    }
+    Ok(Encoded { bytes, stats, index_map })
+}
+
+struct Traversal {
+    commands: Vec<Command>,
+    /// Input vertex of each stream vertex, in first-appearance order.
+    order: Vec<u32>,
+}
+
+fn traverse(nv: usize, tris: &[[u32; 3]], max_frontier: usize, stats: &mut EncodeStats) -> Traversal {
+    let he = HalfEdges::new(nv, tris);
+    let mut visited = vec![false; tris.len()];
+    let mut stream_id = vec![u32::MAX; nv];
+    let mut order: Vec<u32> = Vec::new();
+    let mut commands = Vec::with_capacity(tris.len() + tris.len() / 8 + 2);
+    let mut fr = Frontier::with_tracking(nv);
+    let mut next_seed = 0usize;
+    let mut hist: BTreeMap<Opcode, u64> = BTreeMap::new();
+
+    let mut emit = |commands: &mut Vec<Command>, c: Command| {
+        *hist.entry(c.opcode()).or_default() += 1;
+        commands.push(c);
+    };
+
+    loop {
+        // Seed the next component from the first unvisited face.
+        while next_seed < tris.len() && visited[next_seed] {
+            next_seed += 1;
+        }
+        if next_seed == tris.len() {
+            break;
+        }
+        let seed = tris[next_seed];
+        visited[next_seed] = true;
+        stats.components += 1;
+        let mut corners = [Corner::New; 3];
+        for (c, &v) in corners.iter_mut().zip(&seed) {
+            if stream_id[v as usize] == u32::MAX {
+                stream_id[v as usize] = order.len() as u32;
+                order.push(v);
+            } else {
+                *c = Corner::Old(stream_id[v as usize]);
+            }
+        }
+        emit(&mut commands, Command::Start { status: false, corners });
+        fr.seed(seed);
+
+        loop {
+            fr.settle();
+            if fr.live() == 0 {
+                break;
+            }
+            let a = fr.vertex(0);
+            let b = fr.vertex(1);
+            let Some(f) = he.find(a, b, &visited) else {
+                emit(&mut commands, Command::Null);
+                fr.null();
+                continue;
+            };
+            let w = third(tris[f as usize], a);
+            let len = fr.len();
+            let grows = |fr: &Frontier| fr.len() >= max_frontier;
+            if stream_id[w as usize] == u32::MAX {
+                if grows(&fr) {
+                    stats.forced_nulls += 1;
+                    emit(&mut commands, Command::Null);
+                    fr.null();
+                    continue;
+                }
+                visited[f as usize] = true;
+                stream_id[w as usize] = order.len() as u32;
+                order.push(w);
+                emit(&mut commands, Command::New { status: false });
+                fr.extend(w);
+                continue;
+            }
+            if len == 3 && fr.vertex(2) == w && !fr.is_dead(1) && !fr.is_dead(2) {
+                visited[f as usize] = true;
+                emit(&mut commands, Command::CloseBoth { status: false });
+                fr.close_both();
+                continue;
+            }
+            if len >= 3 && fr.vertex(2) == w && !fr.is_dead(1) {
+                visited[f as usize] = true;
+                emit(&mut commands, Command::CloseRight { status: false });
+                fr.close_right();
+                continue;
+            }
+            if len >= 3 && fr.vertex(len - 1) == w && !fr.tail_dead() {
+                visited[f as usize] = true;
+                emit(&mut commands, Command::CloseLeft { status: false });
+                fr.close_left();
+                continue;
+            }
+            if grows(&fr) {
+                stats.forced_nulls += 1;
+                emit(&mut commands, Command::Null);
+                fr.null();
+                continue;
+            }
+            visited[f as usize] = true;
+            if let Some(d) = fr.nearest_offset(w) {
+                let k = crate::frontier::offset_from_signed(d, len).expect("nearest offset is a valid REF");
+                // Twin kills: the new edge a -> w against w -> F[k+1] == a, and the new w -> b against
+                // F[k-1] == b -> w, when neither side still has an unvisited triangle.
+                let next = fr.vertex((k + 1) % len);
+                let kill_right = next == a
+                    && !fr.is_dead(k)
+                    && he.find(a, w, &visited).is_none()
+                    && he.find(w, a, &visited).is_none();
+                let kill_left = fr.vertex(k - 1) == b
+                    && !fr.is_dead(k - 1)
+                    && k - 1 != 0
+                    && he.find(w, b, &visited).is_none()
+                    && he.find(b, w, &visited).is_none();
+                stats.twin_kills += kill_right as u64 + kill_left as u64;
+                *stats.ref_offsets.entry(d).or_default() += 1;
+                emit(&mut commands, Command::Ref { status: false, offset: d, kill_right, kill_left });
+                fr.reference(k, kill_right, kill_left);
+            } else {
+                emit(&mut commands, Command::Old { status: false, vertex: stream_id[w as usize] });
+                fr.extend(w);
+            }
+        }
+        stats.max_frontier = stats.max_frontier.max(fr.max_len());
+    }
+    emit(&mut commands, Command::End);
+    stats.max_frontier = stats.max_frontier.max(fr.max_len());
+    // Decoder-side vertex ids: the encoder's frontier held input ids; commands carry stream ids already.
+    stats.histogram = hist;
+    Traversal { commands, order }
+}

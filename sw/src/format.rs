@@ -1,0 +1,269 @@
+//! The BFT stream container: header, vertex array, command-stream layout, the prefix codes and the errors.
+//! `docs/format.md` is the specification; this module is its executable form.
+
+use thiserror::Error;
+
+pub const MAGIC: [u8; 4] = *b"CDEB";
+pub const VERSION: u16 = 1;
+pub const HEADER_LEN: usize = 96;
+pub const CRC_LEN: usize = 4;
+
+pub const FLAG_STATUS_BITS: u16 = 1 << 0;
+pub const FLAG_COLOURS: u16 = 1 << 1;
+const KNOWN_FLAGS: u16 = FLAG_STATUS_BITS | FLAG_COLOURS;
+
+/// Vertex ids are below this bound; the top bit of a frontier entry is its dead-edge flag.
+pub const MAX_VERTICES: u32 = (1 << 31) - 2;
+
+/// The decoded header. Every field is validated against the stream's real length before it sizes anything.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Header {
+    pub flags: u16,
+    pub quant_bits: u8,
+    pub bbox_min: [f64; 3],
+    pub bbox_max: [f64; 3],
+    pub vertex_count: u32,
+    /// Face-enumerating commands in the stream (live and deleted).
+    pub triangle_count: u32,
+    /// Commands in the stream, START and END included, implicit skips excluded.
+    pub command_count: u32,
+    pub component_count: u32,
+    /// Largest frontier length the stream reaches (hardware checks it against its RAM depth).
+    pub max_frontier: u32,
+    /// Length of the command stream in bits.
+    pub command_bits: u64,
+}
+
+impl Header {
+    pub fn status_bits(&self) -> bool {
+        self.flags & FLAG_STATUS_BITS != 0
+    }
+    pub fn colours(&self) -> bool {
+        self.flags & FLAG_COLOURS != 0
+    }
+    /// Bits per vertex record: three coordinates and, with colours, a 16-bit word holding 5:5:5 RGB.
+    pub fn vertex_record_bits(&self) -> u64 {
+        3 * self.quant_bits as u64 + if self.colours() { 16 } else { 0 }
+    }
+    pub fn vertex_array_bytes(&self) -> u64 {
+        (self.vertex_count as u64 * self.vertex_record_bits()).div_ceil(8)
+    }
+    pub fn vertex_array_offset(&self) -> usize {
+        HEADER_LEN
+    }
+    pub fn command_offset(&self) -> usize {
+        HEADER_LEN + self.vertex_array_bytes() as usize
+    }
+    pub fn command_bytes(&self) -> u64 {
+        self.command_bits.div_ceil(8)
+    }
+    /// Total stream length implied by the header, or None on overflow.
+    pub fn stream_len(&self) -> Option<u64> {
+        (HEADER_LEN as u64)
+            .checked_add(self.vertex_array_bytes())?
+            .checked_add(self.command_bytes())?
+            .checked_add(CRC_LEN as u64)
+    }
+    /// Width of an OLD vertex-id payload: enough bits for any id below `vertex_count`.
+    pub fn vertex_id_bits(&self) -> u32 {
+        id_bits(self.vertex_count)
+    }
+    /// Quantization step: the bounding box's largest extent / (2^bits - 1).
+    pub fn step(&self) -> f64 {
+        let ext = (0..3).map(|i| self.bbox_max[i] - self.bbox_min[i]).fold(0.0, f64::max);
+        ext / ((1u64 << self.quant_bits) - 1) as f64
+    }
+
+    pub fn to_bytes(&self) -> [u8; HEADER_LEN] {
+        let mut b = [0u8; HEADER_LEN];
+        b[0..4].copy_from_slice(&MAGIC);
+        b[4..6].copy_from_slice(&VERSION.to_le_bytes());
+        b[6..8].copy_from_slice(&self.flags.to_le_bytes());
+        b[8] = self.quant_bits;
+        for i in 0..3 {
+            b[16 + 8 * i..24 + 8 * i].copy_from_slice(&self.bbox_min[i].to_le_bytes());
+            b[40 + 8 * i..48 + 8 * i].copy_from_slice(&self.bbox_max[i].to_le_bytes());
+        }
+        b[64..68].copy_from_slice(&self.vertex_count.to_le_bytes());
+        b[68..72].copy_from_slice(&self.triangle_count.to_le_bytes());
+        b[72..76].copy_from_slice(&self.command_count.to_le_bytes());
+        b[76..80].copy_from_slice(&self.component_count.to_le_bytes());
+        b[80..84].copy_from_slice(&self.max_frontier.to_le_bytes());
+        b[88..96].copy_from_slice(&self.command_bits.to_le_bytes());
+        b
+    }
+
+    /// Parses and validates a header against the length of the whole stream.
+    pub fn parse(bytes: &[u8]) -> Result<Header, FormatError> {
+        if bytes.len() < HEADER_LEN + CRC_LEN {
+            return Err(FormatError::TooShort { len: bytes.len() });
+        }
+        let u16_at = |o: usize| u16::from_le_bytes([bytes[o], bytes[o + 1]]);
+        let u32_at = |o: usize| u32::from_le_bytes(bytes[o..o + 4].try_into().unwrap());
+        let u64_at = |o: usize| u64::from_le_bytes(bytes[o..o + 8].try_into().unwrap());
+        let f64_at = |o: usize| f64::from_bits(u64_at(o));
+        if bytes[0..4] != MAGIC {
+            return Err(FormatError::BadMagic { found: bytes[0..4].try_into().unwrap() });
+        }
+        let version = u16_at(4);
+        if version != VERSION {
+            return Err(FormatError::UnsupportedVersion { found: version });
+        }
+        let flags = u16_at(6);
+        if flags & !KNOWN_FLAGS != 0 {
+            return Err(bad("flags", flags as u64, "reserved flag bits are set"));
+        }
+        let quant_bits = bytes[8];
+        if !(1..=16).contains(&quant_bits) {
+            return Err(bad("quant_bits", quant_bits as u64, "must be 1..=16"));
+        }
+        if bytes[9..16].iter().any(|&x| x != 0) || bytes[84..88].iter().any(|&x| x != 0) {
+            return Err(bad("reserved", 0, "reserved header bytes must be zero"));
+        }
+        let h = Header {
+            flags,
+            quant_bits,
+            bbox_min: [f64_at(16), f64_at(24), f64_at(32)],
+            bbox_max: [f64_at(40), f64_at(48), f64_at(56)],
+            vertex_count: u32_at(64),
+            triangle_count: u32_at(68),
+            command_count: u32_at(72),
+            component_count: u32_at(76),
+            max_frontier: u32_at(80),
+            command_bits: u64_at(88),
+        };
+        for i in 0..3 {
+            let (lo, hi) = (h.bbox_min[i], h.bbox_max[i]);
+            if !lo.is_finite() || !hi.is_finite() || lo > hi {
+                return Err(bad("bbox", i as u64, "bounding box must be finite with min <= max"));
+            }
+        }
+        if h.vertex_count > MAX_VERTICES {
+            return Err(bad("vertex_count", h.vertex_count as u64, "exceeds 2^31 - 2"));
+        }
+        let expected = h.stream_len().ok_or(bad("command_bits", h.command_bits, "length overflows"))?;
+        if expected != bytes.len() as u64 {
+            return Err(FormatError::LengthMismatch { actual: bytes.len() as u64, expected });
+        }
+        // Every command costs at least one bit; every face command at least one; a component at least
+        // its START; the frontier grows by at most one entry per command beyond the seed's three.
+        if h.command_count as u64 > h.command_bits {
+            return Err(bad("command_count", h.command_count as u64, "more commands than command bits"));
+        }
+        if h.triangle_count > h.command_count || h.component_count > h.triangle_count {
+            return Err(bad("triangle_count", h.triangle_count as u64, "inconsistent with command count"));
+        }
+        if h.max_frontier as u64 > h.command_count as u64 + 3 {
+            return Err(bad("max_frontier", h.max_frontier as u64, "larger than the commands can build"));
+        }
+        Ok(h)
+    }
+}
+
+fn bad(field: &'static str, value: u64, reason: &'static str) -> FormatError {
+    FormatError::BadHeader { field, value, reason }
+}
+
+/// Bits needed to name any id below `n` (at least 1).
+pub fn id_bits(n: u32) -> u32 {
+    (32 - n.saturating_sub(1).leading_zeros()).max(1)
+}
+
+/// CRC-32 (IEEE) of everything before the trailing 4 bytes.
+pub fn stream_crc(bytes_without_crc: &[u8]) -> u32 {
+    crc32fast::hash(bytes_without_crc)
+}
+
+/// Errors in the container: header, lengths, integrity.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum FormatError {
+    #[error("stream is {len} bytes, shorter than the {} bytes of header and CRC", HEADER_LEN + CRC_LEN)]
+    TooShort { len: usize },
+    #[error("bad magic {found:02x?} at byte 0, expected \"CDEB\"")]
+    BadMagic { found: [u8; 4] },
+    #[error("unsupported stream version {found} at byte 4 (this build reads version {VERSION})")]
+    UnsupportedVersion { found: u16 },
+    #[error("header field {field} = {value}: {reason}")]
+    BadHeader { field: &'static str, value: u64, reason: &'static str },
+    #[error("stream is {actual} bytes but its header implies {expected}")]
+    LengthMismatch { actual: u64, expected: u64 },
+    #[error("integrity check failed: stored CRC-32 {stored:08x}, computed {computed:08x}")]
+    CrcMismatch { stored: u32, computed: u32 },
+}
+
+/// What went wrong inside the command stream.
+#[derive(Debug, Error, Clone, PartialEq, Eq)]
+pub enum CommandErrorKind {
+    #[error("stream ends inside a command (needed {needed} bits, {left} left)")]
+    Truncated { needed: u32, left: u64 },
+    #[error("unknown opcode prefix")]
+    BadOpcode,
+    #[error("NEW vertex {index} but the vertex array holds {count}")]
+    TooManyVertices { index: u32, count: u32 },
+    #[error("OLD refers to vertex {vertex}, but only {seen} vertices have appeared")]
+    OldOutOfRange { vertex: u32, seen: u32 },
+    #[error("REF offset {offset} outside the frontier of length {len}")]
+    RefOutOfRange { offset: i64, len: u32 },
+    #[error("{op} needs a frontier of at least {need} entries, it has {len}")]
+    FrontierTooShort { op: &'static str, need: u32, len: u32 },
+    #[error("frontier grows to {len}, beyond the header's max_frontier {max}")]
+    FrontierOverflow { len: u32, max: u32 },
+    #[error("{what} inside a component (the frontier still has a live edge)")]
+    UnexpectedStart { what: &'static str },
+    #[error("face command outside a component (expected START or END)")]
+    NoComponent,
+    #[error("seed triangle repeats vertex {vertex}")]
+    DegenerateSeed { vertex: u32 },
+    #[error("END reached with counts {found} but header says {expected} ({what})")]
+    CountMismatch { what: &'static str, found: u64, expected: u64 },
+    #[error("{0} bits of data after END")]
+    TrailingBits(u64),
+    #[error("END missing: command stream ends at a command boundary without END")]
+    MissingEnd,
+}
+
+/// An error in the command stream, with its position.
+#[derive(Debug, Error, Clone, PartialEq, Eq)]
+#[error("command {command} at bit {bit}: {kind}")]
+pub struct CommandError {
+    /// Bit offset of the command from the start of the command stream.
+    pub bit: u64,
+    /// Index of the command (implicit skips are not commands).
+    pub command: u64,
+    pub kind: CommandErrorKind,
+}
+
+/// Any decode error.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum StreamError {
+    #[error(transparent)]
+    Format(#[from] FormatError),
+    #[error(transparent)]
+    Command(#[from] CommandError),
+}
+
+// ---------------------------------------------------------------------------------------------------
+// Geometry
+
+/// Quantizes a coordinate onto the stream's grid.
+pub fn quantize(x: f64, min: f64, step: f64, bits: u8) -> u32 {
+    let max_q = ((1u64 << bits) - 1) as f64;
+    if step <= 0.0 || !step.is_finite() {
+        return 0;
+    }
+    ((x - min) / step).round().clamp(0.0, max_q) as u32
+}
+
+pub fn dequantize(q: u32, min: f64, step: f64) -> f64 {
+    min + q as f64 * step
+}
+
+/// 8-bit RGB to the 15-bit 5:5:5 colour word.
+pub fn pack_colour(c: [u8; 3]) -> u16 {
+    ((c[0] as u16 >> 3) << 10) | ((c[1] as u16 >> 3) << 5) | (c[2] as u16 >> 3)
+}
+
+pub fn unpack_colour(w: u16) -> [u8; 3] {
+    let e = |x: u16| ((x & 31) << 3 | (x & 31) >> 2) as u8;
+    [e(w >> 10), e(w >> 5), e(w)]
+}

@@ -1,0 +1,286 @@
+//! The frontier: one circular buffer changed only by pops at the head and pushes at the tail, every other
+//! access a read (or a dead-flag write) at an offset from the head. Entries are vertex ids; the top bit
+//! of an entry is its dead-edge flag (the edge from the entry to the next one has no unvisited triangle).
+//!
+//! The transitions here are the format's semantics; the encoder and the golden decoder both run them.
+
+/// An entry whose vertex is unknown (the paper's dummy frontier, -1).
+pub const UNKNOWN: u32 = 0x7fff_ffff;
+const DEAD: u32 = 0x8000_0000;
+
+/// Per-vertex occurrence tracking (encoder only): how many times a vertex stands on the frontier and the
+/// push number of its newest occurrence.
+#[derive(Clone, Debug, Default)]
+pub struct Occurrences {
+    pub count: Vec<u32>,
+    pub last_push: Vec<u64>,
+}
+
+#[derive(Clone, Debug)]
+pub struct Frontier {
+    buf: Vec<u32>,
+    mask: usize,
+    head: usize,
+    len: usize,
+    live: usize,
+    pushes: u64,
+    pops: u64,
+    max_len: usize,
+    track: Option<Occurrences>,
+}
+
+impl Default for Frontier {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Frontier {
+    pub fn new() -> Self {
+        Frontier { buf: vec![0; 16], mask: 15, head: 0, len: 0, live: 0, pushes: 0, pops: 0, max_len: 0, track: None }
+    }
+
+    /// A frontier that also tracks where each of `vertices` vertices stands (for the encoder).
+    pub fn with_tracking(vertices: usize) -> Self {
+        let mut f = Self::new();
+        f.track = Some(Occurrences { count: vec![0; vertices], last_push: vec![0; vertices] });
+        f
+    }
+
+    /// The paper's dummy frontier: `len` entries of unknown vertex, with the given dead flags.
+    pub fn dummy(dead: impl IntoIterator<Item = bool>) -> Self {
+        let mut f = Self::new();
+        for d in dead {
+            f.push(UNKNOWN, d);
+        }
+        f
+    }
+
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.len
+    }
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+    /// Entries whose edge is live.
+    #[inline]
+    pub fn live(&self) -> usize {
+        self.live
+    }
+    pub fn pushes(&self) -> u64 {
+        self.pushes
+    }
+    pub fn pops(&self) -> u64 {
+        self.pops
+    }
+    pub fn max_len(&self) -> usize {
+        self.max_len
+    }
+    pub fn occurrences(&self) -> Option<&Occurrences> {
+        self.track.as_ref()
+    }
+
+    #[inline]
+    fn raw(&self, k: usize) -> u32 {
+        self.buf[(self.head + k) & self.mask]
+    }
+    /// Vertex at offset `k` from the head (`k < len`).
+    #[inline]
+    pub fn vertex(&self, k: usize) -> u32 {
+        self.raw(k) & !DEAD
+    }
+    #[inline]
+    pub fn is_dead(&self, k: usize) -> bool {
+        self.raw(k) & DEAD != 0
+    }
+    pub fn tail_dead(&self) -> bool {
+        self.is_dead(self.len - 1)
+    }
+
+    pub fn set_dead(&mut self, k: usize) {
+        let i = (self.head + k) & self.mask;
+        if self.buf[i] & DEAD == 0 {
+            self.buf[i] |= DEAD;
+            self.live -= 1;
+        }
+    }
+    fn set_live(&mut self, k: usize) {
+        let i = (self.head + k) & self.mask;
+        if self.buf[i] & DEAD != 0 {
+            self.buf[i] &= !DEAD;
+            self.live += 1;
+        }
+    }
+
+    #[inline]
+    pub fn push(&mut self, v: u32, dead: bool) {
+        if self.len == self.buf.len() {
+            self.grow();
+        }
+        let i = (self.head + self.len) & self.mask;
+        self.buf[i] = v | if dead { DEAD } else { 0 };
+        self.len += 1;
+        self.live += !dead as usize;
+        if let Some(t) = &mut self.track {
+            if let Some(c) = t.count.get_mut(v as usize) {
+                *c += 1;
+                t.last_push[v as usize] = self.pushes;
+            }
+        }
+        self.pushes += 1;
+        self.max_len = self.max_len.max(self.len);
+    }
+
+    /// Pops the head; returns (vertex, dead).
+    #[inline]
+    pub fn pop(&mut self) -> (u32, bool) {
+        debug_assert!(self.len > 0);
+        let e = self.buf[self.head];
+        self.head = (self.head + 1) & self.mask;
+        self.len -= 1;
+        self.pops += 1;
+        let dead = e & DEAD != 0;
+        self.live -= !dead as usize;
+        let v = e & !DEAD;
+        if let Some(t) = &mut self.track {
+            if let Some(c) = t.count.get_mut(v as usize) {
+                *c -= 1;
+            }
+        }
+        (v, dead)
+    }
+
+    fn grow(&mut self) {
+        let mut nb = vec![0u32; self.buf.len() * 2];
+        for (k, slot) in nb.iter_mut().enumerate().take(self.len) {
+            *slot = self.raw(k);
+        }
+        self.buf = nb;
+        self.mask = self.buf.len() - 1;
+        self.head = 0;
+    }
+
+    /// Empties the frontier (a new component starts). Counts the dropped entries as pops.
+    pub fn clear(&mut self) {
+        while self.len > 0 {
+            self.pop();
+        }
+    }
+
+    /// Offset of the occurrence of tracked vertex `v` nearest the head or tail, as a signed distance
+    /// (`k` from the head if `k <= len/2`, else `k - len`). None when `v` is not on the frontier.
+    pub fn nearest_offset(&self, v: u32) -> Option<i64> {
+        let t = self.track.as_ref()?;
+        match t.count[v as usize] {
+            0 => None,
+            1 => Some(signed_offset((t.last_push[v as usize] - self.pops) as usize, self.len)),
+            _ => (2..self.len)
+                .filter(|&k| self.vertex(k) == v)
+                .map(|k| signed_offset(k, self.len))
+                .min_by_key(|d| (d.unsigned_abs(), *d < 0)),
+        }
+    }
+
+    // ---- the format's transitions ------------------------------------------------------------------
+
+    /// One implicit step while the head's edge is dead: drop the head when the tail's edge is dead too
+    /// (compaction), else rotate it to the tail. Returns false when the head is live (nothing done).
+    #[inline]
+    pub fn skip_dead_head(&mut self) -> bool {
+        if self.len == 0 || !self.is_dead(0) {
+            return false;
+        }
+        if self.tail_dead() {
+            self.pop();
+        } else {
+            let (v, _) = self.pop();
+            self.push(v, true);
+        }
+        true
+    }
+
+    /// Runs implicit steps until the head is live or no live edge remains.
+    #[inline]
+    pub fn settle(&mut self) {
+        while self.live > 0 && self.skip_dead_head() {}
+    }
+
+    /// NEW / OLD: triangle (a, b, w) with w pushed after a.
+    #[inline]
+    pub fn extend(&mut self, w: u32) {
+        let (a, _) = self.pop();
+        self.push(a, false);
+        self.push(w, false);
+    }
+
+    /// REF: w = F[k]; optional twin kills of (w -> F[k+1], new a -> w) and (F[k-1] -> w, new w -> b).
+    pub fn reference(&mut self, k: usize, kill_right: bool, kill_left: bool) -> u32 {
+        let w = self.vertex(k);
+        if kill_right {
+            self.set_dead(k);
+        }
+        if kill_left {
+            self.set_dead(k - 1);
+        }
+        let (a, _) = self.pop();
+        self.push(a, kill_right);
+        self.push(w, kill_left);
+        w
+    }
+
+    /// CLOSE_RIGHT: triangle (a, b, F[2]); the new edge a -> F[2].
+    pub fn close_right(&mut self) {
+        let (a, _) = self.pop();
+        self.pop();
+        self.push(a, false);
+    }
+
+    /// CLOSE_LEFT: triangle (a, b, tail); the tail's edge becomes tail -> b.
+    pub fn close_left(&mut self) {
+        self.pop();
+        let t = self.len - 1;
+        self.set_live(t);
+    }
+
+    /// CLOSE_BOTH: triangle (a, b, c) fills a three-entry frontier.
+    pub fn close_both(&mut self) {
+        self.clear();
+    }
+
+    /// NULL: the current edge has no unvisited triangle.
+    pub fn null(&mut self) {
+        let (a, _) = self.pop();
+        self.push(a, true);
+    }
+
+    /// START: the seed triangle (v0, v1, v2) gives the frontier [v0, v2, v1].
+    pub fn seed(&mut self, v: [u32; 3]) {
+        self.clear();
+        self.push(v[0], false);
+        self.push(v[2], false);
+        self.push(v[1], false);
+    }
+}
+
+/// Signed REF distance of offset `k` on a frontier of `len`.
+#[inline]
+pub fn signed_offset(k: usize, len: usize) -> i64 {
+    if k <= len / 2 {
+        k as i64
+    } else {
+        k as i64 - len as i64
+    }
+}
+
+/// Inverse of [`signed_offset`]; None when out of range for a REF (offsets 0 and 1 are the current edge).
+#[inline]
+pub fn offset_from_signed(d: i64, len: usize) -> Option<usize> {
+    let k = if d >= 0 { d } else { d + len as i64 };
+    if k >= 2 && (k as usize) < len && signed_offset(k as usize, len) == d {
+        Some(k as usize)
+    } else {
+        None
+    }
+}

@@ -1,0 +1,341 @@
+//! Mesh files: reading PLY (ascii, binary little and big endian), Wavefront OBJ and OFF, each
+//! optionally gzip-compressed, and writing PLY and OBJ.
+//!
+//! [`read_mesh_bytes`] is pure: it takes the file's name (which picks the format) and its bytes.
+//! [`read_mesh_file`] and [`write_mesh_file`] are the only functions here that touch the file system.
+//!
+//! What a reader produces:
+//! - Positions are the file's vertex records, in file order, all of them (also those no face uses).
+//!   For OBJ that means one vertex per `v` line: vertices are never split by `vt`/`vn`.
+//! - Every face record with at least 3 corners is kept as it is, including faces with a repeated
+//!   vertex; polygons are fan-triangulated from their first corner with [`fan_triangulate`].
+//!   Face records with fewer than 3 corners are dropped and counted in [`LoadedMesh::faces_skipped`].
+//! - Colours: per-vertex RGB from PLY `red`/`green`/`blue` (uchar as is, float/double scaled from
+//!   0..1), OFF `COFF` vertex colours and OBJ `v x y z r g b`, only when every vertex has one.
+//!   Per-face colours are ignored.
+//! - Non-finite coordinates, face indices out of range, truncated or garbled data are errors
+//!   ([`MeshIoError`]), never panics. Counts in headers are checked against the input size before
+//!   anything is allocated from them.
+//!
+//! [`fan_triangulate`]: crate::mesh::fan_triangulate
+
+mod lex;
+mod obj;
+mod off;
+mod ply;
+
+use std::fs;
+use std::io::{self, Read, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use crate::mesh::{fan_triangulate, Mesh};
+
+pub use obj::write_obj;
+pub use ply::write_ply;
+
+/// Largest decompressed size accepted from a gzip file (2 GiB).
+pub const MAX_DECOMPRESSED_BYTES: u64 = 2 << 30;
+
+/// A mesh file format.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MeshFormat {
+    Ply,
+    Obj,
+    Off,
+}
+
+/// A mesh read from a file, with counts of what the reader did to the file's faces.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoadedMesh {
+    pub mesh: Mesh,
+    pub format: MeshFormat,
+    /// Whether the bytes were gzip-compressed.
+    pub gzipped: bool,
+    /// Face records in the file, including skipped ones.
+    pub faces_read: usize,
+    /// Face records with fewer than 3 corners, which were dropped.
+    pub faces_skipped: usize,
+    /// Face records with more than 3 corners, which were fan-triangulated.
+    pub polygons_fanned: usize,
+}
+
+/// Why a mesh file could not be read or written. Every message starts with the file's name.
+#[derive(Debug, thiserror::Error)]
+pub enum MeshIoError {
+    #[error("{file}: {source}")]
+    Io {
+        file: String,
+        #[source]
+        source: io::Error,
+    },
+    #[error("{file}: unsupported: {reason}")]
+    Unsupported { file: String, reason: String },
+    #[error("{file}: {reason}")]
+    Malformed { file: String, reason: String },
+    /// `face` counts face records from 0 in file order; `vertex` is the index as written in the
+    /// file (1-based or negative for OBJ).
+    #[error("{file}: face {face} refers to vertex {vertex} but there are {vertex_count} vertices")]
+    FaceIndexOutOfRange {
+        file: String,
+        face: usize,
+        vertex: i64,
+        vertex_count: usize,
+    },
+}
+
+/// Reads a mesh from a file's bytes; the format comes from `name`'s extension (`.ply`, `.obj`,
+/// `.off`, each optionally followed by `.gz`). Gzip data is also recognised by its magic bytes.
+pub fn read_mesh_bytes(name: &str, bytes: &[u8]) -> Result<LoadedMesh, MeshIoError> {
+    let (format, named_gz) = format_from_name(name).ok_or_else(|| MeshIoError::Unsupported {
+        file: name.to_owned(),
+        reason: "unknown file extension (expected .ply, .obj or .off, optionally with .gz)".to_owned(),
+    })?;
+    let gzipped = bytes.starts_with(&[0x1f, 0x8b]);
+    if named_gz && !gzipped {
+        return Err(malformed(name, "named .gz but does not start with the gzip magic bytes 1f 8b"));
+    }
+    let decompressed;
+    let data: &[u8] = if gzipped {
+        decompressed = gunzip(bytes).map_err(|reason| malformed(name, reason))?;
+        &decompressed
+    } else {
+        bytes
+    };
+    let parsed = match format {
+        MeshFormat::Ply => ply::read(data),
+        MeshFormat::Obj => obj::read(data),
+        MeshFormat::Off => off::read(data),
+    }
+    .map_err(|f| f.into_error(name))?;
+    let Parsed { positions, colors, faces } = parsed;
+    Ok(LoadedMesh {
+        mesh: Mesh { positions, colors, triangles: faces.triangles },
+        format,
+        gzipped,
+        faces_read: faces.faces_read,
+        faces_skipped: faces.faces_skipped,
+        polygons_fanned: faces.polygons_fanned,
+    })
+}
+
+/// Reads a mesh file; see [`read_mesh_bytes`].
+pub fn read_mesh_file(path: &Path) -> Result<LoadedMesh, MeshIoError> {
+    let name = path.to_string_lossy();
+    let bytes = fs::read(path).map_err(|source| MeshIoError::Io { file: name.to_string(), source })?;
+    read_mesh_bytes(&name, &bytes)
+}
+
+/// Writes `mesh` as binary PLY or ascii OBJ, chosen by `path`'s extension (`.ply`, `.obj`,
+/// optionally followed by `.gz` for gzip). The file is written to a temporary file in the same
+/// directory and renamed into place, so `path` never holds a partial mesh.
+pub fn write_mesh_file(mesh: &Mesh, path: &Path) -> Result<(), MeshIoError> {
+    let name = path.to_string_lossy().into_owned();
+    let (format, gz) = match format_from_name(&name) {
+        Some((f @ (MeshFormat::Ply | MeshFormat::Obj), gz)) => (f, gz),
+        _ => {
+            return Err(MeshIoError::Unsupported {
+                file: name,
+                reason: "can only write .ply or .obj (optionally with .gz)".to_owned(),
+            })
+        }
+    };
+    let io_err = |source| MeshIoError::Io { file: name.clone(), source };
+    let file_name = path
+        .file_name()
+        .ok_or_else(|| io_err(io::Error::new(io::ErrorKind::InvalidInput, "path has no file name")))?;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let mut tmp_name = std::ffi::OsString::from(".");
+    tmp_name.push(file_name);
+    tmp_name.push(format!(".tmp-{}-{}", std::process::id(), COUNTER.fetch_add(1, Ordering::Relaxed)));
+    let tmp = dir.join(tmp_name);
+
+    let write = || -> io::Result<()> {
+        let file = fs::OpenOptions::new().write(true).create_new(true).open(&tmp)?;
+        let mut out = io::BufWriter::new(file);
+        if gz {
+            let mut enc = flate2::write::GzEncoder::new(&mut out, flate2::Compression::default());
+            write_format(mesh, format, &mut enc)?;
+            enc.finish()?;
+        } else {
+            write_format(mesh, format, &mut out)?;
+        }
+        let file = out.into_inner().map_err(|e| e.into_error())?;
+        file.sync_all()?;
+        fs::rename(&tmp, path)
+    };
+    write().map_err(|e| {
+        let _ = fs::remove_file(&tmp);
+        io_err(e)
+    })
+}
+
+fn write_format(mesh: &Mesh, format: MeshFormat, out: &mut impl Write) -> io::Result<()> {
+    match format {
+        MeshFormat::Ply => write_ply(mesh, out),
+        MeshFormat::Obj => write_obj(mesh, out),
+        MeshFormat::Off => unreachable!("write_mesh_file rejects .off before writing"),
+    }
+}
+
+/// The format named by `name`'s extension, and whether it ends in `.gz`.
+fn format_from_name(name: &str) -> Option<(MeshFormat, bool)> {
+    let base = name.rsplit(['/', '\\']).next().unwrap_or(name).to_ascii_lowercase();
+    let (base, gz) = match base.strip_suffix(".gz") {
+        Some(b) => (b, true),
+        None => (base.as_str(), false),
+    };
+    let format = match base.rsplit_once('.')?.1 {
+        "ply" => MeshFormat::Ply,
+        "obj" => MeshFormat::Obj,
+        "off" => MeshFormat::Off,
+        _ => return None,
+    };
+    Some((format, gz))
+}
+
+fn gunzip(bytes: &[u8]) -> Result<Vec<u8>, String> {
+    // The trailer's size field is only a hint (it is mod 2^32 and unchecked), so trust it only as
+    // far as a plausible compression ratio allows.
+    let hint = match bytes.len() {
+        n if n >= 18 => u32::from_le_bytes(bytes[n - 4..].try_into().unwrap()) as usize,
+        _ => 0,
+    };
+    let cap = bytes.len().saturating_mul(64).min(MAX_DECOMPRESSED_BYTES as usize);
+    let mut out = Vec::with_capacity(hint.min(cap));
+    flate2::read::MultiGzDecoder::new(bytes)
+        .take(MAX_DECOMPRESSED_BYTES + 1)
+        .read_to_end(&mut out)
+        .map_err(|e| format!("gzip data is corrupt or truncated: {e}"))?;
+    if out.len() as u64 > MAX_DECOMPRESSED_BYTES {
+        return Err(format!("decompresses to more than {MAX_DECOMPRESSED_BYTES} bytes"));
+    }
+    Ok(out)
+}
+
+fn malformed(file: &str, reason: impl Into<String>) -> MeshIoError {
+    MeshIoError::Malformed { file: file.to_owned(), reason: reason.into() }
+}
+
+/// What a format reader returns before the file name is attached.
+struct Parsed {
+    positions: Vec<[f64; 3]>,
+    colors: Option<Vec<[u8; 3]>>,
+    faces: FaceSink,
+}
+
+/// A format reader's failure, without the file name.
+#[derive(Debug)]
+enum Fail {
+    Malformed(String),
+    Unsupported(String),
+    FaceIndex { face: usize, vertex: i64, vertex_count: usize },
+}
+
+impl Fail {
+    fn into_error(self, file: &str) -> MeshIoError {
+        let file = file.to_owned();
+        match self {
+            Fail::Malformed(reason) => MeshIoError::Malformed { file, reason },
+            Fail::Unsupported(reason) => MeshIoError::Unsupported { file, reason },
+            Fail::FaceIndex { face, vertex, vertex_count } => {
+                MeshIoError::FaceIndexOutOfRange { file, face, vertex, vertex_count }
+            }
+        }
+    }
+}
+
+fn fail(reason: impl Into<String>) -> Fail {
+    Fail::Malformed(reason.into())
+}
+
+/// Collects face records: keeps triangles, fans polygons, skips faces with fewer than 3 corners.
+#[derive(Debug, Default)]
+struct FaceSink {
+    triangles: Vec<[u32; 3]>,
+    faces_read: usize,
+    faces_skipped: usize,
+    polygons_fanned: usize,
+}
+
+impl FaceSink {
+    fn with_capacity(triangles: usize) -> Self {
+        FaceSink { triangles: Vec::with_capacity(triangles), ..Default::default() }
+    }
+
+    /// Index (from 0) the next face record will get.
+    fn next_face(&self) -> usize {
+        self.faces_read
+    }
+
+    fn push(&mut self, poly: &[u32]) {
+        self.faces_read += 1;
+        match poly.len() {
+            0..=2 => self.faces_skipped += 1,
+            3 => self.triangles.push([poly[0], poly[1], poly[2]]),
+            _ => {
+                self.polygons_fanned += 1;
+                fan_triangulate(poly, &mut self.triangles);
+            }
+        }
+    }
+}
+
+/// Checks that every coordinate is finite.
+fn check_finite(positions: &[[f64; 3]]) -> Result<(), Fail> {
+    match positions.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
+        Some(i) => Err(fail(format!("vertex {i} has a non-finite coordinate {:?}", positions[i]))),
+        None => Ok(()),
+    }
+}
+
+/// The largest vertex count whose indices fit in the mesh's `u32` triangles.
+const MAX_VERTICES: u64 = u32::MAX as u64 + 1;
+
+/// Checks a mesh before writing it: consistent colours, indices in range, finite coordinates.
+fn check_mesh_for_writing(mesh: &Mesh) -> io::Result<()> {
+    let invalid = |msg: String| Err(io::Error::new(io::ErrorKind::InvalidInput, msg));
+    let n = mesh.positions.len();
+    if let Some(c) = &mesh.colors {
+        if c.len() != n {
+            return invalid(format!("mesh has {} colours for {n} vertices", c.len()));
+        }
+    }
+    if let Some(i) = mesh.positions.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
+        return invalid(format!("vertex {i} has a non-finite coordinate {:?}", mesh.positions[i]));
+    }
+    if let Some((t, tri)) = mesh.triangles.iter().enumerate().find(|(_, t)| t.iter().any(|&v| v as usize >= n)) {
+        return invalid(format!("triangle {t} {tri:?} refers to a vertex beyond the {n} vertices"));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn format_from_name_cases() {
+        assert_eq!(format_from_name("a/b/horse.PLY.gz"), Some((MeshFormat::Ply, true)));
+        assert_eq!(format_from_name("x.obj"), Some((MeshFormat::Obj, false)));
+        assert_eq!(format_from_name("C:\\m\\x.off"), Some((MeshFormat::Off, false)));
+        assert_eq!(format_from_name("x.stl"), None);
+        assert_eq!(format_from_name("ply"), None);
+        assert_eq!(format_from_name("dir.ply/mesh"), None);
+        assert_eq!(format_from_name(".gz"), None);
+    }
+
+    #[test]
+    fn face_sink_fans_and_skips() {
+        let mut s = FaceSink::default();
+        s.push(&[0, 1]);
+        s.push(&[0, 1, 2]);
+        s.push(&[0, 1, 2, 3, 4]);
+        assert_eq!((s.faces_read, s.faces_skipped, s.polygons_fanned), (3, 1, 1));
+        assert_eq!(s.triangles, vec![[0, 1, 2], [0, 1, 2], [0, 2, 3], [0, 3, 4]]);
+    }
+}

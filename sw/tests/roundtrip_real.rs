@@ -1,0 +1,32 @@
+//! Round trip of every real mesh in ../shared/meshes (or $CDE_MESHES).
+use sw::{compress, decode_all, EncodeOptions};
+
+#[test]
+fn every_real_mesh_round_trips() {
+    let Some(files) = sw::corpus::meshes_or_skip("every_real_mesh_round_trips") else { return };
+    assert!(files.len() >= 32, "expected the 32-file set, found {}", files.len());
+    for path in &files {
+        let name = path.display().to_string();
+        let loaded = sw::io::read_mesh_file(path).unwrap_or_else(|e| panic!("{e}"));
+        for status_bits in [false, true] {
+            let opts = EncodeOptions { status_bits, ..Default::default() };
+            let enc = compress(&loaded.mesh, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
+            let dec = decode_all(&enc.bytes).unwrap_or_else(|e| panic!("{name}: {e}"));
+            sw::verify::check_round_trip(&loaded.mesh, &enc, &dec, 16).unwrap_or_else(|e| panic!("{name}: {e}"));
+            if !status_bits {
+                let s = &enc.stats;
+                eprintln!(
+                    "{:40} {:>8} tris {:>6.3} b/t  frontier {:>5}  comps {:>4}  degen {:>3} unref {:>5}  {:?}",
+                    path.file_name().unwrap().to_string_lossy(),
+                    s.triangles,
+                    s.bits_per_triangle(),
+                    s.max_frontier,
+                    s.components,
+                    s.degenerate_dropped,
+                    s.unreferenced_dropped,
+                    s.histogram
+                );
+            }
+        }
+    }
+}
