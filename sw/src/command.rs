@@ -10,8 +10,8 @@ pub enum Opcode {
     New,
     CloseRight,
     CloseLeft,
-    Null,
     Ref,
+    Null,
     Old,
     CloseBoth,
     Start,
@@ -23,8 +23,8 @@ impl Opcode {
         Opcode::New,
         Opcode::CloseRight,
         Opcode::CloseLeft,
-        Opcode::Null,
         Opcode::Ref,
+        Opcode::Null,
         Opcode::Old,
         Opcode::CloseBoth,
         Opcode::Start,
@@ -132,21 +132,54 @@ pub struct CodeContext {
     pub vertex_id_bits: u32,
 }
 
-/// REF distances: magnitude m >= 1 (m = d - 1 from the head, m = -d from the tail), sign, then m as
-/// Elias-gamma. A short code would go here once measured.
-fn write_ref_offset(w: &mut BitWriter, d: i64) {
-    let (neg, m) = if d < 0 { (true, (-d) as u64) } else { (false, (d - 1) as u64) };
-    w.write_bit(neg);
-    w.write_gamma(m);
+/// The REF payload's short forms, (offset, kill_right, kill_left): measured on the paper's meshes, these
+/// cover 60-70% (two-bit codes `0x`) and another 10-15% (five-bit codes `10xxx`) of all REFs.
+pub const REF_SHORT: [(i64, bool, bool); 2] = [(-2, true, false), (3, false, true)];
+pub const REF_NEAR: [(i64, bool, bool); 8] = [
+    (3, false, false),
+    (4, false, false),
+    (-3, true, false),
+    (4, false, true),
+    (5, false, true),
+    (-3, false, false),
+    (-2, false, false),
+    (5, false, false),
+];
+
+/// REF payload: `0s` short form s; `10nnn` near form n; `11 R L S gamma(m)` general form with twin-kill
+/// bits R and L, sign S and magnitude m >= 1 (m = d - 1 from the head, m = -d from the tail).
+fn write_ref(w: &mut BitWriter, d: i64, kill_right: bool, kill_left: bool) {
+    let key = (d, kill_right, kill_left);
+    if let Some(i) = REF_SHORT.iter().position(|&k| k == key) {
+        w.write(i as u64, 2);
+    } else if let Some(i) = REF_NEAR.iter().position(|&k| k == key) {
+        w.write(0b10_000 | i as u64, 5);
+    } else {
+        w.write(0b11, 2);
+        w.write_bit(kill_right);
+        w.write_bit(kill_left);
+        let (neg, m) = if d < 0 { (true, (-d) as u64) } else { (false, (d - 1) as u64) };
+        w.write_bit(neg);
+        w.write_gamma(m);
+    }
 }
 
-fn read_ref_offset(r: &mut BitReader) -> Result<Option<i64>, OutOfBits> {
+/// Parses a REF payload; Ok(None) for a magnitude no frontier can have.
+fn read_ref(r: &mut BitReader) -> Result<Option<(i64, bool, bool)>, OutOfBits> {
+    if !r.read_bit()? {
+        return Ok(Some(REF_SHORT[r.read(1)? as usize]));
+    }
+    if !r.read_bit()? {
+        return Ok(Some(REF_NEAR[r.read(3)? as usize]));
+    }
+    let kill_right = r.read_bit()?;
+    let kill_left = r.read_bit()?;
     let neg = r.read_bit()?;
     let m = r.read_gamma()?;
     if m == 0 || m > (1 << 31) {
         return Ok(None);
     }
-    Ok(Some(if neg { -(m as i64) } else { m as i64 + 1 }))
+    Ok(Some((if neg { -(m as i64) } else { m as i64 + 1 }, kill_right, kill_left)))
 }
 
 pub fn write_command(w: &mut BitWriter, ctx: &CodeContext, cmd: &Command) {
@@ -157,11 +190,7 @@ pub fn write_command(w: &mut BitWriter, ctx: &CodeContext, cmd: &Command) {
         w.write_bit(cmd.status());
     }
     match *cmd {
-        Command::Ref { offset, kill_right, kill_left, .. } => {
-            w.write_bit(kill_right);
-            w.write_bit(kill_left);
-            write_ref_offset(w, offset);
-        }
+        Command::Ref { offset, kill_right, kill_left, .. } => write_ref(w, offset, kill_right, kill_left),
         Command::Old { vertex, .. } => w.write(vertex as u64, ctx.vertex_id_bits),
         Command::Start { corners, .. } => {
             for c in corners {
@@ -190,7 +219,7 @@ fn trunc(e: OutOfBits) -> CommandErrorKind {
 }
 
 /// Parses one command at `r`'s position. Pure: `r` is advanced only on success.
-#[inline]
+#[inline(always)]
 pub fn parse_command(r: &mut BitReader, ctx: &CodeContext) -> Result<Command, CommandErrorKind> {
     let mut c = *r;
     let ones = (!c.peek64()).leading_zeros().min(MAX_RANK);
@@ -210,9 +239,8 @@ pub fn parse_command(r: &mut BitReader, ctx: &CodeContext) -> Result<Command, Co
         Opcode::Null => Command::Null,
         Opcode::End => Command::End,
         Opcode::Ref => {
-            let kill_right = c.read_bit().map_err(trunc)?;
-            let kill_left = c.read_bit().map_err(trunc)?;
-            let offset = read_ref_offset(&mut c).map_err(trunc)?.ok_or(CommandErrorKind::BadOpcode)?;
+            let (offset, kill_right, kill_left) =
+                read_ref(&mut c).map_err(trunc)?.ok_or(CommandErrorKind::BadOpcode)?;
             Command::Ref { status, offset, kill_right, kill_left }
         }
         Opcode::Old => {
@@ -251,6 +279,9 @@ mod tests {
                 Command::Ref { status: status_bits, offset: -1, kill_right: false, kill_left: true },
                 Command::Ref { status: false, offset: -300, kill_right: false, kill_left: false },
                 Command::Ref { status: false, offset: 1000, kill_right: true, kill_left: true },
+                Command::Ref { status: status_bits, offset: 3, kill_right: false, kill_left: true },
+                Command::Ref { status: false, offset: -3, kill_right: false, kill_left: false },
+                Command::Ref { status: false, offset: 4, kill_right: true, kill_left: true },
                 Command::Old { status: false, vertex: 131_071 },
                 Command::Start { status: status_bits, corners: [Corner::New, Corner::Old(5), Corner::New] },
                 Command::End,

@@ -101,6 +101,7 @@ impl<'a> Decoder<'a> {
         Some([0, 1, 2].map(|k| format::dequantize(q[k], self.header.bbox_min[k], step)))
     }
 
+    #[cold]
     fn fail(&mut self, bit: u64, kind: CommandErrorKind) -> CommandError {
         let e = CommandError { bit, command: self.command, kind };
         self.failed = Some(e.clone());
@@ -108,6 +109,7 @@ impl<'a> Decoder<'a> {
     }
 
     /// Decodes the next command.
+    #[inline]
     pub fn step(&mut self) -> Result<Event, CommandError> {
         if let Some(e) = &self.failed {
             return Err(e.clone());
@@ -137,6 +139,7 @@ impl<'a> Decoder<'a> {
         }
     }
 
+    #[inline(always)]
     fn new_vertex(&mut self) -> Result<u32, CommandErrorKind> {
         if self.next_vertex >= self.header.vertex_count {
             return Err(CommandErrorKind::TooManyVertices {
@@ -155,6 +158,7 @@ impl<'a> Decoder<'a> {
         Ok(vertex)
     }
 
+    #[inline(always)]
     fn check_growth(&self) -> Result<(), CommandErrorKind> {
         let len = self.frontier.len() as u32 + 1;
         if len > self.header.max_frontier {
@@ -172,6 +176,7 @@ impl<'a> Decoder<'a> {
     }
 
     /// Applies a parsed command: the only state change.
+    #[inline(always)]
     fn apply(&mut self, cmd: Command, bit: u64) -> Result<Event, CommandErrorKind> {
         let command = self.command;
         let op = cmd.opcode();
@@ -267,6 +272,7 @@ impl<'a> Decoder<'a> {
         Ok(self.face(v, cmd.status(), op, command, bit))
     }
 
+    #[inline(always)]
     fn face(&mut self, v: [u32; 3], deleted: bool, op: Opcode, command: u64, bit: u64) -> Event {
         self.triangles += 1;
         self.deleted += deleted as u64;
@@ -308,6 +314,28 @@ pub fn read_vertex_record(h: &Header, bytes: &[u8], i: u32) -> Option<([u32; 3],
     Some(([x, y, z], c))
 }
 
+/// Every vertex's decoded position (and colour), in stream order.
+pub fn decode_vertices(h: &Header, bytes: &[u8]) -> (Vec<[f64; 3]>, Option<Vec<[u8; 3]>>) {
+    let n = h.vertex_count as usize;
+    let step = h.step();
+    let mut positions = Vec::with_capacity(n);
+    let mut colors = h.colours().then(|| Vec::with_capacity(n));
+    let mut r = BitReader::new(bytes, bytes.len() as u64 * 8);
+    let q = h.quant_bits as u32;
+    for _ in 0..n {
+        // The array's length was validated against the header, so these reads cannot run out.
+        let mut p = [0.0; 3];
+        for (k, slot) in p.iter_mut().enumerate() {
+            *slot = format::dequantize(r.read(q).unwrap_or(0) as u32, h.bbox_min[k], step);
+        }
+        positions.push(p);
+        if let Some(cs) = &mut colors {
+            cs.push(format::unpack_colour(r.read(16).unwrap_or(0) as u16));
+        }
+    }
+    (positions, colors)
+}
+
 /// A whole decoded stream.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Decoded {
@@ -336,7 +364,9 @@ pub struct DecodeStats {
 pub fn decode_all(bytes: &[u8]) -> Result<Decoded, StreamError> {
     let mut d = Decoder::new(bytes)?;
     let h = *d.header();
-    let mut faces = Vec::with_capacity((h.triangle_count as usize).min(bytes.len() * 8));
+    let cap = (h.triangle_count as usize).min(bytes.len() * 8);
+    let mut faces = Vec::with_capacity(cap);
+    let mut triangles = Vec::with_capacity(cap);
     let mut stats = DecodeStats { connectivity_bits: h.command_bits, ..Default::default() };
     let mut hist = [0u64; 9];
     let mut del_hist = [0u64; 9];
@@ -344,6 +374,9 @@ pub fn decode_all(bytes: &[u8]) -> Result<Decoded, StreamError> {
         match d.step()? {
             Event::Triangle { v, deleted, op, .. } => {
                 faces.push((v, deleted));
+                if !deleted {
+                    triangles.push(v);
+                }
                 hist[op as usize] += 1;
                 del_hist[op as usize] += deleted as u64;
             }
@@ -352,19 +385,10 @@ pub fn decode_all(bytes: &[u8]) -> Result<Decoded, StreamError> {
         }
     }
     hist[Opcode::End as usize] += 1;
-    let step = h.step();
-    let mut positions = Vec::with_capacity(h.vertex_count as usize);
-    let mut colors = h.colours().then(|| Vec::with_capacity(h.vertex_count as usize));
-    for i in 0..h.vertex_count {
-        let (q, c) = d.vertex_record(i).expect("vertex array length was validated");
-        positions.push([0, 1, 2].map(|k| format::dequantize(q[k], h.bbox_min[k], step)));
-        if let Some(cs) = &mut colors {
-            cs.push(format::unpack_colour(c));
-        }
-    }
+    let (positions, colors) = decode_vertices(&h, d.vertex_bytes);
     stats.vertices = h.vertex_count as u64;
     stats.triangles = faces.len() as u64;
-    stats.deleted = faces.iter().filter(|f| f.1).count() as u64;
+    stats.deleted = faces.len() as u64 - triangles.len() as u64;
     stats.commands = d.command_index();
     stats.components = d.components();
     stats.max_frontier = d.frontier().max_len() as u64;
@@ -376,6 +400,5 @@ pub fn decode_all(bytes: &[u8]) -> Result<Decoded, StreamError> {
             stats.deleted_histogram.insert(op, del_hist[op as usize]);
         }
     }
-    let triangles = faces.iter().filter(|f| !f.1).map(|f| f.0).collect();
     Ok(Decoded { mesh: Mesh { positions, colors, triangles }, faces, stats })
 }

@@ -62,6 +62,8 @@ pub struct EncodeStats {
     /// REF distances (signed), for the format's rationale.
     pub ref_offsets: BTreeMap<i64, u64>,
     pub twin_kills: u64,
+    /// (offset, kill_right, kill_left) joint counts.
+    pub ref_joint: BTreeMap<(i64, bool, bool), u64>,
 }
 
 impl EncodeStats {
@@ -364,6 +366,7 @@ fn traverse(nv: usize, tris: &[[u32; 3]], max_frontier: usize, stats: &mut Encod
                     && he.find(b, w, &visited).is_none();
                 stats.twin_kills += kill_right as u64 + kill_left as u64;
                 *stats.ref_offsets.entry(d).or_default() += 1;
+                *stats.ref_joint.entry((d, kill_right, kill_left)).or_default() += 1;
                 emit(&mut commands, Command::Ref { status: false, offset: d, kill_right, kill_left });
                 fr.reference(k, kill_right, kill_left);
             } else {

@@ -82,23 +82,25 @@ impl Frontier {
         self.track.as_ref()
     }
 
-    #[inline]
+    #[inline(always)]
     fn raw(&self, k: usize) -> u32 {
         self.buf[(self.head + k) & self.mask]
     }
     /// Vertex at offset `k` from the head (`k < len`).
-    #[inline]
+    #[inline(always)]
     pub fn vertex(&self, k: usize) -> u32 {
         self.raw(k) & !DEAD
     }
-    #[inline]
+    #[inline(always)]
     pub fn is_dead(&self, k: usize) -> bool {
         self.raw(k) & DEAD != 0
     }
+    #[inline(always)]
     pub fn tail_dead(&self) -> bool {
         self.is_dead(self.len - 1)
     }
 
+    #[inline(always)]
     pub fn set_dead(&mut self, k: usize) {
         let i = (self.head + k) & self.mask;
         if self.buf[i] & DEAD == 0 {
@@ -106,6 +108,7 @@ impl Frontier {
             self.live -= 1;
         }
     }
+    #[inline(always)]
     fn set_live(&mut self, k: usize) {
         let i = (self.head + k) & self.mask;
         if self.buf[i] & DEAD != 0 {
@@ -114,7 +117,7 @@ impl Frontier {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn push(&mut self, v: u32, dead: bool) {
         if self.len == self.buf.len() {
             self.grow();
@@ -123,18 +126,15 @@ impl Frontier {
         self.buf[i] = v | if dead { DEAD } else { 0 };
         self.len += 1;
         self.live += !dead as usize;
-        if let Some(t) = &mut self.track {
-            if let Some(c) = t.count.get_mut(v as usize) {
-                *c += 1;
-                t.last_push[v as usize] = self.pushes;
-            }
+        if self.track.is_some() {
+            self.track_push(v);
         }
         self.pushes += 1;
         self.max_len = self.max_len.max(self.len);
     }
 
     /// Pops the head; returns (vertex, dead).
-    #[inline]
+    #[inline(always)]
     pub fn pop(&mut self) -> (u32, bool) {
         debug_assert!(self.len > 0);
         let e = self.buf[self.head];
@@ -144,12 +144,29 @@ impl Frontier {
         let dead = e & DEAD != 0;
         self.live -= !dead as usize;
         let v = e & !DEAD;
+        if self.track.is_some() {
+            self.track_pop(v);
+        }
+        (v, dead)
+    }
+
+    #[cold]
+    fn track_push(&mut self, v: u32) {
+        if let Some(t) = &mut self.track {
+            if let Some(c) = t.count.get_mut(v as usize) {
+                *c += 1;
+                t.last_push[v as usize] = self.pushes;
+            }
+        }
+    }
+
+    #[cold]
+    fn track_pop(&mut self, v: u32) {
         if let Some(t) = &mut self.track {
             if let Some(c) = t.count.get_mut(v as usize) {
                 *c -= 1;
             }
         }
-        (v, dead)
     }
 
     fn grow(&mut self) {
@@ -187,7 +204,7 @@ impl Frontier {
 
     /// One implicit step while the head's edge is dead: drop the head when the tail's edge is dead too
     /// (compaction), else rotate it to the tail. Returns false when the head is live (nothing done).
-    #[inline]
+    #[inline(always)]
     pub fn skip_dead_head(&mut self) -> bool {
         if self.len == 0 || !self.is_dead(0) {
             return false;
@@ -202,13 +219,13 @@ impl Frontier {
     }
 
     /// Runs implicit steps until the head is live or no live edge remains.
-    #[inline]
+    #[inline(always)]
     pub fn settle(&mut self) {
         while self.live > 0 && self.skip_dead_head() {}
     }
 
     /// NEW / OLD: triangle (a, b, w) with w pushed after a.
-    #[inline]
+    #[inline(always)]
     pub fn extend(&mut self, w: u32) {
         let (a, _) = self.pop();
         self.push(a, false);
@@ -216,6 +233,7 @@ impl Frontier {
     }
 
     /// REF: w = F[k]; optional twin kills of (w -> F[k+1], new a -> w) and (F[k-1] -> w, new w -> b).
+    #[inline(always)]
     pub fn reference(&mut self, k: usize, kill_right: bool, kill_left: bool) -> u32 {
         let w = self.vertex(k);
         if kill_right {
@@ -231,6 +249,7 @@ impl Frontier {
     }
 
     /// CLOSE_RIGHT: triangle (a, b, F[2]); the new edge a -> F[2].
+    #[inline(always)]
     pub fn close_right(&mut self) {
         let (a, _) = self.pop();
         self.pop();
@@ -238,6 +257,7 @@ impl Frontier {
     }
 
     /// CLOSE_LEFT: triangle (a, b, tail); the tail's edge becomes tail -> b.
+    #[inline(always)]
     pub fn close_left(&mut self) {
         self.pop();
         let t = self.len - 1;
@@ -250,6 +270,7 @@ impl Frontier {
     }
 
     /// NULL: the current edge has no unvisited triangle.
+    #[inline(always)]
     pub fn null(&mut self) {
         let (a, _) = self.pop();
         self.push(a, true);

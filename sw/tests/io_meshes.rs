@@ -6,7 +6,9 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use sw::io::{read_mesh_bytes, read_mesh_file, write_mesh_file, write_obj, write_ply, LoadedMesh, MeshFormat, MeshIoError};
+use sw::io::{
+    read_mesh_bytes, read_mesh_file, write_mesh_file, write_obj, write_ply, LoadedMesh, MeshFormat, MeshIoError,
+};
 use sw::Mesh;
 
 // ---------------------------------------------------------------------------------------------
@@ -34,7 +36,10 @@ fn expected_counts(dir: &Path) -> BTreeMap<String, (usize, usize)> {
     let text = std::fs::read_to_string(dir.join("SOURCES.md")).unwrap();
     let num = |s: &str| -> usize {
         let first = s.split_whitespace().next().unwrap();
-        first.replace(',', "").parse().unwrap_or_else(|_| panic!("bad count {s:?} in SOURCES.md"))
+        first
+            .replace(',', "")
+            .parse()
+            .unwrap_or_else(|_| panic!("bad count {s:?} in SOURCES.md"))
     };
     let mut out = BTreeMap::new();
     for line in text.lines() {
@@ -76,7 +81,9 @@ fn real_meshes_match_sources_md() {
     assert_eq!(files.len(), 32, "mesh files under {}", dir.display());
     for path in &files {
         let rel = path.strip_prefix(&dir).unwrap().to_string_lossy().replace('\\', "/");
-        let &(nv, nf) = expected.get(&rel).unwrap_or_else(|| panic!("{rel} is not in SOURCES.md"));
+        let &(nv, nf) = expected
+            .get(&rel)
+            .unwrap_or_else(|| panic!("{rel} is not in SOURCES.md"));
         let t = Instant::now();
         let m = read_mesh_file(path).unwrap_or_else(|e| panic!("{e}"));
         let ms = t.elapsed().as_secs_f64() * 1e3;
@@ -124,17 +131,33 @@ fn real_mesh_details() {
     for rel in ["paper/horse.ply.gz", "awkward/cycloidal.ply.gz"] {
         assert!(load(&dir, rel).mesh.colors.is_some(), "{rel} has vertex colours");
     }
-    for rel in ["paper/bun_zipper.ply.gz", "awkward/spider.ply", "awkward/turbineblade.ply.gz", "awkward/beetle.obj"] {
+    for rel in [
+        "paper/bun_zipper.ply.gz",
+        "awkward/spider.ply",
+        "awkward/turbineblade.ply.gz",
+        "awkward/beetle.obj",
+    ] {
         assert!(load(&dir, rel).mesh.colors.is_none(), "{rel} has no vertex colours");
     }
 
     // A face with a repeated vertex is kept (draco_deg_faces has one).
     let deg = load(&dir, "edgecases/draco_deg_faces.obj");
-    assert_eq!(deg.mesh.triangles.iter().filter(|t| t[0] == t[1] || t[1] == t[2] || t[0] == t[2]).count(), 1);
+    assert_eq!(
+        deg.mesh
+            .triangles
+            .iter()
+            .filter(|t| t[0] == t[1] || t[1] == t[2] || t[0] == t[2])
+            .count(),
+        1
+    );
     // Unreferenced vertices stay: 114 v records, 97 used.
     let nm = load(&dir, "edgecases/draco_test_nm.obj");
     let mut used = vec![false; nm.mesh.vertex_count()];
-    nm.mesh.triangles.iter().flatten().for_each(|&v| used[v as usize] = true);
+    nm.mesh
+        .triangles
+        .iter()
+        .flatten()
+        .for_each(|&v| used[v as usize] = true);
     assert_eq!((nm.mesh.vertex_count(), used.iter().filter(|&&u| u).count()), (114, 97));
 
     // Spot values straight from the files.
@@ -142,7 +165,10 @@ fn real_mesh_details() {
     assert_eq!(cube.mesh.positions[1], [-1.0, 1.0, -1.0]);
     assert_eq!(cube.mesh.triangles[0], [3, 1, 0]);
     let b9 = load(&dir, "awkward/b9_mesh.off.gz");
-    assert_eq!(b9.mesh.positions[0], [-27.28214092287622, -24.079727561885825, -9.5982193500368087]);
+    assert_eq!(
+        b9.mesh.positions[0],
+        [-27.28214092287622, -24.079727561885825, -9.598219350036809]
+    );
 }
 
 /// Every OBJ in the set, face by face, against `tobj` (which renumbers vertices and uses f32).
@@ -162,7 +188,11 @@ fn obj_faces_match_tobj() {
         } else {
             text = raw;
         }
-        let opts = tobj::LoadOptions { single_index: false, triangulate: false, ..Default::default() };
+        let opts = tobj::LoadOptions {
+            single_index: false,
+            triangulate: false,
+            ..Default::default()
+        };
         let (models, _) = tobj::load_obj_buf(&mut &text[..], &opts, |_| Err(tobj::LoadError::OpenFileFailed)).unwrap();
         // Rebuild tobj's faces as corner positions, in file order, fanned like ours.
         let mut theirs: Vec<[[f32; 3]; 3]> = Vec::new();
@@ -193,7 +223,10 @@ fn obj_faces_match_tobj() {
                 let p = m.positions[tri[k] as usize];
                 for c in 0..3 {
                     let (a, b) = (p[c], f64::from(their[k][c]));
-                    assert!((a - b).abs() <= 1e-6 * a.abs().max(1.0), "{name}: triangle {t} corner {k}: {a} vs {b}");
+                    assert!(
+                        (a - b).abs() <= 1e-6 * a.abs().max(1.0),
+                        "{name}: triangle {t} corner {k}: {a} vs {b}"
+                    );
                 }
             }
         }
@@ -209,7 +242,26 @@ fn dragon_load_time() {
     let t = Instant::now();
     let m = read_mesh_bytes("dragon_vrip.ply.gz", &bytes).unwrap();
     let dt = t.elapsed();
-    println!("dragon_vrip.ply.gz: {} v, {} t in {:.3} s", m.mesh.vertex_count(), m.mesh.triangle_count(), dt.as_secs_f64());
+    println!(
+        "dragon_vrip.ply.gz: {} v, {} t in {:.3} s",
+        m.mesh.vertex_count(),
+        m.mesh.triangle_count(),
+        dt.as_secs_f64()
+    );
+    // The same without gzip, to separate decompression from parsing.
+    let t = Instant::now();
+    let mut text = Vec::new();
+    std::io::Read::read_to_end(&mut flate2::read::GzDecoder::new(&bytes[..]), &mut text).unwrap();
+    let unzip = t.elapsed();
+    let t = Instant::now();
+    let plain = read_mesh_bytes("dragon_vrip.ply", &text).unwrap();
+    println!(
+        "  gunzip {:.3} s, parse {:.3} s ({} MB ascii)",
+        unzip.as_secs_f64(),
+        t.elapsed().as_secs_f64(),
+        text.len() >> 20
+    );
+    assert_eq!(plain.mesh, m.mesh);
     assert_eq!((m.mesh.vertex_count(), m.mesh.triangle_count()), (437_645, 871_414));
 }
 
@@ -217,7 +269,13 @@ fn dragon_load_time() {
 #[test]
 fn real_mesh_round_trips() {
     let Some(dir) = mesh_dir() else { return };
-    for rel in ["paper/horse.ply.gz", "awkward/beast.obj.gz", "awkward/cycloidal.ply.gz", "awkward/b9_mesh.off.gz", "edgecases/cgal_quads_to_stitch.off"] {
+    for rel in [
+        "paper/horse.ply.gz",
+        "awkward/beast.obj.gz",
+        "awkward/cycloidal.ply.gz",
+        "awkward/b9_mesh.off.gz",
+        "edgecases/cgal_quads_to_stitch.off",
+    ] {
         let m = load(&dir, rel).mesh;
         assert_eq!(round_trip_ply(&m), m, "{rel} via PLY");
         assert_eq!(round_trip_obj(&m), m, "{rel} via OBJ");
@@ -231,7 +289,10 @@ fn round_trip_ply(m: &Mesh) -> Mesh {
     let mut buf = Vec::new();
     write_ply(m, &mut buf).unwrap();
     let r = read_mesh_bytes("rt.ply", &buf).unwrap_or_else(|e| panic!("{e}"));
-    assert_eq!((r.faces_read, r.polygons_fanned, r.faces_skipped), (m.triangle_count(), 0, 0));
+    assert_eq!(
+        (r.faces_read, r.polygons_fanned, r.faces_skipped),
+        (m.triangle_count(), 0, 0)
+    );
     r.mesh
 }
 
@@ -255,7 +316,7 @@ fn sample_meshes() -> Vec<Mesh> {
         positions: vec![
             [0.1, -0.2, 1.0 / 3.0],
             [1e300, -1e-300, f64::MIN_POSITIVE],
-            [-0.0, 123456789.123456789, f64::MAX],
+            [-0.0, 123456789.12345679, f64::MAX],
             [5.0, 5.0, 5.0],
             [2.5, -7.25, 1e-7],
         ],
@@ -269,8 +330,14 @@ fn sample_meshes() -> Vec<Mesh> {
     // An f32-exact mesh with a grid of colours over all byte values.
     let n = 300;
     let grid = Mesh {
-        positions: (0..n).map(|i| [i as f64 * 0.25, (i % 17) as f64, -(i as f64) * 0.5]).collect(),
-        colors: Some((0..n).map(|i| [(i % 256) as u8, (255 - i % 256) as u8, (i * 7 % 256) as u8]).collect()),
+        positions: (0..n)
+            .map(|i| [i as f64 * 0.25, (i % 17) as f64, -(i as f64) * 0.5])
+            .collect(),
+        colors: Some(
+            (0..n)
+                .map(|i| [(i % 256) as u8, (255 - i % 256) as u8, (i * 7 % 256) as u8])
+                .collect(),
+        ),
         triangles: (0..n as u32 - 2).map(|i| [i, i + 1, i + 2]).collect(),
     };
     vec![Mesh::default(), tetra, awkward, colored, grid]
@@ -299,9 +366,21 @@ fn ply_writer_uses_float_when_exact() {
 
 #[test]
 fn writers_reject_invalid_meshes() {
-    let bad_index = Mesh { positions: vec![[0.0; 3]; 3], colors: None, triangles: vec![[0, 1, 3]] };
-    let bad_colors = Mesh { colors: Some(vec![[0; 3]]), triangles: vec![], ..bad_index.clone() };
-    let nan = Mesh { positions: vec![[f64::NAN, 0.0, 0.0]], colors: None, triangles: vec![] };
+    let bad_index = Mesh {
+        positions: vec![[0.0; 3]; 3],
+        colors: None,
+        triangles: vec![[0, 1, 3]],
+    };
+    let bad_colors = Mesh {
+        colors: Some(vec![[0; 3]]),
+        triangles: vec![],
+        ..bad_index.clone()
+    };
+    let nan = Mesh {
+        positions: vec![[f64::NAN, 0.0, 0.0]],
+        colors: None,
+        triangles: vec![],
+    };
     for m in [bad_index, bad_colors, nan] {
         assert!(write_ply(&m, &mut Vec::new()).is_err());
         assert!(write_obj(&m, &mut Vec::new()).is_err());
@@ -338,21 +417,37 @@ fn write_mesh_file_by_extension() {
             let r = read_mesh_file(&path).unwrap();
             assert_eq!(&r.mesh, m, "{}", path.display());
             assert_eq!(r.gzipped, ext.ends_with("gz") || ext.ends_with("GZ"));
-            assert_eq!(r.format, if ext.starts_with("ply") { MeshFormat::Ply } else { MeshFormat::Obj });
+            assert_eq!(
+                r.format,
+                if ext.starts_with("ply") {
+                    MeshFormat::Ply
+                } else {
+                    MeshFormat::Obj
+                }
+            );
         }
     }
     // No temporary files left behind.
-    let names: Vec<String> =
-        std::fs::read_dir(&tmp.0).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    let names: Vec<String> = std::fs::read_dir(&tmp.0)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
     assert!(names.iter().all(|n| !n.starts_with('.')), "{names:?}");
     assert_eq!(names.len(), meshes.len() * 4);
 
     let e = write_mesh_file(&meshes[1], &tmp.0.join("m.off")).unwrap_err();
     assert!(matches!(e, MeshIoError::Unsupported { .. }), "{e}");
     let e = write_mesh_file(&meshes[1], &tmp.0.join("no/such/dir/m.ply")).unwrap_err();
-    assert!(matches!(e, MeshIoError::Io { .. }) && e.to_string().contains("m.ply"), "{e}");
+    assert!(
+        matches!(e, MeshIoError::Io { .. }) && e.to_string().contains("m.ply"),
+        "{e}"
+    );
     let e = read_mesh_file(&tmp.0.join("missing.ply")).unwrap_err();
-    assert!(e.to_string().starts_with(&tmp.0.join("missing.ply").to_string_lossy().into_owned()), "{e}");
+    assert!(
+        e.to_string()
+            .starts_with(&tmp.0.join("missing.ply").to_string_lossy().into_owned()),
+        "{e}"
+    );
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -368,7 +463,11 @@ fn ok(name: &str, text: &str) -> LoadedMesh {
 
 fn err(name: &str, bytes: &[u8]) -> String {
     match read_mesh_bytes(name, bytes) {
-        Ok(m) => panic!("{name}: expected an error, got {} v {} t", m.mesh.vertex_count(), m.mesh.triangle_count()),
+        Ok(m) => panic!(
+            "{name}: expected an error, got {} v {} t",
+            m.mesh.vertex_count(),
+            m.mesh.triangle_count()
+        ),
         Err(e) => {
             let s = e.to_string();
             assert!(s.starts_with(&format!("{name}: ")), "{s}");
@@ -388,14 +487,28 @@ fn off_variants() {
     assert_eq!(m.mesh.vertex_count(), 5);
 
     // Counts on the keyword line, comments everywhere, no edge count, face colours, CRLF.
-    let m = ok("a.off", "# c\nOFF 3 1 # counts\r\n0 0 0 # v0\r\n1 0 0\r\n# between\n0 1 0\r\n3 0 1 2 255 0 0\r\n");
+    let m = ok(
+        "a.off",
+        "# c\nOFF 3 1 # counts\r\n0 0 0 # v0\r\n1 0 0\r\n# between\n0 1 0\r\n3 0 1 2 255 0 0\r\n",
+    );
     assert_eq!((m.mesh.vertex_count(), m.mesh.triangles.clone()), (3, vec![[0, 1, 2]]));
     // Counts alone on a line after the keyword, with blank lines.
-    assert_eq!(ok("a.off", "OFF\n\n3 1 0\n\n0 0 0\n1 0 0\n0 1 0\n\n3 2 1 0\n").mesh.triangles, vec![[2, 1, 0]]);
+    assert_eq!(
+        ok("a.off", "OFF\n\n3 1 0\n\n0 0 0\n1 0 0\n0 1 0\n\n3 2 1 0\n")
+            .mesh
+            .triangles,
+        vec![[2, 1, 0]]
+    );
     // No keyword at all.
-    assert_eq!(ok("a.off", "3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n").mesh.vertex_count(), 3);
+    assert_eq!(
+        ok("a.off", "3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n").mesh.vertex_count(),
+        3
+    );
     // COFF with integer and float colours; NOFF with normals.
-    let m = ok("c.off", "COFF\n3 1 0\n0 0 0 255 0 0 255\n1 0 0 0 128 0 255\n0 1 0 1 2 3\n3 0 1 2\n");
+    let m = ok(
+        "c.off",
+        "COFF\n3 1 0\n0 0 0 255 0 0 255\n1 0 0 0 128 0 255\n0 1 0 1 2 3\n3 0 1 2\n",
+    );
     assert_eq!(m.mesh.colors, Some(vec![[255, 0, 0], [0, 128, 0], [1, 2, 3]]));
     let m = ok("c.off", "COFF\n2 0 0\n0 0 0 1.0 0.5 0 1\n1 0 0 0 0 1e0\n");
     assert_eq!(m.mesh.colors, Some(vec![[255, 128, 0], [0, 0, 255]]));
@@ -404,7 +517,14 @@ fn off_variants() {
     assert_eq!(m.mesh.positions[2], [0.0, 1.0, 0.0]);
     assert_eq!(m.mesh.colors, None);
     // Trailing content after the faces is ignored.
-    assert_eq!(ok("a.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n# end\n1 2 3 garbage\n").faces_read, 1);
+    assert_eq!(
+        ok(
+            "a.off",
+            "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n# end\n1 2 3 garbage\n"
+        )
+        .faces_read,
+        1
+    );
 
     assert!(err("x.off", b"4OFF\n1 0 0\n0 0 0 0\n").contains("unsupported"));
     assert!(err("x.off", b"OFF BINARY\n").contains("unsupported"));
@@ -414,17 +534,29 @@ fn off_variants() {
 #[test]
 fn face_index_errors_name_the_face() {
     let off = "OFF\n4 2 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n3 0 1 7\n";
-    assert_eq!(err("bad.off", off.as_bytes()), "bad.off: face 1 refers to vertex 7 but there are 4 vertices");
+    assert_eq!(
+        err("bad.off", off.as_bytes()),
+        "bad.off: face 1 refers to vertex 7 but there are 4 vertices"
+    );
     assert_eq!(
         err("bad.off", b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 -1 2\n"),
         "bad.off: face 0 refers to vertex -1 but there are 3 vertices"
     );
     let ply = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n\
                element face 2\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n3 0 3 1\n";
-    assert_eq!(err("horse.ply", ply.as_bytes()), "horse.ply: face 1 refers to vertex 3 but there are 3 vertices");
+    assert_eq!(
+        err("horse.ply", ply.as_bytes()),
+        "horse.ply: face 1 refers to vertex 3 but there are 3 vertices"
+    );
     let obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 4\n";
-    assert_eq!(err("m.obj", obj.as_bytes()), "m.obj: face 1 refers to vertex 4 but there are 3 vertices");
-    assert_eq!(err("m.obj", b"v 0 0 0\nv 1 0 0\nf -1 -2 -3\nv 0 1 0\n"), "m.obj: face 0 refers to vertex -3 but there are 2 vertices");
+    assert_eq!(
+        err("m.obj", obj.as_bytes()),
+        "m.obj: face 1 refers to vertex 4 but there are 3 vertices"
+    );
+    assert_eq!(
+        err("m.obj", b"v 0 0 0\nv 1 0 0\nf -1 -2 -3\nv 0 1 0\n"),
+        "m.obj: face 0 refers to vertex -3 but there are 2 vertices"
+    );
     assert!(err("m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n").contains("index 0"));
 }
 
@@ -448,7 +580,10 @@ fn obj_features() {
     assert_eq!(m.mesh.colors, Some(vec![[255, 0, 128], [0, 2, 0]]));
     assert_eq!(ok("c.obj", "v 0 0 0 1 0 0\nv 1 0 0\n").mesh.colors, None);
     // Full f64 precision (tobj would give f32).
-    assert_eq!(ok("p.obj", "v 0.1 0.2 0.30000000000000004\n").mesh.positions[0], [0.1, 0.2, 0.30000000000000004]);
+    assert_eq!(
+        ok("p.obj", "v 0.1 0.2 0.30000000000000004\n").mesh.positions[0],
+        [0.1, 0.2, 0.30000000000000004]
+    );
     // Latin-1 bytes in a comment or group name are fine.
     let m = read_mesh_bytes("l.obj", b"# caf\xe9\ng \xe9\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
     assert_eq!(m.mesh.triangle_count(), 1);
@@ -484,7 +619,10 @@ fn ply_features() {
     let m = ok("f.ply", text);
     assert_eq!(m.format, MeshFormat::Ply);
     assert_eq!(m.mesh.positions[0], [0.1, 0.0, 0.0]);
-    assert_eq!(m.mesh.colors, Some(vec![[255, 0, 128], [0, 255, 0], [0, 0, 255], [51, 51, 51]]));
+    assert_eq!(
+        m.mesh.colors,
+        Some(vec![[255, 0, 128], [0, 255, 0], [0, 0, 255], [51, 51, 51]])
+    );
     assert_eq!(m.mesh.triangles, vec![[0, 1, 2], [0, 2, 3], [3, 2, 1]]);
     assert_eq!((m.faces_read, m.faces_skipped, m.polygons_fanned), (3, 1, 1));
 
@@ -492,7 +630,12 @@ fn ply_features() {
     let m = ok("p.ply", "ply\r\nformat ascii 1.0\r\nelement vertex 2\r\nproperty float x\r\nproperty float y\r\nproperty float z\r\nend_header\r\n1 2 3\r\n4 5 6\r\n");
     assert_eq!((m.mesh.vertex_count(), m.mesh.triangle_count()), (2, 0));
     // Last record without a newline.
-    assert_eq!(ok("n.ply", &ascii_ply(xyz, "0 0 0\n1 0 0\n0 1 0\n", "3 0 1 2", 3, 1)).mesh.triangle_count(), 1);
+    assert_eq!(
+        ok("n.ply", &ascii_ply(xyz, "0 0 0\n1 0 0\n0 1 0\n", "3 0 1 2", 3, 1))
+            .mesh
+            .triangle_count(),
+        1
+    );
 
     // Big endian, written by hand: double coordinates, short list counts, ushort indices.
     let mut b = b"ply\nformat binary_big_endian 1.0\nelement vertex 3\nproperty double x\nproperty double y\nproperty double z\n\
@@ -512,8 +655,16 @@ fn ply_features() {
     assert_eq!(m.mesh.colors, Some(vec![[0, 0, 255], [1, 2, 255], [2, 4, 255]]));
     assert_eq!(m.mesh.triangles, vec![[2, 1, 0]]);
 
-    assert!(err("x.ply", b"ply\nformat ascii 1.0\nelement face 0\nproperty list uchar int vertex_indices\nend_header\n").contains("no vertex element"));
-    assert!(err("x.ply", ascii_ply("property float x\nproperty float y\n", "", "", 0, 0).as_bytes()).contains("no z"));
+    assert!(err(
+        "x.ply",
+        b"ply\nformat ascii 1.0\nelement face 0\nproperty list uchar int vertex_indices\nend_header\n"
+    )
+    .contains("no vertex element"));
+    assert!(err(
+        "x.ply",
+        ascii_ply("property float x\nproperty float y\n", "", "", 0, 0).as_bytes()
+    )
+    .contains("no z"));
     assert!(err("x.ply", ascii_ply(xyz, "0 0 inf\n", "", 1, 0).as_bytes()).contains("x.ply"));
 }
 
@@ -539,13 +690,21 @@ fn truncated_files_are_errors() {
         4,
     );
     let off = "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
-    for (name, full) in [("t.ply", ply_bin.clone()), ("t.ply", ply_ascii.into_bytes()), ("t.off", off.as_bytes().to_vec())] {
+    for (name, full) in [
+        ("t.ply", ply_bin.clone()),
+        ("t.ply", ply_ascii.into_bytes()),
+        ("t.off", off.as_bytes().to_vec()),
+    ] {
         read_mesh_bytes(name, &full).unwrap();
         // Every cut before the end of the last value is an error (all values here are one
         // digit, or binary, so no shorter prefix is a different valid file).
         let needed = full.len() - full.iter().rev().take_while(|b| b.is_ascii_whitespace()).count();
         for n in 0..needed {
-            assert!(read_mesh_bytes(name, &full[..n]).is_err(), "{name} cut at {n} of {} should fail", full.len());
+            assert!(
+                read_mesh_bytes(name, &full[..n]).is_err(),
+                "{name} cut at {n} of {} should fail",
+                full.len()
+            );
         }
         let gz = gzip(&full);
         let gz_name = format!("{name}.gz");
@@ -625,6 +784,69 @@ fn hostile_header_counts_fail_fast() {
     err("h.off", b"OFF\n4000000000 4000000000 0\n0 0 0\n");
     err("h.off", b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n4000000000 0 1 2\n");
     err("h.off", b"OFF\n99999999999999999999999 1 0\n");
-    err("h.off", b"OFF\n3 99999999999999999999 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+    err(
+        "h.off",
+        b"OFF\n3 99999999999999999999 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n",
+    );
     assert!(t.elapsed().as_secs_f64() < 2.0, "hostile inputs took {:?}", t.elapsed());
+}
+
+/// Random byte edits of valid files in every format: any result is fine except a panic (the PLY
+/// reader turns a ply-rs-bw panic into an error, which must not happen either).
+#[test]
+fn mutated_files_never_panic() {
+    let grid = &sample_meshes()[4];
+    let mut ply_bin = Vec::new();
+    write_ply(grid, &mut ply_bin).unwrap();
+    let mut obj = Vec::new();
+    write_obj(grid, &mut obj).unwrap();
+    let ply_ascii = ascii_ply(
+        "property float x\nproperty float y\nproperty float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n",
+        "0 0 0 1 2 3\n1 0 0 4 5 6\n0 1 0 7 8 9\n0 0 1 10 11 12\n",
+        "3 0 2 1\n4 0 1 3 2\n3 0 3 2\n3 1 2 3\n",
+        4,
+        4,
+    );
+    let inputs: Vec<(&str, Vec<u8>)> = vec![
+        ("m.ply", ply_bin),
+        ("m.ply", ply_ascii.into_bytes()),
+        ("m.obj", obj),
+        ("m.off", SQUARE_OFF.as_bytes().to_vec()),
+        (
+            "m.off",
+            b"COFF 3 1\n0 0 0 1 2 3\n1 0 0 4 5 6\n0 1 0 7 8 9\n3 0 1 2 1 1 1\n".to_vec(),
+        ),
+    ];
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let interesting = b"0123456789 \n-+.e#/\xff\x00";
+    for (name, data) in &inputs {
+        for _ in 0..3000 {
+            let mut d = data.clone();
+            for _ in 0..1 + next() % 4 {
+                let at = (next() as usize) % d.len().max(1);
+                let byte = if next() % 2 == 0 {
+                    interesting[(next() as usize) % interesting.len()]
+                } else {
+                    next() as u8
+                };
+                match next() % 4 {
+                    0 if !d.is_empty() => {
+                        d.remove(at);
+                    }
+                    1 => d.insert(at.min(d.len()), byte),
+                    _ if !d.is_empty() => d[at] = byte,
+                    _ => {}
+                }
+            }
+            if let Err(e) = read_mesh_bytes(name, &d) {
+                assert!(!e.to_string().contains("panicked"), "{e}");
+            }
+        }
+    }
 }

@@ -1,1 +1,392 @@
-fn main() {}
+//! `cde`: compress meshes into BFT streams, decompress them, report on them, and run the demo.
+//!
+//! Errors are one line on stderr (`cde: cannot read FILE: reason`) with exit code 1; usage errors
+//! are clap's, with exit code 2. Every output file is written atomically (see [`output`]).
+
+mod output;
+mod progress;
+mod report;
+
+use anyhow::{anyhow, Context as _, Result};
+use clap::{Parser, Subcommand};
+use std::fmt::Display;
+use std::io::{self, Write};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use sw::io::{LoadedMesh, MeshFormat, MeshIoError};
+use sw::{EncodeOptions, Encoded, Header, Mesh};
+
+use output::{write_bytes_atomic, Staged};
+use progress::with_spinner;
+use report::StreamReport;
+
+#[derive(Parser, Debug)]
+#[command(name = "cde", version, about = "BFT mesh-connectivity compressor, decoder and testbench")]
+struct Cli {
+    #[command(subcommand)]
+    command: Cmd,
+}
+
+#[derive(Subcommand, Debug)]
+enum Cmd {
+    /// Compress a mesh (PLY, OBJ or OFF, optionally .gz) into a BFT stream.
+    Compress {
+        /// Input mesh file.
+        input: PathBuf,
+        /// Output stream (.bft).
+        #[arg(short = 'o', long = "output", value_name = "OUT.bft")]
+        output: PathBuf,
+        /// Bits per quantized coordinate.
+        #[arg(long, default_value_t = 16, value_name = "N", value_parser = clap::value_parser!(u8).range(1..=16))]
+        quant_bits: u8,
+        /// Largest frontier the stream may need (the decoder's RAM depth), at least 3.
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(3..))]
+        max_frontier: Option<u64>,
+        /// Also write, one line per input vertex, its index in the stream's vertex array or -1 if dropped.
+        #[arg(long, value_name = "MAP.txt")]
+        index_map: Option<PathBuf>,
+        /// Give every face command a status bit (as the editor and the hardware need).
+        #[arg(long)]
+        status_bits: bool,
+    },
+    /// Decode a BFT stream into a mesh (.obj or .ply, optionally .gz), vertices in stream order.
+    Decompress {
+        /// Input stream (.bft).
+        input: PathBuf,
+        /// Output mesh (.obj or .ply).
+        #[arg(short = 'o', long = "output", value_name = "OUT.{obj,ply}")]
+        output: PathBuf,
+    },
+    /// Decode a BFT stream and report its statistics.
+    Stats {
+        /// Input stream (.bft).
+        input: PathBuf,
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Compress, decode and check a mesh end to end (a generated torus with holes by default).
+    Demo {
+        /// Use this mesh instead of the built-in one.
+        #[arg(long, value_name = "PATH")]
+        mesh: Option<PathBuf>,
+        /// Also write DIR/plain.bft and DIR/decoded.ply.
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Cmd::Compress { input, output, quant_bits, max_frontier, index_map, status_bits } => {
+            let max_frontier = match max_frontier {
+                Some(n) => usize::try_from(n).unwrap_or(usize::MAX),
+                None => EncodeOptions::default().max_frontier,
+            };
+            let opts = EncodeOptions { quant_bits, max_frontier, status_bits };
+            cmd_compress(&input, &output, &opts, index_map.as_deref())
+        }
+        Cmd::Decompress { input, output } => cmd_decompress(&input, &output),
+        Cmd::Stats { input, json } => cmd_stats(&input, json),
+        Cmd::Demo { mesh, out } => cmd_demo(mesh.as_deref(), out.as_deref()),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            // One line: the outermost message already names the file and the reason.
+            let msg = format!("{e}").replace(['\n', '\r'], " ");
+            eprintln!("cde: {msg}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// Prints to stdout; a closed pipe (`cde stats x | head`) is not an error worth a panic.
+macro_rules! say {
+    ($($t:tt)*) => {{
+        let _ = writeln!(io::stdout().lock(), $($t)*);
+    }};
+}
+
+fn cannot(verb: &str, path: &Path, reason: impl Display) -> anyhow::Error {
+    anyhow!("cannot {verb} {}: {reason}", path.display())
+}
+
+/// A mesh error's reason without the file name it starts with (the caller names the file).
+fn mesh_reason(path: &Path, e: &MeshIoError) -> String {
+    let s = e.to_string();
+    let name = path.to_string_lossy();
+    match s.strip_prefix(&format!("{name}: ")) {
+        Some(r) => r.to_string(),
+        None => s,
+    }
+}
+
+fn load_mesh(path: &Path) -> Result<LoadedMesh> {
+    let bytes = progress::read_file(path).map_err(|e| cannot("read", path, e))?;
+    let name = path.to_string_lossy();
+    with_spinner(format!("parsing {}", path.display()), || sw::io::read_mesh_bytes(&name, &bytes))
+        .map_err(|e| cannot("read", path, mesh_reason(path, &e)))
+}
+
+/// Reads and fully decodes a stream.
+fn load_stream(path: &Path) -> Result<(Vec<u8>, sw::Decoded, Duration)> {
+    let bytes = progress::read_file(path).map_err(|e| cannot("read", path, e))?;
+    let t = Instant::now();
+    let dec = with_spinner(format!("decoding {}", path.display()), || sw::decode_all(&bytes))
+        .map_err(|e| cannot("read", path, e))?;
+    Ok((bytes, dec, t.elapsed()))
+}
+
+fn format_name(m: &LoadedMesh) -> String {
+    let f = match m.format {
+        MeshFormat::Ply => "PLY",
+        MeshFormat::Obj => "OBJ",
+        MeshFormat::Off => "OFF",
+    };
+    if m.gzipped {
+        format!("{f}, gzip")
+    } else {
+        f.to_string()
+    }
+}
+
+/// The index map as text: one line per input vertex.
+fn index_map_text(map: &[i64]) -> Vec<u8> {
+    let mut s = String::with_capacity(map.len() * 8);
+    for &i in map {
+        use std::fmt::Write as _;
+        let _ = writeln!(s, "{i}");
+    }
+    s.into_bytes()
+}
+
+fn cmd_compress(input: &Path, output: &Path, opts: &EncodeOptions, index_map: Option<&Path>) -> Result<ExitCode> {
+    let loaded = load_mesh(input)?;
+    let mesh = &loaded.mesh;
+    let t = Instant::now();
+    let enc = with_spinner(format!("compressing {}", input.display()), || sw::compress(mesh, opts))
+        .map_err(|e| cannot("compress", input, e))?;
+    let encode_time = t.elapsed();
+    let s = &enc.stats;
+
+    // A limited frontier can split the traversal: count the components it would have had without.
+    let unlimited_components = if s.forced_nulls > 0 {
+        let free = EncodeOptions { max_frontier: usize::MAX, ..opts.clone() };
+        with_spinner("compressing again without the frontier limit", || sw::compress(mesh, &free))
+            .ok()
+            .map(|e| e.stats.components)
+    } else {
+        None
+    };
+
+    // Stage every output, then rename them all: an error leaves none of them behind.
+    let stream = Staged::create(output, |w| w.write_all(&enc.bytes)).map_err(|e| cannot("write", output, e))?;
+    let map = match index_map {
+        Some(p) => {
+            let text = index_map_text(&enc.index_map);
+            Some((p, Staged::create(p, |w| w.write_all(&text)).map_err(|e| cannot("write", p, e))?))
+        }
+        None => None,
+    };
+    stream.commit().map_err(|e| cannot("write", output, e))?;
+    if let Some((p, staged)) = map {
+        staged.commit().map_err(|e| cannot("write", p, e))?;
+    }
+
+    let header = Header::parse(&enc.bytes).context("compressor produced an invalid header")?;
+    say!("compressed {} -> {}", input.display(), output.display());
+    say!(
+        "  input          {} vertices, {} triangles ({})",
+        s.input_vertices,
+        s.input_triangles,
+        format_name(&loaded)
+    );
+    if loaded.faces_skipped > 0 || loaded.polygons_fanned > 0 {
+        say!(
+            "  reader         {} faces with < 3 corners skipped, {} polygons fan-triangulated",
+            loaded.faces_skipped,
+            loaded.polygons_fanned
+        );
+    }
+    say!(
+        "  dropped        {} degenerate faces, {} unreferenced vertices",
+        s.degenerate_dropped,
+        s.unreferenced_dropped
+    );
+    say!(
+        "  stream         {} vertices, {} triangles, {}",
+        s.vertices,
+        s.triangles,
+        plural(s.components as u64, "component")
+    );
+    say!(
+        "  size           {} bytes (vertex array {}, commands {}), {} commands",
+        enc.bytes.len(),
+        header.vertex_array_bytes(),
+        header.command_bytes(),
+        s.commands
+    );
+    say!("  connectivity   {} bits = {:.3} bits/triangle", s.connectivity_bits, s.bits_per_triangle());
+    say!("  max frontier   {} (limit {})", s.max_frontier, opts.max_frontier);
+    if s.forced_nulls > 0 {
+        let extra = match unlimited_components {
+            Some(free) if s.components > free => format!(
+                "forced {} new components ({} instead of {})",
+                s.components - free,
+                s.components,
+                free
+            ),
+            Some(_) => "forced no new components".to_string(),
+            None => "may have forced new components".to_string(),
+        };
+        say!(
+            "  forced NULLs   {}: the frontier limit {} {extra}",
+            s.forced_nulls,
+            opts.max_frontier
+        );
+    }
+    if let Some(p) = index_map {
+        say!("  index map      {} ({} lines)", p.display(), enc.index_map.len());
+    }
+    say!("  encode time    {}", ms(encode_time));
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Whether `sw::io::write_mesh_file` can write this name (checked before decoding a big stream).
+fn writable_mesh_name(path: &Path) -> bool {
+    let name = path.file_name().map(|n| n.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
+    let base = name.strip_suffix(".gz").unwrap_or(&name);
+    matches!(base.rsplit_once('.'), Some((_, "obj" | "ply")))
+}
+
+fn cmd_decompress(input: &Path, output: &Path) -> Result<ExitCode> {
+    if !writable_mesh_name(output) {
+        return Err(cannot("write", output, "unsupported output format (expected .obj or .ply, optionally .gz)"));
+    }
+    let (_, dec, decode_time) = load_stream(input)?;
+    with_spinner(format!("writing {}", output.display()), || sw::io::write_mesh_file(&dec.mesh, output))
+        .map_err(|e| cannot("write", output, mesh_reason(output, &e)))?;
+    say!(
+        "decompressed {} -> {}: {} vertices, {} triangles",
+        input.display(),
+        output.display(),
+        dec.mesh.positions.len(),
+        dec.mesh.triangles.len()
+    );
+    if dec.stats.deleted > 0 {
+        say!("  {} deleted faces left out", dec.stats.deleted);
+    }
+    say!("  decode time    {}", ms(decode_time));
+    Ok(ExitCode::SUCCESS)
+}
+
+fn cmd_stats(input: &Path, json: bool) -> Result<ExitCode> {
+    let (bytes, dec, _) = load_stream(input)?;
+    let header = Header::parse(&bytes).map_err(|e| cannot("read", input, e))?;
+    let r = StreamReport::new(bytes.len() as u64, &header, &dec.stats);
+    if json {
+        say!("{}", serde_json::to_string_pretty(&r)?);
+    } else {
+        let _ = io::stdout().lock().write_all(r.table(&input.display().to_string()).as_bytes());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn plural(n: u64, what: &str) -> String {
+    if n == 1 {
+        format!("{n} {what}")
+    } else {
+        format!("{n} {what}s")
+    }
+}
+
+fn ms(d: Duration) -> String {
+    format!("{:.1} ms", d.as_secs_f64() * 1e3)
+}
+
+/// The built-in demo mesh: a genus-1 torus with square holes (boundary loops), about 245k triangles.
+fn demo_mesh() -> (String, Mesh) {
+    let (n, m, holes, size) = (384, 320, 48, 4);
+    let name = format!("generated torus_with_holes({n}, {m}, {holes}, {size})");
+    (name, sw::generate::torus_with_holes(n, m, holes, size))
+}
+
+fn cmd_demo(mesh_path: Option<&Path>, out: Option<&Path>) -> Result<ExitCode> {
+    let total = Instant::now();
+    let (name, mesh) = match mesh_path {
+        Some(p) => (p.display().to_string(), load_mesh(p)?.mesh),
+        None => with_spinner("generating the demo mesh", demo_mesh),
+    };
+    let opts = EncodeOptions::default();
+    let t = Instant::now();
+    let enc: Encoded = with_spinner("compressing", || sw::compress(&mesh, &opts))
+        .map_err(|e| anyhow!("cannot compress {name}: {e}"))?;
+    let encode_time = t.elapsed();
+    let t = Instant::now();
+    let dec = with_spinner("decoding", || sw::decode_all(&enc.bytes))
+        .map_err(|e| anyhow!("cannot decode the stream compressed from {name}: {e}"))?;
+    let decode_time = t.elapsed();
+    let check = with_spinner("checking the round trip", || {
+        sw::verify::check_round_trip(&mesh, &enc, &dec, opts.quant_bits)
+    });
+
+    let header = Header::parse(&enc.bytes).map_err(|e| anyhow!("cannot read the stream compressed from {name}: {e}"))?;
+    let r = StreamReport::new(enc.bytes.len() as u64, &header, &dec.stats);
+    let s = &enc.stats;
+    // Reference size: the mesh as a bare binary indexed mesh (float32 xyz, three u32 per triangle).
+    let raw = 12 * s.vertices as u64 + 12 * s.triangles as u64;
+    let mtri = |d: Duration| s.triangles as f64 / d.as_secs_f64().max(1e-9) / 1e6;
+    say!("demo: {name}");
+    say!("  input          {} vertices, {} triangles", s.input_vertices, s.input_triangles);
+    say!(
+        "  dropped        {} degenerate faces, {} unreferenced vertices",
+        s.degenerate_dropped,
+        s.unreferenced_dropped
+    );
+    say!(
+        "  stream         {} vertices, {} triangles, {}",
+        r.vertices,
+        r.triangles,
+        plural(r.components, "component")
+    );
+    say!(
+        "  size           {} bytes (header+crc {}, vertex array {}, commands {}); raw indexed mesh {} bytes ({:.1}x)",
+        r.bytes,
+        r.bytes - r.vertex_array_bytes - r.command_bytes,
+        r.vertex_array_bytes,
+        r.command_bytes,
+        raw,
+        raw as f64 / r.bytes.max(1) as f64
+    );
+    say!("  connectivity   {} bits = {:.3} bits/triangle", r.connectivity_bits, r.bits_per_triangle);
+    say!("  max frontier   {}", r.max_frontier);
+    say!("  encode time    {} ({:.1} Mtri/s)", ms(encode_time), mtri(encode_time));
+    say!("  decode time    {} ({:.1} Mtri/s)", ms(decode_time), mtri(decode_time));
+
+    // The outputs are written even when the check fails: they are complete files, and what a
+    // failure needs to be looked at.
+    if let Some(dir) = out {
+        std::fs::create_dir_all(dir).map_err(|e| cannot("create", dir, e))?;
+        let bft = dir.join("plain.bft");
+        write_bytes_atomic(&bft, &enc.bytes).map_err(|e| cannot("write", &bft, e))?;
+        let ply = dir.join("decoded.ply");
+        with_spinner("writing decoded.ply", || sw::io::write_mesh_file(&dec.mesh, &ply))
+            .map_err(|e| cannot("write", &ply, mesh_reason(&ply, &e)))?;
+        say!("  wrote          {} and {}", bft.display(), ply.display());
+    }
+    match check {
+        Ok(()) => {
+            say!("round trip: PASS ({} total)", ms(total.elapsed()));
+            Ok(ExitCode::SUCCESS)
+        }
+        Err(why) => {
+            say!("round trip: FAIL: {why}");
+            eprintln!("cde: demo: round trip failed for {name}: {}", why.replace(['\n', '\r'], " "));
+            Ok(ExitCode::FAILURE)
+        }
+    }
+}

@@ -93,7 +93,10 @@ pub fn read_mesh_bytes(name: &str, bytes: &[u8]) -> Result<LoadedMesh, MeshIoErr
     })?;
     let gzipped = bytes.starts_with(&[0x1f, 0x8b]);
     if named_gz && !gzipped {
-        return Err(malformed(name, "named .gz but does not start with the gzip magic bytes 1f 8b"));
+        return Err(malformed(
+            name,
+            "named .gz but does not start with the gzip magic bytes 1f 8b",
+        ));
     }
     let decompressed;
     let data: &[u8] = if gzipped {
@@ -108,9 +111,17 @@ pub fn read_mesh_bytes(name: &str, bytes: &[u8]) -> Result<LoadedMesh, MeshIoErr
         MeshFormat::Off => off::read(data),
     }
     .map_err(|f| f.into_error(name))?;
-    let Parsed { positions, colors, faces } = parsed;
+    let Parsed {
+        positions,
+        colors,
+        faces,
+    } = parsed;
     Ok(LoadedMesh {
-        mesh: Mesh { positions, colors, triangles: faces.triangles },
+        mesh: Mesh {
+            positions,
+            colors,
+            triangles: faces.triangles,
+        },
         format,
         gzipped,
         faces_read: faces.faces_read,
@@ -122,7 +133,10 @@ pub fn read_mesh_bytes(name: &str, bytes: &[u8]) -> Result<LoadedMesh, MeshIoErr
 /// Reads a mesh file; see [`read_mesh_bytes`].
 pub fn read_mesh_file(path: &Path) -> Result<LoadedMesh, MeshIoError> {
     let name = path.to_string_lossy();
-    let bytes = fs::read(path).map_err(|source| MeshIoError::Io { file: name.to_string(), source })?;
+    let bytes = fs::read(path).map_err(|source| MeshIoError::Io {
+        file: name.to_string(),
+        source,
+    })?;
     read_mesh_bytes(&name, &bytes)
 }
 
@@ -140,7 +154,10 @@ pub fn write_mesh_file(mesh: &Mesh, path: &Path) -> Result<(), MeshIoError> {
             })
         }
     };
-    let io_err = |source| MeshIoError::Io { file: name.clone(), source };
+    let io_err = |source| MeshIoError::Io {
+        file: name.clone(),
+        source,
+    };
     let file_name = path
         .file_name()
         .ok_or_else(|| io_err(io::Error::new(io::ErrorKind::InvalidInput, "path has no file name")))?;
@@ -151,7 +168,11 @@ pub fn write_mesh_file(mesh: &Mesh, path: &Path) -> Result<(), MeshIoError> {
     static COUNTER: AtomicU64 = AtomicU64::new(0);
     let mut tmp_name = std::ffi::OsString::from(".");
     tmp_name.push(file_name);
-    tmp_name.push(format!(".tmp-{}-{}", std::process::id(), COUNTER.fetch_add(1, Ordering::Relaxed)));
+    tmp_name.push(format!(
+        ".tmp-{}-{}",
+        std::process::id(),
+        COUNTER.fetch_add(1, Ordering::Relaxed)
+    ));
     let tmp = dir.join(tmp_name);
 
     let write = || -> io::Result<()> {
@@ -218,7 +239,10 @@ fn gunzip(bytes: &[u8]) -> Result<Vec<u8>, String> {
 }
 
 fn malformed(file: &str, reason: impl Into<String>) -> MeshIoError {
-    MeshIoError::Malformed { file: file.to_owned(), reason: reason.into() }
+    MeshIoError::Malformed {
+        file: file.to_owned(),
+        reason: reason.into(),
+    }
 }
 
 /// What a format reader returns before the file name is attached.
@@ -233,7 +257,11 @@ struct Parsed {
 enum Fail {
     Malformed(String),
     Unsupported(String),
-    FaceIndex { face: usize, vertex: i64, vertex_count: usize },
+    FaceIndex {
+        face: usize,
+        vertex: i64,
+        vertex_count: usize,
+    },
 }
 
 impl Fail {
@@ -242,9 +270,16 @@ impl Fail {
         match self {
             Fail::Malformed(reason) => MeshIoError::Malformed { file, reason },
             Fail::Unsupported(reason) => MeshIoError::Unsupported { file, reason },
-            Fail::FaceIndex { face, vertex, vertex_count } => {
-                MeshIoError::FaceIndexOutOfRange { file, face, vertex, vertex_count }
-            }
+            Fail::FaceIndex {
+                face,
+                vertex,
+                vertex_count,
+            } => MeshIoError::FaceIndexOutOfRange {
+                file,
+                face,
+                vertex,
+                vertex_count,
+            },
         }
     }
 }
@@ -264,7 +299,10 @@ struct FaceSink {
 
 impl FaceSink {
     fn with_capacity(triangles: usize) -> Self {
-        FaceSink { triangles: Vec::with_capacity(triangles), ..Default::default() }
+        FaceSink {
+            triangles: Vec::with_capacity(triangles),
+            ..Default::default()
+        }
     }
 
     /// Index (from 0) the next face record will get.
@@ -288,7 +326,10 @@ impl FaceSink {
 /// Checks that every coordinate is finite.
 fn check_finite(positions: &[[f64; 3]]) -> Result<(), Fail> {
     match positions.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
-        Some(i) => Err(fail(format!("vertex {i} has a non-finite coordinate {:?}", positions[i]))),
+        Some(i) => Err(fail(format!(
+            "vertex {i} has a non-finite coordinate {:?}",
+            positions[i]
+        ))),
         None => Ok(()),
     }
 }
@@ -306,10 +347,20 @@ fn check_mesh_for_writing(mesh: &Mesh) -> io::Result<()> {
         }
     }
     if let Some(i) = mesh.positions.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
-        return invalid(format!("vertex {i} has a non-finite coordinate {:?}", mesh.positions[i]));
+        return invalid(format!(
+            "vertex {i} has a non-finite coordinate {:?}",
+            mesh.positions[i]
+        ));
     }
-    if let Some((t, tri)) = mesh.triangles.iter().enumerate().find(|(_, t)| t.iter().any(|&v| v as usize >= n)) {
-        return invalid(format!("triangle {t} {tri:?} refers to a vertex beyond the {n} vertices"));
+    if let Some((t, tri)) = mesh
+        .triangles
+        .iter()
+        .enumerate()
+        .find(|(_, t)| t.iter().any(|&v| v as usize >= n))
+    {
+        return invalid(format!(
+            "triangle {t} {tri:?} refers to a vertex beyond the {n} vertices"
+        ));
     }
     Ok(())
 }

@@ -16,7 +16,7 @@
 use std::io::{self, Write};
 
 use super::lex;
-use super::{check_finite, check_mesh_for_writing, fail, Fail, FaceSink, Parsed, MAX_VERTICES};
+use super::{check_finite, check_mesh_for_writing, fail, FaceSink, Fail, Parsed, MAX_VERTICES};
 use crate::mesh::Mesh;
 
 pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
@@ -34,19 +34,26 @@ pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
             Some(b"v") => {
                 let mut p = [0.0; 3];
                 for (k, c) in p.iter_mut().enumerate() {
-                    let tok = toks.next().ok_or_else(|| fail(format!("line {line_no}: vertex has fewer than 3 coordinates")))?;
+                    let tok = toks
+                        .next()
+                        .ok_or_else(|| fail(format!("line {line_no}: vertex has fewer than 3 coordinates")))?;
                     *c = lex::parse_f64(tok).ok_or_else(|| {
-                        fail(format!("line {line_no}: bad vertex coordinate {k}: {:?}", lex::show(tok)))
+                        fail(format!(
+                            "line {line_no}: bad vertex coordinate {k}: {:?}",
+                            lex::show(tok)
+                        ))
                     })?;
                 }
                 positions.push(p);
                 let extra: [Option<&[u8]>; 3] = [toks.next(), toks.next(), toks.next()];
                 if let Some(c) = &mut colors {
                     match extra {
-                        [Some(r), Some(g), Some(b)] => match (lex::parse_f64(r), lex::parse_f64(g), lex::parse_f64(b)) {
-                            (Some(r), Some(g), Some(b)) => c.push([r, g, b]),
-                            _ => return Err(fail(format!("line {line_no}: bad vertex colour"))),
-                        },
+                        [Some(r), Some(g), Some(b)] => {
+                            match (lex::parse_f64(r), lex::parse_f64(g), lex::parse_f64(b)) {
+                                (Some(r), Some(g), Some(b)) => c.push([r, g, b]),
+                                _ => return Err(fail(format!("line {line_no}: bad vertex colour"))),
+                            }
+                        }
                         _ => colors = None,
                     }
                 }
@@ -59,14 +66,25 @@ pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
                 for corner in toks {
                     let v_tok = corner.split(|&b| b == b'/').next().unwrap_or(corner);
                     let v = lex::parse_i64(v_tok).ok_or_else(|| {
-                        fail(format!("line {line_no}: face {face}: bad corner {:?}", lex::show(corner)))
+                        fail(format!(
+                            "line {line_no}: face {face}: bad corner {:?}",
+                            lex::show(corner)
+                        ))
                     })?;
                     let index = match v {
-                        0 => return Err(fail(format!("line {line_no}: face {face} has vertex index 0 (OBJ counts from 1)"))),
+                        0 => {
+                            return Err(fail(format!(
+                                "line {line_no}: face {face} has vertex index 0 (OBJ counts from 1)"
+                            )))
+                        }
                         v if v > 0 => {
                             let i = v as u64 - 1;
                             if i >= MAX_VERTICES {
-                                return Err(Fail::FaceIndex { face, vertex: v, vertex_count: nv });
+                                return Err(Fail::FaceIndex {
+                                    face,
+                                    vertex: v,
+                                    vertex_count: nv,
+                                });
                             }
                             if i >= nv as u64 {
                                 max_forward = max_forward.max(v as u64);
@@ -75,7 +93,13 @@ pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
                         }
                         v => match (nv as i64).checked_add(v) {
                             Some(i) if i >= 0 => i as u64,
-                            _ => return Err(Fail::FaceIndex { face, vertex: v, vertex_count: nv }),
+                            _ => {
+                                return Err(Fail::FaceIndex {
+                                    face,
+                                    vertex: v,
+                                    vertex_count: nv,
+                                })
+                            }
                         },
                     };
                     poly.push(index as u32);
@@ -94,15 +118,25 @@ pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
         return Err(Fail::Unsupported(format!("{nv} vertices (at most {MAX_VERTICES})")));
     }
     if let Some(&(face, v)) = forward.iter().find(|&&(_, v)| v > nv as u64) {
-        return Err(Fail::FaceIndex { face, vertex: v as i64, vertex_count: nv });
+        return Err(Fail::FaceIndex {
+            face,
+            vertex: v as i64,
+            vertex_count: nv,
+        });
     }
     check_finite(&positions)?;
     let colors = colors.filter(|c| !c.is_empty()).map(|c| {
         let max = c.iter().flatten().fold(0.0f64, |m, &v| m.max(v));
         let scale = if max > 1.0 { 1.0 } else { 255.0 };
-        c.iter().map(|rgb| rgb.map(|v| (v * scale).round().clamp(0.0, 255.0) as u8)).collect()
+        c.iter()
+            .map(|rgb| rgb.map(|v| (v * scale).round().clamp(0.0, 255.0) as u8))
+            .collect()
     });
-    Ok(Parsed { positions, colors, faces })
+    Ok(Parsed {
+        positions,
+        colors,
+        faces,
+    })
 }
 
 /// Writes `mesh` as ascii OBJ: `v x y z` (with `r g b` in 0..1 when the mesh has colours) using
@@ -110,7 +144,12 @@ pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
 pub fn write_obj(mesh: &Mesh, out: &mut impl Write) -> io::Result<()> {
     check_mesh_for_writing(mesh)?;
     let mut w = io::BufWriter::new(out);
-    writeln!(w, "# written by cde-sw: {} vertices, {} triangles", mesh.positions.len(), mesh.triangles.len())?;
+    writeln!(
+        w,
+        "# written by cde-sw: {} vertices, {} triangles",
+        mesh.positions.len(),
+        mesh.triangles.len()
+    )?;
     match &mesh.colors {
         Some(colors) => {
             for (p, c) in mesh.positions.iter().zip(colors) {
@@ -125,7 +164,13 @@ pub fn write_obj(mesh: &Mesh, out: &mut impl Write) -> io::Result<()> {
         }
     }
     for t in &mesh.triangles {
-        writeln!(w, "f {} {} {}", u64::from(t[0]) + 1, u64::from(t[1]) + 1, u64::from(t[2]) + 1)?;
+        writeln!(
+            w,
+            "f {} {} {}",
+            u64::from(t[0]) + 1,
+            u64::from(t[1]) + 1,
+            u64::from(t[2]) + 1
+        )?;
     }
     w.flush()
 }

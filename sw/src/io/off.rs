@@ -8,7 +8,7 @@
 //! colour on the same line, which is ignored. Not supported: `4OFF`, `nOFF`, `OFF BINARY`.
 
 use super::lex::{self, Cursor};
-use super::{check_finite, fail, Fail, FaceSink, Parsed, MAX_VERTICES};
+use super::{check_finite, fail, FaceSink, Fail, Parsed, MAX_VERTICES};
 
 pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
     let mut cur = Cursor::new(data);
@@ -21,20 +21,26 @@ pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
         Some(k) => (k.normals, k.colors, None),
         // No keyword: the file starts with the counts.
         None if lex::parse_u64(first).is_some() => (false, false, Some(first)),
-        None => return Err(fail(format!("does not start with an OFF header (found {:?})", lex::show(first)))),
+        None => {
+            return Err(fail(format!(
+                "does not start with an OFF header (found {:?})",
+                lex::show(first)
+            )))
+        }
     };
 
     let count = |cur: &mut Cursor, tok: Option<&[u8]>, what: &str| -> Result<u64, Fail> {
         let tok = match tok {
             Some(t) => t,
-            None => cur.next_token().ok_or_else(|| fail(format!("file ends before the {what} count")))?,
+            None => cur
+                .next_token()
+                .ok_or_else(|| fail(format!("file ends before the {what} count")))?,
         };
         if tok.eq_ignore_ascii_case(b"BINARY") {
             return Err(Fail::Unsupported("binary OFF".into()));
         }
-        lex::parse_u64(tok).ok_or_else(|| {
-            fail(format!("line {}: bad {what} count {:?}", cur.line_no(), lex::show(tok)))
-        })
+        lex::parse_u64(tok)
+            .ok_or_else(|| fail(format!("line {}: bad {what} count {:?}", cur.line_no(), lex::show(tok))))
     };
     let nv = count(&mut cur, first_count, "vertex")?;
     let nf = count(&mut cur, None, "face")?;
@@ -57,7 +63,11 @@ pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
                 .next_token()
                 .ok_or_else(|| fail(format!("file ends in vertex {i} of {nv}")))?;
             *slot = lex::parse_f64(tok).ok_or_else(|| {
-                fail(format!("line {}: vertex {i}: bad number {:?} (value {k})", cur.line_no(), lex::show(tok)))
+                fail(format!(
+                    "line {}: vertex {i}: bad number {:?} (value {k})",
+                    cur.line_no(),
+                    lex::show(tok)
+                ))
             })?;
         }
         positions.push([xyz[0], xyz[1], xyz[2]]);
@@ -75,18 +85,34 @@ pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
     let mut faces = FaceSink::with_capacity(nf.min(data.len() / 8));
     let mut poly: Vec<u32> = Vec::new();
     for f in 0..nf {
-        let tok = cur.next_token().ok_or_else(|| fail(format!("file ends before face {f} of {nf}")))?;
+        let tok = cur
+            .next_token()
+            .ok_or_else(|| fail(format!("file ends before face {f} of {nf}")))?;
         let corners = lex::parse_u64(tok).ok_or_else(|| {
-            fail(format!("line {}: face {f}: bad corner count {:?}", cur.line_no(), lex::show(tok)))
+            fail(format!(
+                "line {}: face {f}: bad corner count {:?}",
+                cur.line_no(),
+                lex::show(tok)
+            ))
         })?;
         poly.clear();
         for _ in 0..corners {
-            let tok = cur.next_token().ok_or_else(|| fail(format!("file ends in face {f} of {nf}")))?;
+            let tok = cur
+                .next_token()
+                .ok_or_else(|| fail(format!("file ends in face {f} of {nf}")))?;
             let v = lex::parse_i64(tok).ok_or_else(|| {
-                fail(format!("line {}: face {f}: bad vertex index {:?}", cur.line_no(), lex::show(tok)))
+                fail(format!(
+                    "line {}: face {f}: bad vertex index {:?}",
+                    cur.line_no(),
+                    lex::show(tok)
+                ))
             })?;
             if v < 0 || v as u64 >= nv as u64 {
-                return Err(Fail::FaceIndex { face: f, vertex: v, vertex_count: nv });
+                return Err(Fail::FaceIndex {
+                    face: f,
+                    vertex: v,
+                    vertex_count: nv,
+                });
             }
             poly.push(v as u32);
         }
@@ -94,7 +120,11 @@ pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
         // Per-face colour, if any.
         cur.skip_line();
     }
-    Ok(Parsed { positions, colors, faces })
+    Ok(Parsed {
+        positions,
+        colors,
+        faces,
+    })
 }
 
 #[derive(Debug, Default, PartialEq)]
@@ -145,10 +175,21 @@ mod tests {
     #[test]
     fn keywords() {
         assert_eq!(parse_keyword(b"OFF"), Some(Keyword::default()));
-        assert_eq!(parse_keyword(b"COFF"), Some(Keyword { colors: true, ..Default::default() }));
+        assert_eq!(
+            parse_keyword(b"COFF"),
+            Some(Keyword {
+                colors: true,
+                ..Default::default()
+            })
+        );
         assert_eq!(
             parse_keyword(b"STCNOFF"),
-            Some(Keyword { texture: true, colors: true, normals: true, ..Default::default() })
+            Some(Keyword {
+                texture: true,
+                colors: true,
+                normals: true,
+                ..Default::default()
+            })
         );
         assert_eq!(parse_keyword(b"NCOFF"), None);
         assert_eq!(parse_keyword(b"OF"), None);

@@ -13,13 +13,17 @@
 use std::io::{self, Write};
 
 use ply_rs_bw::parser::Parser;
-use ply_rs_bw::ply::{Encoding, ElementDef, Header, Property, PropertyAccess, PropertyType, ScalarType};
+use ply_rs_bw::ply::{ElementDef, Encoding, Header, Property, PropertyAccess, PropertyType, ScalarType};
 
-use super::{check_finite, check_mesh_for_writing, fail, Fail, FaceSink, Parsed, MAX_VERTICES};
+use super::{check_finite, check_mesh_for_writing, fail, FaceSink, Fail, Parsed, MAX_VERTICES};
 use crate::mesh::Mesh;
 
 const FACE_LISTS: [&str; 2] = ["vertex_indices", "vertex_index"];
-const COLORS: [[&str; 2]; 3] = [["red", "diffuse_red"], ["green", "diffuse_green"], ["blue", "diffuse_blue"]];
+const COLORS: [[&str; 2]; 3] = [
+    ["red", "diffuse_red"],
+    ["green", "diffuse_green"],
+    ["blue", "diffuse_blue"],
+];
 
 pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
     precheck_header(data)?;
@@ -37,7 +41,10 @@ fn read_checked(data: &[u8]) -> Result<Parsed, Fail> {
         .map_err(|e| fail(format!("bad PLY header: {}", one_line(&e))))?;
     check_counts(&header, reader.len())?;
 
-    let vertex_def = header.elements.get("vertex").ok_or_else(|| fail("PLY header has no vertex element"))?;
+    let vertex_def = header
+        .elements
+        .get("vertex")
+        .ok_or_else(|| fail("PLY header has no vertex element"))?;
     for axis in ["x", "y", "z"] {
         match vertex_def.properties.get(axis).map(|p| &p.data_type) {
             Some(PropertyType::Scalar(_)) => {}
@@ -46,13 +53,21 @@ fn read_checked(data: &[u8]) -> Result<Parsed, Fail> {
         }
     }
     let has_colors = COLORS.iter().all(|names| {
-        names.iter().any(|n| matches!(vertex_def.properties.get(*n), Some(p) if matches!(p.data_type, PropertyType::Scalar(_))))
+        names
+            .iter()
+            .any(|n| matches!(vertex_def.properties.get(*n), Some(p) if matches!(p.data_type, PropertyType::Scalar(_))))
     });
     if vertex_def.count as u64 > MAX_VERTICES {
-        return Err(Fail::Unsupported(format!("{} vertices (at most {MAX_VERTICES})", vertex_def.count)));
+        return Err(Fail::Unsupported(format!(
+            "{} vertices (at most {MAX_VERTICES})",
+            vertex_def.count
+        )));
     }
     if let Some(face_def) = header.elements.get("face") {
-        let list = face_def.properties.iter().find(|(name, _)| FACE_LISTS.contains(&name.as_str()));
+        let list = face_def
+            .properties
+            .iter()
+            .find(|(name, _)| FACE_LISTS.contains(&name.as_str()));
         match list.map(|(_, p)| &p.data_type) {
             Some(PropertyType::List(_, ScalarType::Float | ScalarType::Double)) => {
                 return Err(fail("face vertex indices are floating-point"))
@@ -69,14 +84,31 @@ fn read_checked(data: &[u8]) -> Result<Parsed, Fail> {
         if vertices.is_some() && (faces.is_some() || !face_wanted) {
             break;
         }
-        let what = |e: io::Error| fail(format!("in {} data: {}", name, one_line(&e)));
+        // ply-rs numbers payload lines from 0 within each element: say "record".
+        let what = |e: io::Error| {
+            let msg = one_line(&e);
+            let msg = msg.strip_prefix("Line ").map_or(msg.clone(), |r| format!("record {r}"));
+            fail(format!("in {name} data: {msg}"))
+        };
         match name.as_str() {
             "vertex" => {
-                vertices = Some(Parser::<VertexRecord>::new().read_payload_for_element(&mut reader, def, &header).map_err(what)?)
+                vertices = Some(
+                    Parser::<VertexRecord>::new()
+                        .read_payload_for_element(&mut reader, def, &header)
+                        .map_err(what)?,
+                )
             }
-            "face" => faces = Some(Parser::<FaceRecord>::new().read_payload_for_element(&mut reader, def, &header).map_err(what)?),
+            "face" => {
+                faces = Some(
+                    Parser::<FaceRecord>::new()
+                        .read_payload_for_element(&mut reader, def, &header)
+                        .map_err(what)?,
+                )
+            }
             _ => {
-                Parser::<Skip>::new().read_payload_for_element(&mut reader, def, &header).map_err(what)?;
+                Parser::<Skip>::new()
+                    .read_payload_for_element(&mut reader, def, &header)
+                    .map_err(what)?;
             }
         }
     }
@@ -103,11 +135,19 @@ fn read_checked(data: &[u8]) -> Result<Parsed, Fail> {
             _ => return Err(fail(format!("face {f} has no integer vertex index list"))),
         };
         if let Err(vertex) = ok {
-            return Err(Fail::FaceIndex { face: f, vertex, vertex_count: nv });
+            return Err(Fail::FaceIndex {
+                face: f,
+                vertex,
+                vertex_count: nv,
+            });
         }
         faces.push(&poly);
     }
-    Ok(Parsed { positions, colors, faces })
+    Ok(Parsed {
+        positions,
+        colors,
+        faces,
+    })
 }
 
 /// Appends indices to `poly`, or returns the first one outside `0..nv`.
@@ -140,7 +180,9 @@ fn one_line(e: &io::Error) -> String {
 /// Checks what ply-rs-bw would choke on in the header: the magic line, and numbers in `element`
 /// and `format` lines that do not fit in `u64` (its grammar unwraps the parse).
 fn precheck_header(data: &[u8]) -> Result<(), Fail> {
-    let magic_ok = data.strip_prefix(b"ply").is_some_and(|r| r.first().is_some_and(|&b| matches!(b, b'\n' | b'\r' | b' ' | b'\t')));
+    let magic_ok = data
+        .strip_prefix(b"ply")
+        .is_some_and(|r| r.first().is_some_and(|&b| matches!(b, b'\n' | b'\r' | b' ' | b'\t')));
     if !magic_ok {
         return Err(fail("does not start with the PLY magic line \"ply\""));
     }
@@ -152,7 +194,10 @@ fn precheck_header(data: &[u8]) -> Result<(), Fail> {
         if line.starts_with(b"element") || line.starts_with(b"format") {
             for run in line.split(|b| !b.is_ascii_digit()).filter(|r| !r.is_empty()) {
                 if super::lex::parse_u64(run).is_none() {
-                    return Err(fail(format!("PLY header number {} is too large", super::lex::show(run))));
+                    return Err(fail(format!(
+                        "PLY header number {} is too large",
+                        super::lex::show(run)
+                    )));
                 }
             }
         }
@@ -220,7 +265,10 @@ struct VertexRecord {
 
 impl PropertyAccess for VertexRecord {
     fn new() -> Self {
-        VertexRecord { xyz: [0.0; 3], rgb: [0; 3] }
+        VertexRecord {
+            xyz: [0.0; 3],
+            rgb: [0; 3],
+        }
     }
 
     fn set_property(&mut self, name: String, property: Property) {
@@ -284,7 +332,10 @@ fn color_u8(p: &Property) -> u8 {
 pub fn write_ply(mesh: &Mesh, out: &mut impl Write) -> io::Result<()> {
     check_mesh_for_writing(mesh)?;
     if mesh.positions.len() as u64 > i32::MAX as u64 + 1 {
-        return Err(io::Error::new(io::ErrorKind::InvalidInput, "too many vertices for int PLY indices"));
+        return Err(io::Error::new(
+            io::ErrorKind::InvalidInput,
+            "too many vertices for int PLY indices",
+        ));
     }
     let double = !mesh.positions.iter().flatten().all(|&c| f64::from(c as f32) == c);
     let coord = if double { "double" } else { "float" };
@@ -298,7 +349,11 @@ pub fn write_ply(mesh: &Mesh, out: &mut impl Write) -> io::Result<()> {
     if mesh.colors.is_some() {
         w.write_all(b"property uchar red\nproperty uchar green\nproperty uchar blue\n")?;
     }
-    write!(w, "element face {}\nproperty list uchar int vertex_indices\nend_header\n", mesh.triangles.len())?;
+    write!(
+        w,
+        "element face {}\nproperty list uchar int vertex_indices\nend_header\n",
+        mesh.triangles.len()
+    )?;
     for (i, p) in mesh.positions.iter().enumerate() {
         for &c in p {
             if double {

@@ -1,0 +1,109 @@
+//! What `cde stats` (and `cde demo`) report about a stream: one struct, printed as a table or as
+//! one JSON object. The JSON keys are a public interface.
+
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use sw::decode::DecodeStats;
+use sw::{Header, Opcode};
+
+/// Statistics of one decoded stream.
+#[derive(Clone, Debug, Serialize)]
+pub struct StreamReport {
+    /// Stream length in bytes.
+    pub bytes: u64,
+    pub vertices: u64,
+    /// Face commands in the stream, live and deleted.
+    pub triangles: u64,
+    pub live_triangles: u64,
+    pub deleted_triangles: u64,
+    /// Commands, START and END included.
+    pub commands: u64,
+    pub components: u64,
+    /// Length of the command stream in bits.
+    pub connectivity_bits: u64,
+    /// connectivity_bits / triangles (0 without triangles).
+    pub bits_per_triangle: f64,
+    /// Largest frontier the decoder reached.
+    pub max_frontier: u64,
+    /// The header's max_frontier (the decoder RAM depth the stream asks for).
+    pub header_max_frontier: u32,
+    pub quant_bits: u8,
+    pub status_bits: bool,
+    pub colours: bool,
+    pub vertex_array_bytes: u64,
+    pub command_bytes: u64,
+    /// Commands per opcode name ("NEW", "CLOSE_RIGHT", ...), only opcodes that occur.
+    pub histogram: BTreeMap<String, u64>,
+    /// Face commands with their status bit set, per opcode name.
+    pub deleted_histogram: BTreeMap<String, u64>,
+}
+
+fn by_name(h: &BTreeMap<Opcode, u64>) -> BTreeMap<String, u64> {
+    h.iter().map(|(op, n)| (op.name().to_string(), *n)).collect()
+}
+
+impl StreamReport {
+    pub fn new(bytes: u64, header: &Header, s: &DecodeStats) -> StreamReport {
+        StreamReport {
+            bytes,
+            vertices: s.vertices,
+            triangles: s.triangles,
+            live_triangles: s.triangles - s.deleted,
+            deleted_triangles: s.deleted,
+            commands: s.commands,
+            components: s.components,
+            connectivity_bits: s.connectivity_bits,
+            bits_per_triangle: if s.triangles == 0 { 0.0 } else { s.connectivity_bits as f64 / s.triangles as f64 },
+            max_frontier: s.max_frontier,
+            header_max_frontier: header.max_frontier,
+            quant_bits: header.quant_bits,
+            status_bits: header.status_bits(),
+            colours: header.colours(),
+            vertex_array_bytes: header.vertex_array_bytes(),
+            command_bytes: header.command_bytes(),
+            histogram: by_name(&s.histogram),
+            deleted_histogram: by_name(&s.deleted_histogram),
+        }
+    }
+
+    /// The human-readable table.
+    pub fn table(&self, name: &str) -> String {
+        let mut o = String::new();
+        let row = |o: &mut String, k: &str, v: String| {
+            let _ = writeln!(o, "  {k:<22} {v}");
+        };
+        let _ = writeln!(o, "{name}");
+        row(&mut o, "stream bytes", self.bytes.to_string());
+        row(&mut o, "  vertex array", format!("{} bytes", self.vertex_array_bytes));
+        row(&mut o, "  commands", format!("{} bytes", self.command_bytes));
+        row(&mut o, "vertices", self.vertices.to_string());
+        let tri = if self.deleted_triangles > 0 {
+            format!("{} ({} live, {} deleted)", self.triangles, self.live_triangles, self.deleted_triangles)
+        } else {
+            self.triangles.to_string()
+        };
+        row(&mut o, "triangles", tri);
+        row(&mut o, "components", self.components.to_string());
+        row(&mut o, "commands", self.commands.to_string());
+        row(&mut o, "connectivity bits", self.connectivity_bits.to_string());
+        row(&mut o, "bits/triangle", format!("{:.3}", self.bits_per_triangle));
+        row(&mut o, "max frontier", format!("{} (header {})", self.max_frontier, self.header_max_frontier));
+        row(&mut o, "quantization", format!("{} bits", self.quant_bits));
+        row(&mut o, "status bits", if self.status_bits { "yes" } else { "no" }.to_string());
+        row(&mut o, "colours", if self.colours { "yes (5:5:5)" } else { "no" }.to_string());
+        let _ = writeln!(o, "  {:<14} {:>12} {:>8}", "opcode", "count", "share");
+        let total: u64 = self.histogram.values().sum();
+        // Opcode order (shortest code first), not alphabetical.
+        for op in Opcode::ALL {
+            let Some(&n) = self.histogram.get(op.name()) else { continue };
+            let share = if total == 0 { 0.0 } else { 100.0 * n as f64 / total as f64 };
+            let deleted = match self.deleted_histogram.get(op.name()) {
+                Some(d) => format!("  ({d} deleted)"),
+                None => String::new(),
+            };
+            let _ = writeln!(o, "  {:<14} {n:>12} {share:>7.2}%{deleted}", op.name());
+        }
+        o
+    }
+}

@@ -1,0 +1,380 @@
+//! End-to-end tests of the `cde` binary: they run it as a user would and check files, exit codes and
+//! output. Nothing here depends on the format's code table (bit counts are read from `stats --json`).
+
+use std::collections::HashMap;
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use serde_json::Value;
+use sw::Mesh;
+
+const CDE: &str = env!("CARGO_BIN_EXE_cde");
+
+/// A fresh directory under the system temp dir, removed when dropped.
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new(tag: &str) -> TempDir {
+        use std::sync::atomic::{AtomicU64, Ordering};
+        static N: AtomicU64 = AtomicU64::new(0);
+        let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_nanos();
+        let dir = std::env::temp_dir().join(format!(
+            "cde-cli-{tag}-{}-{nanos}-{}",
+            std::process::id(),
+            N.fetch_add(1, Ordering::Relaxed)
+        ));
+        fs::create_dir_all(&dir).unwrap();
+        TempDir(dir)
+    }
+    fn path(&self, name: &str) -> PathBuf {
+        self.0.join(name)
+    }
+    /// Names in the directory, sorted (temporaries start with a dot and would show up here).
+    fn entries(&self) -> Vec<String> {
+        let mut v: Vec<String> =
+            fs::read_dir(&self.0).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        v.sort();
+        v
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = fs::remove_dir_all(&self.0);
+    }
+}
+
+fn cde(args: &[&dyn AsRef<std::ffi::OsStr>]) -> Output {
+    Command::new(CDE).args(args.iter().map(|a| a.as_ref())).output().expect("run cde")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[track_caller]
+fn assert_ok(o: &Output) {
+    assert!(o.status.success(), "cde failed: {:?}\nstdout:\n{}\nstderr:\n{}", o.status, stdout(o), stderr(o));
+}
+
+/// Exit code 1 and exactly one stderr line that starts with `cde:` and names `file`.
+#[track_caller]
+fn assert_file_error(o: &Output, file: &Path) {
+    assert_eq!(o.status.code(), Some(1), "stdout:\n{}\nstderr:\n{}", stdout(o), stderr(o));
+    let err = stderr(o);
+    let lines: Vec<&str> = err.lines().collect();
+    assert_eq!(lines.len(), 1, "expected one stderr line, got {err:?}");
+    assert!(lines[0].starts_with("cde: "), "{err:?}");
+    let name = file.file_name().unwrap().to_string_lossy();
+    assert!(lines[0].contains(&*name), "message does not name {name}: {err:?}");
+    assert!(!err.contains("panicked"), "{err:?}");
+}
+
+/// A small dirty mesh: a torus with holes plus two degenerate faces and two unreferenced vertices.
+fn dirty_mesh() -> Mesh {
+    let mut m = sw::generate::torus_with_holes(24, 12, 3, 2);
+    let n = m.positions.len() as u32;
+    m.triangles.push([0, 0, 1]);
+    m.triangles.push([5, 6, 5]);
+    m.positions.push([9.0, 9.0, 9.0]);
+    m.positions.push([-9.0, 0.5, 0.25]);
+    assert_eq!(m.positions.len() as u32, n + 2);
+    m
+}
+
+fn non_degenerate(m: &Mesh) -> Vec<[u32; 3]> {
+    m.triangles.iter().copied().filter(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2]).collect()
+}
+
+fn write_obj(dir: &TempDir, name: &str, m: &Mesh) -> PathBuf {
+    let p = dir.path(name);
+    sw::io::write_mesh_file(m, &p).unwrap();
+    p
+}
+
+fn stats_json(bft: &Path) -> Value {
+    let o = cde(&[&"stats", &bft, &"--json"]);
+    assert_ok(&o);
+    serde_json::from_str(&stdout(&o)).unwrap_or_else(|e| panic!("stats --json is not JSON ({e}):\n{}", stdout(&o)))
+}
+
+fn u(v: &Value, key: &str) -> u64 {
+    v[key].as_u64().unwrap_or_else(|| panic!("key {key} missing or not an unsigned integer in {v}"))
+}
+
+fn canonical(t: [u32; 3]) -> [u32; 3] {
+    let i = (0..3).min_by_key(|&i| t[i]).unwrap();
+    [t[i], t[(i + 1) % 3], t[(i + 2) % 3]]
+}
+
+fn multiset(tris: impl IntoIterator<Item = [u32; 3]>) -> HashMap<[u32; 3], u32> {
+    let mut m = HashMap::new();
+    for t in tris {
+        *m.entry(canonical(t)).or_insert(0) += 1;
+    }
+    m
+}
+
+#[test]
+fn compress_stats_decompress_round_trip() {
+    let dir = TempDir::new("roundtrip");
+    let mesh = dirty_mesh();
+    let input = write_obj(&dir, "in.obj", &mesh);
+    let bft = dir.path("out.bft");
+    let map = dir.path("map.txt");
+
+    let o = cde(&[&"compress", &input, &"-o", &bft, &"--index-map", &map]);
+    assert_ok(&o);
+    let summary = stdout(&o);
+    assert!(summary.contains("2 degenerate faces"), "{summary}");
+    let mut used = vec![false; mesh.positions.len()];
+    for t in non_degenerate(&mesh) {
+        for v in t {
+            used[v as usize] = true;
+        }
+    }
+    let unreferenced = used.iter().filter(|u| !**u).count();
+    assert!(unreferenced >= 2);
+    assert!(summary.contains(&format!("{unreferenced} unreferenced vertices")), "{summary}");
+
+    // Index map: one line per input vertex, stream ids unique and dense, the extra vertices dropped.
+    let text = fs::read_to_string(&map).unwrap();
+    let ids: Vec<i64> = text.lines().map(|l| l.trim().parse().unwrap()).collect();
+    assert_eq!(ids.len(), mesh.positions.len());
+    let n = mesh.positions.len();
+    assert_eq!(ids[n - 1], -1);
+    assert_eq!(ids[n - 2], -1);
+    assert_eq!(ids.iter().filter(|&&i| i < 0).count(), unreferenced);
+    let mut kept: Vec<i64> = ids.iter().copied().filter(|&i| i >= 0).collect();
+    kept.sort();
+    assert_eq!(kept, (0..kept.len() as i64).collect::<Vec<_>>());
+
+    // stats --json: the keys, and the counts against the input.
+    let s = stats_json(&bft);
+    for key in [
+        "vertices",
+        "triangles",
+        "connectivity_bits",
+        "bits_per_triangle",
+        "max_frontier",
+        "components",
+        "histogram",
+        "bytes",
+        "status_bits",
+        "live_triangles",
+        "deleted_triangles",
+        "commands",
+        "quant_bits",
+    ] {
+        assert!(s.get(key).is_some(), "stats --json lacks {key}: {s}");
+    }
+    let want = non_degenerate(&mesh);
+    assert_eq!(u(&s, "triangles"), want.len() as u64);
+    assert_eq!(u(&s, "live_triangles"), want.len() as u64);
+    assert_eq!(u(&s, "deleted_triangles"), 0);
+    assert_eq!(u(&s, "vertices"), kept.len() as u64);
+    assert_eq!(u(&s, "bytes"), fs::metadata(&bft).unwrap().len());
+    assert_eq!(u(&s, "quant_bits"), 16);
+    assert_eq!(s["status_bits"], Value::Bool(false));
+    assert!(u(&s, "components") >= 1);
+    assert!(u(&s, "max_frontier") >= 3);
+    let bpt = s["bits_per_triangle"].as_f64().unwrap();
+    let expect = u(&s, "connectivity_bits") as f64 / want.len() as f64;
+    assert!((bpt - expect).abs() < 1e-9, "{bpt} vs {expect}");
+    let hist = s["histogram"].as_object().unwrap();
+    let names: Vec<&str> = sw::Opcode::ALL.iter().map(|op| op.name()).collect();
+    for (k, v) in hist {
+        assert!(names.contains(&k.as_str()), "unknown opcode {k}");
+        assert!(v.as_u64().unwrap() > 0);
+    }
+    assert_eq!(hist.values().map(|v| v.as_u64().unwrap()).sum::<u64>(), u(&s, "commands"));
+    assert_eq!(hist["START"].as_u64(), Some(u(&s, "components")));
+    assert_eq!(hist["END"].as_u64(), Some(1));
+
+    // The human table mentions the same numbers.
+    let o = cde(&[&"stats", &bft]);
+    assert_ok(&o);
+    assert!(stdout(&o).contains(&want.len().to_string()));
+
+    // Decompress to OBJ and PLY; both read back to the input's triangles through the index map.
+    let expected = multiset(want.iter().map(|t| t.map(|v| ids[v as usize] as u32)));
+    for ext in ["obj", "ply"] {
+        let out = dir.path(&format!("dec.{ext}"));
+        let o = cde(&[&"decompress", &bft, &"-o", &out]);
+        assert_ok(&o);
+        let back = sw::io::read_mesh_file(&out).unwrap().mesh;
+        assert_eq!(back.positions.len(), kept.len(), "{ext}");
+        assert_eq!(back.triangles.len(), want.len(), "{ext}");
+        assert_eq!(multiset(back.triangles.iter().copied()), expected, "{ext}");
+        for (v, &id) in ids.iter().enumerate() {
+            if id >= 0 {
+                let (p, q) = (mesh.positions[v], back.positions[id as usize]);
+                for k in 0..3 {
+                    assert!((p[k] - q[k]).abs() < 1e-3, "{ext}: vertex {v} axis {k}: {} vs {}", p[k], q[k]);
+                }
+            }
+        }
+    }
+    // No temporaries left behind.
+    assert!(dir.entries().iter().all(|e| !e.starts_with('.')), "{:?}", dir.entries());
+}
+
+#[test]
+fn compress_options_show_in_stats() {
+    let dir = TempDir::new("options");
+    let mesh = sw::generate::sphere(24, 48);
+    let input = dir.path("sphere.ply");
+    sw::io::write_mesh_file(&mesh, &input).unwrap();
+    let bft = dir.path("s.bft");
+    let o = cde(&[&"compress", &input, &"-o", &bft, &"--quant-bits", &"10", &"--status-bits"]);
+    assert_ok(&o);
+    let s = stats_json(&bft);
+    assert_eq!(u(&s, "quant_bits"), 10);
+    assert_eq!(s["status_bits"], Value::Bool(true));
+    assert_eq!(u(&s, "triangles"), mesh.triangles.len() as u64);
+    assert_eq!(u(&s, "deleted_triangles"), 0);
+}
+
+#[test]
+fn frontier_limit_is_reported() {
+    let dir = TempDir::new("frontier");
+    let mesh = sw::generate::grid_with_holes(40, 40, 0, 1);
+    let input = write_obj(&dir, "grid.obj", &mesh);
+    let free = dir.path("free.bft");
+    let tight = dir.path("tight.bft");
+    assert_ok(&cde(&[&"compress", &input, &"-o", &free]));
+    let o = cde(&[&"compress", &input, &"-o", &tight, &"--max-frontier", &"8"]);
+    assert_ok(&o);
+    let (sf, st) = (stats_json(&free), stats_json(&tight));
+    assert!(u(&st, "max_frontier") <= 8);
+    assert_eq!(u(&st, "triangles"), u(&sf, "triangles"), "a frontier limit costs bits, never triangles");
+    if u(&sf, "max_frontier") > 8 {
+        let text = stdout(&o);
+        assert!(text.contains("forced NULLs"), "{text}");
+        if u(&st, "components") > u(&sf, "components") {
+            assert!(text.contains("forced") && text.contains("new components"), "{text}");
+        }
+    }
+}
+
+#[test]
+fn bad_inputs_fail_with_one_line() {
+    let dir = TempDir::new("bad");
+    let mesh = sw::generate::torus(16, 8);
+    let input = write_obj(&dir, "t.obj", &mesh);
+    let good = dir.path("good.bft");
+    assert_ok(&cde(&[&"compress", &input, &"-o", &good]));
+    let bytes = fs::read(&good).unwrap();
+
+    let garbage = dir.path("garbage.bft");
+    fs::write(&garbage, b"this is not a stream at all, just some text that goes on for a while.......\n".repeat(4))
+        .unwrap();
+    let truncated = dir.path("truncated.bft");
+    fs::write(&truncated, &bytes[..bytes.len() - 7]).unwrap();
+    let flipped = dir.path("flipped.bft");
+    let mut f = bytes.clone();
+    let mid = f.len() - 10;
+    f[mid] ^= 0x20;
+    fs::write(&flipped, &f).unwrap();
+    let missing = dir.path("missing.bft");
+    let empty = dir.path("empty.bft");
+    fs::write(&empty, b"").unwrap();
+
+    for bad in [&garbage, &truncated, &flipped, &missing, &empty] {
+        assert_file_error(&cde(&[&"stats", bad]), bad);
+        assert_file_error(&cde(&[&"stats", bad, &"--json"]), bad);
+        let out = dir.path("never.obj");
+        assert_file_error(&cde(&[&"decompress", bad, &"-o", &out]), bad);
+        assert!(!out.exists(), "decompress left an output after failing on {}", bad.display());
+    }
+
+    // Bad meshes for compress; an existing output is left as it was.
+    let bad_ply = dir.path("bad.ply");
+    fs::write(&bad_ply, b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nend_header\n1\n").unwrap();
+    let bad_gz = dir.path("bad.obj.gz");
+    fs::write(&bad_gz, b"\x1f\x8bnot really gzip").unwrap();
+    let wrong_ext = dir.path("mesh.stl");
+    fs::write(&wrong_ext, b"solid x\n").unwrap();
+    let missing_mesh = dir.path("missing.obj");
+    let out = dir.path("kept.bft");
+    fs::write(&out, b"old contents").unwrap();
+    for bad in [&bad_ply, &bad_gz, &wrong_ext, &missing_mesh, &garbage] {
+        let map = dir.path("never.txt");
+        assert_file_error(&cde(&[&"compress", bad, &"-o", &out, &"--index-map", &map]), bad);
+        assert_eq!(fs::read(&out).unwrap(), b"old contents");
+        assert!(!map.exists());
+    }
+    // Unwritable outputs name the output.
+    let nodir = dir.path("no/such/dir/out.bft");
+    assert_file_error(&cde(&[&"compress", &input, &"-o", &nodir]), &nodir);
+    let stl = dir.path("out.stl");
+    assert_file_error(&cde(&[&"decompress", &good, &"-o", &stl]), &stl);
+    assert!(!stl.exists());
+    assert!(dir.entries().iter().all(|e| !e.starts_with('.')), "temporaries left: {:?}", dir.entries());
+}
+
+#[test]
+fn usage_errors_exit_2() {
+    let dir = TempDir::new("usage");
+    let x = dir.path("x.obj");
+    for args in [
+        vec!["stats", "--bogus", "x.bft"],
+        vec!["frobnicate"],
+        vec![],
+        vec!["compress", "x.obj"],
+        vec!["compress", "x.obj", "-o", "y.bft", "--quant-bits", "0"],
+        vec!["compress", "x.obj", "-o", "y.bft", "--quant-bits", "17"],
+        vec!["compress", "x.obj", "-o", "y.bft", "--max-frontier", "2"],
+        vec!["compress", "x.obj", "-o", "y.bft", "--max-frontier", "lots"],
+        vec!["decompress", "x.bft"],
+    ] {
+        let o = Command::new(CDE).args(&args).current_dir(&dir.0).output().unwrap();
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+    }
+    assert!(!x.exists());
+    let o = cde(&[&"--help"]);
+    assert_ok(&o);
+    for cmd in ["compress", "decompress", "stats", "demo"] {
+        assert!(stdout(&o).contains(cmd), "{}", stdout(&o));
+    }
+}
+
+#[test]
+fn demo_on_a_small_mesh() {
+    let dir = TempDir::new("demo");
+    let mesh = sw::generate::torus_with_holes(40, 20, 4, 2);
+    let input = write_obj(&dir, "small.obj", &mesh);
+    let out = dir.path("out");
+    let o = cde(&[&"demo", &"--mesh", &input, &"--out", &out]);
+    assert_ok(&o);
+    let text = stdout(&o);
+    assert!(text.contains("round trip: PASS"), "{text}");
+    assert!(text.contains("bits/triangle"), "{text}");
+    let bft = out.join("plain.bft");
+    let ply = out.join("decoded.ply");
+    let s = stats_json(&bft);
+    assert_eq!(u(&s, "triangles"), non_degenerate(&mesh).len() as u64);
+    assert_eq!(s["status_bits"], Value::Bool(false));
+    let back = sw::io::read_mesh_file(&ply).unwrap().mesh;
+    assert_eq!(back.triangles.len(), mesh.triangles.len());
+}
+
+#[test]
+fn demo_default_mesh_passes() {
+    let o = cde(&[&"demo"]);
+    assert_ok(&o);
+    let text = stdout(&o);
+    assert!(text.contains("round trip: PASS"), "{text}");
+}
+
+#[test]
+fn demo_on_a_bad_mesh_fails() {
+    let dir = TempDir::new("demobad");
+    let bad = dir.path("bad.off");
+    fs::write(&bad, b"OFF\n3 1 0\n0 0 0\n1 0 0\n").unwrap();
+    assert_file_error(&cde(&[&"demo", &"--mesh", &bad]), &bad);
+}
