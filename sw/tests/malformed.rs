@@ -107,7 +107,7 @@ fn all_samples() -> Vec<Sample> {
     let mut v = small_samples();
     let s = |name: &str, bytes: Vec<u8>| Sample { name: name.to_string(), bytes };
     v.push(s("empty+status", encode(&Mesh::default(), true, 1 << 20)));
-    v.push(s("one_triangle", encode(&generate::grid_with_holes(1, 1, 0, 0), true, 1 << 20)[..].to_vec()));
+    v.push(s("one_quad+status", encode(&generate::grid_with_holes(1, 1, 0, 0), true, 1 << 20)));
     v.push(s("sphere8", encode(&generate::sphere(8, 16), false, 1 << 20)));
     v.push(s("torus_holes16+status", encode(&generate::torus_with_holes(16, 8, 3, 2), true, 1 << 20)));
     v.push(s("soup60", encode(&generate::random_soup(60, 120, 3), false, 1 << 20)));
@@ -145,12 +145,12 @@ fn patch(bytes: &[u8], offset: usize, new: &[u8]) -> Vec<u8> {
 
 fn kind_name(k: &CommandErrorKind) -> String {
     let s = format!("{k:?}");
-    s.split(|c: char| c == ' ' || c == '{' || c == '(').next().unwrap().to_string()
+    s.split([' ', '{', '(']).next().unwrap().to_string()
 }
 
 fn format_name(e: &FormatError) -> String {
     let s = format!("{e:?}");
-    let base = s.split(|c: char| c == ' ' || c == '{' || c == '(').next().unwrap().to_string();
+    let base = s.split([' ', '{', '(']).next().unwrap().to_string();
     match e {
         FormatError::BadHeader { field, .. } => format!("{base}({field})"),
         _ => base,
@@ -446,6 +446,9 @@ fn non_finite_or_inverted_bbox_is_rejected() {
 /// without any large allocation.
 #[test]
 fn hostile_headers_are_rejected_without_allocating() {
+    // The tracker sees allocations.
+    let (v, largest) = largest_alloc(|| vec![1u8; 1 << 20]);
+    assert!(largest >= v.len());
     let t0 = std::time::Instant::now();
     let mut hist = BTreeMap::<String, u64>::new();
     for s in all_samples() {
@@ -600,45 +603,143 @@ fn failed_decoder_stays_failed() {
 }
 
 /// Random command-stream bodies behind a valid header (counts fixed up from CountMismatch so the
-/// END checks are reached): a deterministic miniature of the fuzz target.
+/// END checks are reached): a deterministic miniature of the fuzz target's raw-body mode.
 #[test]
 fn random_command_bodies_are_typed_errors_or_consistent() {
+    use sw::command::{write_command, CodeContext, Command, Corner};
     let mut rng = generate::SplitMix64(0xbad_c0de);
     let mut hist = BTreeMap::<String, u64>::new();
     for _ in 0..4000 {
-        let len = 1 + rng.below(24) as usize;
-        let body: Vec<u8> = (0..len).map(|_| rng.next_u64() as u8).collect();
-        let params = [rng.next_u64() as u8, rng.below(20) as u8, rng.next_u64() as u8, rng.below(12) as u8];
-        let r = body_stream_decode(&params, &body);
+        let p = rng.next_u64();
+        let params = BodyParams {
+            flags: p as u16 & 3,
+            quant_bits: 1 + (p >> 8) as u8 % 16,
+            vertex_count: (p >> 16) as u32 % 20,
+            max_frontier: (p >> 24) as u32 % 12,
+        };
+        // Mostly behind a seed triangle (written by the library's encoder): otherwise nearly every body
+        // would only meet NoComponent.
+        let mut w = sw::bits::BitWriter::new();
+        if p >> 40 & 3 != 0 {
+            let ctx = CodeContext { status_bits: params.flags & sw::format::FLAG_STATUS_BITS != 0, vertex_id_bits: 1 };
+            write_command(&mut w, &ctx, &Command::Start { status: false, corners: [Corner::New; 3] });
+        }
+        for _ in 0..1 + rng.below(24) {
+            w.write(rng.next_u64() & 0xff, 8);
+        }
+        let (body, len) = w.finish();
+        let bits = len.saturating_sub((p >> 32) % 8);
+        let r = body_stream_decode(&params, |_| (body.clone(), bits));
         *hist.entry(r).or_default() += 1;
     }
     print_histogram("random command bodies", &hist);
-    assert!(hist.len() >= 5, "{hist:?}");
+    assert!(hist.len() >= 4, "{hist:?}");
 }
 
-/// Builds a stream from header parameters and a raw command body (as the fuzz target does) and decodes it,
-/// fixing the header's counts from CountMismatch errors. Returns the outcome's name.
-fn body_stream_decode(params: &[u8; 4], body: &[u8]) -> String {
-    let pad = (params[0] >> 2 & 7) as u64;
-    let command_bits = (body.len() as u64 * 8).saturating_sub(pad);
+/// Random sequences of well-formed commands, written by the library's own encoder, behind a valid
+/// header: they get past the prefix codes and exercise the frontier semantics (the fuzz target's
+/// structured mode).
+#[test]
+fn random_command_sequences_are_typed_errors_or_consistent() {
+    use sw::command::{write_command, CodeContext, Command, Corner};
+    let mut rng = generate::SplitMix64(0x5eed_f00d);
+    let mut hist = BTreeMap::<String, u64>::new();
+    for _ in 0..6000 {
+        let p = rng.next_u64();
+        let params = BodyParams {
+            flags: p as u16 & 1,
+            quant_bits: 4,
+            vertex_count: 3 + (p >> 8) as u32 % 24,
+            max_frontier: if p >> 16 & 1 == 0 { 0 } else { 3 + (p >> 20) as u32 % 8 },
+        };
+        let n = 1 + rng.below(40) as usize;
+        let mut cmds = Vec::with_capacity(n + 2);
+        for i in 0..n {
+            let status = rng.below(4) == 0;
+            let c = match rng.below(if i == 0 { 1 } else { 20 }) {
+                0 => {
+                    let mut corners = [Corner::New; 3];
+                    for c in &mut corners {
+                        if rng.below(6) == 0 {
+                            *c = Corner::Old(rng.below(4) as u32);
+                        }
+                    }
+                    Command::Start { status, corners }
+                }
+                1..=7 => Command::New { status },
+                8 | 9 => Command::CloseRight { status },
+                10 | 11 => Command::CloseLeft { status },
+                12 => Command::CloseBoth { status },
+                13 | 14 => Command::Null,
+                15 | 16 => {
+                    // Distances 0 and 1 are the current edge and have no code.
+                    let m = rng.below(8) as i64;
+                    let offset = if rng.below(2) == 0 { m + 2 } else { -(m + 1) };
+                    Command::Ref { status, offset, kill_right: rng.below(3) == 0, kill_left: rng.below(3) == 0 }
+                }
+                17 | 18 => Command::Old { status, vertex: rng.below(6) as u32 },
+                _ => Command::End,
+            };
+            cmds.push(c);
+        }
+        cmds.push(Command::End);
+        let r = body_stream_decode(&params, |h| {
+            let ctx = CodeContext { status_bits: h.status_bits(), vertex_id_bits: h.vertex_id_bits() };
+            let mut w = sw::bits::BitWriter::new();
+            for c in &cmds {
+                let c = match *c {
+                    Command::Old { status, vertex } => Command::Old { status, vertex: vertex & ((1 << ctx.vertex_id_bits) - 1) },
+                    c => c,
+                };
+                write_command(&mut w, &ctx, &c);
+            }
+            w.finish()
+        });
+        *hist.entry(r).or_default() += 1;
+    }
+    print_histogram("random command sequences", &hist);
+    assert!(hist.len() >= 6, "{hist:?}");
+    assert!(hist.contains_key("Ok"), "{hist:?}");
+}
+
+struct BodyParams {
+    flags: u16,
+    quant_bits: u8,
+    vertex_count: u32,
+    /// 0: as large as the header allows (command_count + 3).
+    max_frontier: u32,
+}
+
+/// Builds header + vertex array + a command body (`body_for` returns its bytes and bit length; it is
+/// called again when the vertex count, and so the vertex-id width, changes) + CRC, as the fuzz target
+/// does, and decodes it, fixing the header's counts from CountMismatch errors. Returns the outcome.
+fn body_stream_decode(p: &BodyParams, mut body_for: impl FnMut(&Header) -> (Vec<u8>, u64)) -> String {
     let mut h = Header {
-        flags: params[0] as u16 & 3,
-        quant_bits: 1 + params[2] % 16,
+        flags: p.flags,
+        quant_bits: p.quant_bits,
         bbox_min: [0.0; 3],
         bbox_max: [1.0; 3],
-        vertex_count: params[1] as u32,
+        vertex_count: p.vertex_count,
         triangle_count: 0,
         command_count: 0,
         component_count: 0,
         max_frontier: 0,
-        command_bits,
+        command_bits: 0,
     };
     let mut last = String::new();
     for _ in 0..6 {
-        h.max_frontier = if params[3] == 0 { h.command_count + 3 } else { (params[3] as u32).min(h.command_count + 3) };
+        let (body, bits) = body_for(&h);
+        h.command_bits = bits;
+        if h.command_count as u64 > bits || h.command_count == 0 {
+            h.command_count = bits as u32;
+        }
+        h.triangle_count = h.triangle_count.min(h.command_count);
+        h.component_count = h.component_count.min(h.triangle_count);
+        let limit = h.command_count + 3;
+        h.max_frontier = if p.max_frontier == 0 { limit } else { p.max_frontier.min(limit) };
         let mut b = h.to_bytes().to_vec();
         b.resize(HEADER_LEN + h.vertex_array_bytes() as usize, 0x5a);
-        b.extend_from_slice(&body[..command_bits.div_ceil(8) as usize]);
+        b.extend_from_slice(&body[..bits.div_ceil(8) as usize]);
         b.extend_from_slice(&[0; CRC_LEN]);
         fix_crc(&mut b);
         match decode_checked(&b) {
@@ -649,15 +750,9 @@ fn body_stream_decode(params: &[u8; 4], body: &[u8]) -> String {
                 match what {
                     "vertices" => h.vertex_count = found,
                     "triangles" => h.triangle_count = found,
-                    "commands" => h.command_count = found,
+                    "commands" => h.command_count = found.max(1),
                     "components" => h.component_count = found,
                     _ => return last,
-                }
-                if h.triangle_count > h.command_count || h.component_count > h.triangle_count {
-                    // Keep the header self-consistent while the counts are fixed one by one.
-                    h.command_count = h.command_count.max(h.triangle_count);
-                    h.triangle_count = h.triangle_count.max(h.component_count);
-                    h.command_count = h.command_count.max(h.triangle_count);
                 }
             }
             Err(StreamError::Command(c)) => return kind_name(&c.kind),
