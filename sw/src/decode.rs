@@ -141,10 +141,10 @@ impl<'a> Decoder<'a> {
 
     #[inline(always)]
     fn new_vertex(&mut self) -> Result<u32, CommandErrorKind> {
-        if self.next_vertex >= self.header.vertex_count {
+        if self.next_vertex >= self.header.traversed_vertices() {
             return Err(CommandErrorKind::TooManyVertices {
                 index: self.next_vertex,
-                count: self.header.vertex_count,
+                count: self.header.traversed_vertices(),
             });
         }
         self.next_vertex += 1;
@@ -152,7 +152,8 @@ impl<'a> Decoder<'a> {
     }
 
     fn old_vertex(&self, vertex: u32) -> Result<u32, CommandErrorKind> {
-        if vertex >= self.next_vertex {
+        let isolated_from = self.header.traversed_vertices();
+        if vertex >= self.header.vertex_count || (vertex >= self.next_vertex && vertex < isolated_from) {
             return Err(CommandErrorKind::OldOutOfRange { vertex, seen: self.next_vertex });
         }
         Ok(vertex)
@@ -282,7 +283,7 @@ impl<'a> Decoder<'a> {
     fn check_end(&self) -> Result<(), CommandErrorKind> {
         let h = &self.header;
         let checks = [
-            ("vertices", self.next_vertex as u64, h.vertex_count as u64),
+            ("vertices", self.next_vertex as u64, h.traversed_vertices() as u64),
             ("triangles", self.triangles, h.triangle_count as u64),
             ("commands", self.command + 1, h.command_count as u64),
             ("components", self.components, h.component_count as u64),
@@ -349,6 +350,8 @@ pub struct Decoded {
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct DecodeStats {
     pub vertices: u64,
+    /// Faceless vertices at the end of the vertex array.
+    pub isolated: u64,
     pub triangles: u64,
     pub deleted: u64,
     pub commands: u64,
@@ -387,6 +390,7 @@ pub fn decode_all(bytes: &[u8]) -> Result<Decoded, StreamError> {
     hist[Opcode::End as usize] += 1;
     let (positions, colors) = decode_vertices(&h, d.vertex_bytes);
     stats.vertices = h.vertex_count as u64;
+    stats.isolated = h.isolated_vertices as u64;
     stats.triangles = faces.len() as u64;
     stats.deleted = faces.len() as u64 - triangles.len() as u64;
     stats.commands = d.command_index();

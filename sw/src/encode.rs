@@ -21,11 +21,14 @@ pub struct EncodeOptions {
     pub max_frontier: usize,
     /// Give every face command a status bit (all clear), as the editor and the hardware need.
     pub status_bits: bool,
+    /// Keep unreferenced vertices as isolated records at the end of the vertex array (recompression in
+    /// an editing session keeps faceless vertices this way) instead of dropping them.
+    pub keep_unreferenced: bool,
 }
 
 impl Default for EncodeOptions {
     fn default() -> Self {
-        EncodeOptions { quant_bits: 16, max_frontier: 1 << 20, status_bits: false }
+        EncodeOptions { quant_bits: 16, max_frontier: 1 << 20, status_bits: false, keep_unreferenced: false }
     }
 }
 
@@ -173,13 +176,16 @@ pub fn compress(mesh: &Mesh, opts: &EncodeOptions) -> Result<Encoded, EncodeErro
             referenced[v as usize] = true;
         }
     }
-    stats.unreferenced_dropped = referenced.iter().filter(|&&r| !r).count();
+    if !opts.keep_unreferenced {
+        stats.unreferenced_dropped = referenced.iter().filter(|&&r| !r).count();
+    }
+    let kept = |v: usize| opts.keep_unreferenced || referenced[v];
 
     // Bounding box of the referenced vertices.
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
     for (v, p) in mesh.positions.iter().enumerate() {
-        if !referenced[v] {
+        if !kept(v) {
             continue;
         }
         for i in 0..3 {
@@ -190,13 +196,18 @@ pub fn compress(mesh: &Mesh, opts: &EncodeOptions) -> Result<Encoded, EncodeErro
             hi[i] = hi[i].max(p[i]);
         }
     }
-    if tris.is_empty() {
+    if lo[0] > hi[0] {
         lo = [0.0; 3];
         hi = [0.0; 3];
     }
 
     let ctx = CodeContext { status_bits: opts.status_bits, vertex_id_bits: format::id_bits((nv as u32).max(1)) };
-    let traversal = traverse(nv, &tris, opts.max_frontier, &mut stats);
+    let mut traversal = traverse(nv, &tris, opts.max_frontier, &mut stats);
+    let traversed = traversal.order.len();
+    if opts.keep_unreferenced {
+        traversal.order.extend((0..nv as u32).filter(|&v| !referenced[v as usize]));
+    }
+    let isolated = (traversal.order.len() - traversed) as u32;
     // The vertex-id width depends on the final vertex count, so the commands are written after the
     // traversal.
     let vcount = traversal.order.len() as u32;
@@ -222,6 +233,7 @@ pub fn compress(mesh: &Mesh, opts: &EncodeOptions) -> Result<Encoded, EncodeErro
         command_count: traversal.commands.len() as u32,
         component_count: stats.components as u32,
         max_frontier: stats.max_frontier as u32,
+        isolated_vertices: isolated,
         command_bits: cmd_bits,
     };
     let step = header.step();

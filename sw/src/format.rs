@@ -30,6 +30,9 @@ pub struct Header {
     pub component_count: u32,
     /// Largest frontier length the stream reaches (hardware checks it against its RAM depth).
     pub max_frontier: u32,
+    /// Faceless vertices stored at the end of the vertex array, introduced by no NEW (an editing session
+    /// keeps vertices whose faces were all deleted). OLD may name them at any time.
+    pub isolated_vertices: u32,
     /// Length of the command stream in bits.
     pub command_bits: u64,
 }
@@ -64,6 +67,10 @@ impl Header {
             .checked_add(self.command_bytes())?
             .checked_add(CRC_LEN as u64)
     }
+    /// Vertices that NEW commands introduce (the rest are isolated).
+    pub fn traversed_vertices(&self) -> u32 {
+        self.vertex_count - self.isolated_vertices
+    }
     /// Width of an OLD vertex-id payload: enough bits for any id below `vertex_count`.
     pub fn vertex_id_bits(&self) -> u32 {
         id_bits(self.vertex_count)
@@ -89,6 +96,7 @@ impl Header {
         b[72..76].copy_from_slice(&self.command_count.to_le_bytes());
         b[76..80].copy_from_slice(&self.component_count.to_le_bytes());
         b[80..84].copy_from_slice(&self.max_frontier.to_le_bytes());
+        b[84..88].copy_from_slice(&self.isolated_vertices.to_le_bytes());
         b[88..96].copy_from_slice(&self.command_bits.to_le_bytes());
         b
     }
@@ -117,7 +125,7 @@ impl Header {
         if !(1..=16).contains(&quant_bits) {
             return Err(bad("quant_bits", quant_bits as u64, "must be 1..=16"));
         }
-        if bytes[9..16].iter().any(|&x| x != 0) || bytes[84..88].iter().any(|&x| x != 0) {
+        if bytes[9..16].iter().any(|&x| x != 0) {
             return Err(bad("reserved", 0, "reserved header bytes must be zero"));
         }
         let h = Header {
@@ -130,6 +138,7 @@ impl Header {
             command_count: u32_at(72),
             component_count: u32_at(76),
             max_frontier: u32_at(80),
+            isolated_vertices: u32_at(84),
             command_bits: u64_at(88),
         };
         for i in 0..3 {
@@ -140,6 +149,9 @@ impl Header {
         }
         if h.vertex_count > MAX_VERTICES {
             return Err(bad("vertex_count", h.vertex_count as u64, "exceeds 2^31 - 2"));
+        }
+        if h.isolated_vertices > h.vertex_count {
+            return Err(bad("isolated_vertices", h.isolated_vertices as u64, "more than vertex_count"));
         }
         let expected = h.stream_len().ok_or(bad("command_bits", h.command_bits, "length overflows"))?;
         if expected != bytes.len() as u64 {
@@ -200,7 +212,7 @@ pub enum CommandErrorKind {
     BadOpcode,
     #[error("NEW vertex {index} but the vertex array holds {count}")]
     TooManyVertices { index: u32, count: u32 },
-    #[error("OLD refers to vertex {vertex}, but only {seen} vertices have appeared")]
+    #[error("OLD refers to vertex {vertex}, which has not appeared ({seen} have) and is not isolated")]
     OldOutOfRange { vertex: u32, seen: u32 },
     #[error("REF offset {offset} outside the frontier of length {len}")]
     RefOutOfRange { offset: i64, len: u32 },

@@ -51,9 +51,9 @@ pub fn check_round_trip(input: &Mesh, enc: &Encoded, dec: &Decoded, quant_bits: 
         ));
     }
     // Exactly one output vertex per referenced input vertex.
-    let referenced = map.iter().filter(|&&x| x >= 0).count();
-    if referenced != dec.mesh.positions.len() {
-        return Err(format!("{} referenced vertices but {} decoded", referenced, dec.mesh.positions.len()));
+    let kept = map.iter().filter(|&&x| x >= 0).count();
+    if kept != dec.mesh.positions.len() {
+        return Err(format!("{} kept vertices but {} decoded", kept, dec.mesh.positions.len()));
     }
     let mut used = vec![false; dec.mesh.positions.len()];
     for t in &dec.mesh.triangles {
@@ -61,8 +61,9 @@ pub fn check_round_trip(input: &Mesh, enc: &Encoded, dec: &Decoded, quant_bits: 
             used[v as usize] = true;
         }
     }
-    if let Some(v) = used.iter().position(|u| !u) {
-        return Err(format!("decoded vertex {v} is used by no triangle"));
+    let isolated = dec.stats.isolated as usize;
+    if let Some(v) = used[..used.len() - isolated].iter().position(|u| !u) {
+        return Err(format!("decoded vertex {v} is used by no triangle and is not isolated"));
     }
     // Positions within half a step (plus a rounding allowance far below the step).
     let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);

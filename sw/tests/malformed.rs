@@ -390,10 +390,17 @@ fn reserved_flag_bits_and_bytes_are_rejected() {
                 Decoder::new(&b).err()
             );
         }
-        for off in (9..16).chain(84..88) {
+        for off in 9..16 {
             let b = patch(&s.bytes, off, &[1]);
             assert!(matches!(Decoder::new(&b), Err(FormatError::BadHeader { field: "reserved", .. })), "{}: byte {off}", s.name);
         }
+        // isolated_vertices (bytes 84..88) above vertex_count is a header error.
+        let b = patch(&s.bytes, 84, &u32::MAX.to_le_bytes());
+        assert!(
+            matches!(Decoder::new(&b), Err(FormatError::BadHeader { field: "isolated_vertices", .. })),
+            "{}: isolated_vertices",
+            s.name
+        );
     }
 }
 
@@ -724,6 +731,7 @@ fn body_stream_decode(p: &BodyParams, mut body_for: impl FnMut(&Header) -> (Vec<
         command_count: 0,
         component_count: 0,
         max_frontier: 0,
+        isolated_vertices: 0,
         command_bits: 0,
     };
     let mut last = String::new();

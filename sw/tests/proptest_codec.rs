@@ -36,7 +36,8 @@ fn damaged_regular() -> impl Strategy<Value = Mesh> {
 }
 
 fn check(mesh: &Mesh, quant_bits: u8, max_frontier: usize, status_bits: bool) -> Result<(), TestCaseError> {
-    let opts = EncodeOptions { quant_bits, max_frontier, status_bits };
+    let keep_unreferenced = max_frontier % 2 == 1;
+    let opts = EncodeOptions { quant_bits, max_frontier, status_bits, keep_unreferenced };
     let enc = compress(mesh, &opts).map_err(|e| TestCaseError::fail(e.to_string()))?;
     prop_assert!(enc.stats.max_frontier <= max_frontier);
     let dec = decode_all(&enc.bytes).map_err(|e| TestCaseError::fail(e.to_string()))?;

@@ -86,7 +86,7 @@ fn main() -> ExitCode {
                 Some(n) => usize::try_from(n).unwrap_or(usize::MAX),
                 None => EncodeOptions::default().max_frontier,
             };
-            let opts = EncodeOptions { quant_bits, max_frontier, status_bits };
+            let opts = EncodeOptions { quant_bits, max_frontier, status_bits, ..Default::default() };
             cmd_compress(&input, &output, &opts, index_map.as_deref())
         }
         Cmd::Decompress { input, output } => cmd_decompress(&input, &output),

@@ -24,7 +24,7 @@ fn main() {
     ];
     let mut total = 0;
     for (name, mesh, status_bits, max_frontier) in meshes {
-        let opts = EncodeOptions { status_bits, max_frontier, quant_bits: 10 };
+        let opts = EncodeOptions { status_bits, max_frontier, quant_bits: 10, ..Default::default() };
         let bytes = compress(&mesh, &opts).unwrap().bytes;
         let h = Header::parse(&bytes).unwrap();
         assert!(h.vertex_count < 4096, "{name}: too many vertices for the parameter bytes");
