@@ -222,16 +222,34 @@ fn trunc(e: OutOfBits) -> CommandErrorKind {
 #[inline(always)]
 pub fn parse_command(r: &mut BitReader, ctx: &CodeContext) -> Result<Command, CommandErrorKind> {
     let mut c = *r;
-    let ones = (!c.peek64()).leading_zeros().min(MAX_RANK);
-    let len = if ones == MAX_RANK { ones } else { ones + 1 };
+    let (op, status) = parse_head(&mut c, ctx)?;
+    let cmd = parse_payload(&mut c, ctx, op, status)?;
+    *r = c;
+    Ok(cmd)
+}
+
+/// Parses the opcode and, for a face command in a stream with status bits, the status bit.
+#[inline(always)]
+pub fn parse_head(c: &mut BitReader, ctx: &CodeContext) -> Result<(Opcode, bool), CommandErrorKind> {
+    let w = c.peek64();
+    let ones = (!w).leading_zeros().min(MAX_RANK);
+    let op = Opcode::from_rank(ones);
+    let has_status = ctx.status_bits && op.enumerates_face();
+    let code_len = if ones == MAX_RANK { ones } else { ones + 1 };
+    let len = code_len + has_status as u32;
     if len as u64 > c.left() {
-        // Distinguish a cut-off prefix from one whose bits are all there.
+        // A cut-off prefix, or a status bit missing after a complete one.
         return Err(trunc(OutOfBits { needed: len, left: c.left() }));
     }
+    let status = has_status && (w << code_len) >> 63 != 0;
     c.consume(len).map_err(trunc)?;
-    let op = Opcode::from_rank(ones);
-    let status = if op.enumerates_face() && ctx.status_bits { c.read_bit().map_err(trunc)? } else { false };
-    let cmd = match op {
+    Ok((op, status))
+}
+
+/// Parses what follows the opcode (and status bit) of `op`.
+#[inline(always)]
+pub fn parse_payload(c: &mut BitReader, ctx: &CodeContext, op: Opcode, status: bool) -> Result<Command, CommandErrorKind> {
+    Ok(match op {
         Opcode::New => Command::New { status },
         Opcode::CloseRight => Command::CloseRight { status },
         Opcode::CloseLeft => Command::CloseLeft { status },
@@ -239,8 +257,7 @@ pub fn parse_command(r: &mut BitReader, ctx: &CodeContext) -> Result<Command, Co
         Opcode::Null => Command::Null,
         Opcode::End => Command::End,
         Opcode::Ref => {
-            let (offset, kill_right, kill_left) =
-                read_ref(&mut c).map_err(trunc)?.ok_or(CommandErrorKind::BadOpcode)?;
+            let (offset, kill_right, kill_left) = read_ref(c).map_err(trunc)?.ok_or(CommandErrorKind::BadOpcode)?;
             Command::Ref { status, offset, kill_right, kill_left }
         }
         Opcode::Old => {
@@ -256,9 +273,7 @@ pub fn parse_command(r: &mut BitReader, ctx: &CodeContext) -> Result<Command, Co
             }
             Command::Start { status, corners }
         }
-    };
-    *r = c;
-    Ok(cmd)
+    })
 }
 
 #[cfg(test)]

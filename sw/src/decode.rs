@@ -4,7 +4,7 @@
 //! error stays failed.
 
 use crate::bits::BitReader;
-use crate::command::{parse_command, CodeContext, Command, Corner, Opcode};
+use crate::command::{parse_head, parse_payload, CodeContext, Command, Corner, Opcode};
 use crate::format::{self, CommandError, CommandErrorKind, FormatError, Header, StreamError, CRC_LEN};
 use crate::frontier::{offset_from_signed, Frontier};
 use crate::mesh::Mesh;
@@ -126,11 +126,24 @@ impl<'a> Decoder<'a> {
         if self.reader.left() == 0 {
             return Err(self.fail(bit, CommandErrorKind::MissingEnd));
         }
-        let cmd = match parse_command(&mut self.reader, &self.ctx) {
-            Ok(c) => c,
-            Err(kind) => return Err(self.fail(bit, kind)),
-        };
-        match self.apply(cmd, bit) {
+        // One dispatch on the opcode: the frequent payload-free commands go straight to their transition;
+        // the others parse their payload (pure, on a copy of the reader) first.
+        let mut r = self.reader;
+        let result = parse_head(&mut r, &self.ctx).and_then(|(op, status)| {
+            let cmd = match op {
+                Opcode::New | Opcode::CloseRight | Opcode::CloseLeft => None,
+                _ => Some(parse_payload(&mut r, &self.ctx, op, status)?),
+            };
+            self.reader = r;
+            match (op, cmd) {
+                (Opcode::New, _) => self.new_cmd(status, bit),
+                (Opcode::CloseRight, _) => self.close_right(status, bit),
+                (Opcode::CloseLeft, _) => self.close_left(status, bit),
+                (_, Some(cmd)) => self.apply(cmd, bit),
+                (_, None) => unreachable!("every other opcode has a parsed payload"),
+            }
+        });
+        match result {
             Ok(ev) => {
                 self.command += 1;
                 Ok(ev)
@@ -176,19 +189,61 @@ impl<'a> Decoder<'a> {
         Ok(())
     }
 
-    /// Applies a parsed command: the only state change.
+    /// The current edge (a, b), in a component.
     #[inline(always)]
+    fn current_edge(&self, op: Opcode) -> Result<(u32, u32), CommandErrorKind> {
+        if !self.in_component {
+            return Err(CommandErrorKind::NoComponent);
+        }
+        let len = self.frontier.len();
+        if len < 2 {
+            return Err(CommandErrorKind::FrontierTooShort { op: op.name(), need: 2, len: len as u32 });
+        }
+        Ok((self.frontier.vertex(0), self.frontier.vertex(1)))
+    }
+
+    #[inline(always)]
+    fn new_cmd(&mut self, status: bool, bit: u64) -> Result<Event, CommandErrorKind> {
+        let (a, b) = self.current_edge(Opcode::New)?;
+        self.check_growth()?;
+        let w = self.new_vertex()?;
+        self.frontier.extend(w);
+        Ok(self.face([a, b, w], status, Opcode::New, bit))
+    }
+
+    #[inline(always)]
+    fn close_right(&mut self, status: bool, bit: u64) -> Result<Event, CommandErrorKind> {
+        let (a, b) = self.current_edge(Opcode::CloseRight)?;
+        self.need("CLOSE_RIGHT", 3)?;
+        let w = self.frontier.vertex(2);
+        self.frontier.close_right();
+        Ok(self.face([a, b, w], status, Opcode::CloseRight, bit))
+    }
+
+    #[inline(always)]
+    fn close_left(&mut self, status: bool, bit: u64) -> Result<Event, CommandErrorKind> {
+        let (a, b) = self.current_edge(Opcode::CloseLeft)?;
+        self.need("CLOSE_LEFT", 3)?;
+        let w = self.frontier.vertex(self.frontier.len() - 1);
+        self.frontier.close_left();
+        Ok(self.face([a, b, w], status, Opcode::CloseLeft, bit))
+    }
+
+    /// Applies a parsed command: the only state change.
     fn apply(&mut self, cmd: Command, bit: u64) -> Result<Event, CommandErrorKind> {
-        let command = self.command;
         let op = cmd.opcode();
+        let status = cmd.status();
         match cmd {
+            Command::New { .. } => self.new_cmd(status, bit),
+            Command::CloseRight { .. } => self.close_right(status, bit),
+            Command::CloseLeft { .. } => self.close_left(status, bit),
             Command::End => {
                 if self.in_component {
                     return Err(CommandErrorKind::UnexpectedStart { what: "END" });
                 }
                 self.check_end()?;
                 self.finished = true;
-                return Ok(Event::Finished);
+                Ok(Event::Finished)
             }
             Command::Start { corners, .. } => {
                 if self.in_component {
@@ -211,70 +266,45 @@ impl<'a> Decoder<'a> {
                 self.frontier.seed(v);
                 self.in_component = true;
                 self.components += 1;
-                return Ok(self.face(v, cmd.status(), op, command, bit));
+                Ok(self.face(v, status, op, bit))
             }
-            _ => {}
-        }
-        if !self.in_component {
-            return Err(CommandErrorKind::NoComponent);
-        }
-        let f = &self.frontier;
-        let len = f.len();
-        if len < 2 {
-            return Err(CommandErrorKind::FrontierTooShort { op: op.name(), need: 2, len: len as u32 });
-        }
-        let (a, b) = (f.vertex(0), f.vertex(1));
-        let v = match cmd {
             Command::Null => {
+                self.current_edge(op)?;
                 self.frontier.null();
-                return Ok(Event::NullEdge { command, bit });
-            }
-            Command::New { .. } => {
-                self.check_growth()?;
-                let w = self.new_vertex()?;
-                self.frontier.extend(w);
-                [a, b, w]
+                Ok(Event::NullEdge { command: self.command, bit })
             }
             Command::Old { vertex, .. } => {
+                let (a, b) = self.current_edge(op)?;
                 self.check_growth()?;
                 let w = self.old_vertex(vertex)?;
                 self.frontier.extend(w);
-                [a, b, w]
+                Ok(self.face([a, b, w], status, op, bit))
             }
             Command::Ref { offset, kill_right, kill_left, .. } => {
+                let (a, b) = self.current_edge(op)?;
+                let len = self.frontier.len();
                 let k = offset_from_signed(offset, len)
                     .ok_or(CommandErrorKind::RefOutOfRange { offset, len: len as u32 })?;
                 self.check_growth()?;
                 let w = self.frontier.reference(k, kill_right, kill_left);
-                [a, b, w]
-            }
-            Command::CloseRight { .. } => {
-                self.need("CLOSE_RIGHT", 3)?;
-                let w = f.vertex(2);
-                self.frontier.close_right();
-                [a, b, w]
-            }
-            Command::CloseLeft { .. } => {
-                self.need("CLOSE_LEFT", 3)?;
-                let w = f.vertex(len - 1);
-                self.frontier.close_left();
-                [a, b, w]
+                Ok(self.face([a, b, w], status, op, bit))
             }
             Command::CloseBoth { .. } => {
+                let (a, b) = self.current_edge(op)?;
+                let len = self.frontier.len();
                 if len != 3 {
                     return Err(CommandErrorKind::FrontierTooShort { op: "CLOSE_BOTH (exactly)", need: 3, len: len as u32 });
                 }
-                let w = f.vertex(2);
+                let w = self.frontier.vertex(2);
                 self.frontier.close_both();
-                [a, b, w]
+                Ok(self.face([a, b, w], status, op, bit))
             }
-            Command::Start { .. } | Command::End => unreachable!("handled above"),
-        };
-        Ok(self.face(v, cmd.status(), op, command, bit))
+        }
     }
 
     #[inline(always)]
-    fn face(&mut self, v: [u32; 3], deleted: bool, op: Opcode, command: u64, bit: u64) -> Event {
+    fn face(&mut self, v: [u32; 3], deleted: bool, op: Opcode, bit: u64) -> Event {
+        let command = self.command;
         self.triangles += 1;
         self.deleted += deleted as u64;
         Event::Triangle { v, deleted, op, command, bit }

@@ -16,12 +16,12 @@ pub struct Occurrences {
     pub last_push: Vec<u64>,
 }
 
+/// Entries live at `buf[push_number & mask]`: the head is push number `pops`, the tail `pushes - 1`, so an
+/// entry's position is `push_number - pops`, exactly as in hardware with free-running pointers.
 #[derive(Clone, Debug)]
 pub struct Frontier {
     buf: Vec<u32>,
-    mask: usize,
-    head: usize,
-    len: usize,
+    mask: u64,
     live: usize,
     pushes: u64,
     pops: u64,
@@ -37,7 +37,7 @@ impl Default for Frontier {
 
 impl Frontier {
     pub fn new() -> Self {
-        Frontier { buf: vec![0; 16], mask: 15, head: 0, len: 0, live: 0, pushes: 0, pops: 0, max_len: 0, track: None }
+        Frontier { buf: vec![0; 64], mask: 63, live: 0, pushes: 0, pops: 0, max_len: 0, track: None }
     }
 
     /// A frontier that also tracks where each of `vertices` vertices stands (for the encoder).
@@ -56,16 +56,16 @@ impl Frontier {
         f
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn len(&self) -> usize {
-        self.len
+        (self.pushes - self.pops) as usize
     }
-    #[inline]
+    #[inline(always)]
     pub fn is_empty(&self) -> bool {
-        self.len == 0
+        self.pushes == self.pops
     }
     /// Entries whose edge is live.
-    #[inline]
+    #[inline(always)]
     pub fn live(&self) -> usize {
         self.live
     }
@@ -83,8 +83,12 @@ impl Frontier {
     }
 
     #[inline(always)]
+    fn slot(&self, k: usize) -> usize {
+        ((self.pops + k as u64) & self.mask) as usize
+    }
+    #[inline(always)]
     fn raw(&self, k: usize) -> u32 {
-        self.buf[(self.head + k) & self.mask]
+        self.buf[self.slot(k)]
     }
     /// Vertex at offset `k` from the head (`k < len`).
     #[inline(always)]
@@ -97,12 +101,12 @@ impl Frontier {
     }
     #[inline(always)]
     pub fn tail_dead(&self) -> bool {
-        self.is_dead(self.len - 1)
+        self.is_dead(self.len() - 1)
     }
 
     #[inline(always)]
     pub fn set_dead(&mut self, k: usize) {
-        let i = (self.head + k) & self.mask;
+        let i = self.slot(k);
         if self.buf[i] & DEAD == 0 {
             self.buf[i] |= DEAD;
             self.live -= 1;
@@ -110,7 +114,7 @@ impl Frontier {
     }
     #[inline(always)]
     fn set_live(&mut self, k: usize) {
-        let i = (self.head + k) & self.mask;
+        let i = self.slot(k);
         if self.buf[i] & DEAD != 0 {
             self.buf[i] &= !DEAD;
             self.live += 1;
@@ -119,27 +123,24 @@ impl Frontier {
 
     #[inline(always)]
     pub fn push(&mut self, v: u32, dead: bool) {
-        if self.len == self.buf.len() {
+        if self.len() == self.buf.len() {
             self.grow();
         }
-        let i = (self.head + self.len) & self.mask;
+        let i = (self.pushes & self.mask) as usize;
         self.buf[i] = v | if dead { DEAD } else { 0 };
-        self.len += 1;
         self.live += !dead as usize;
         if self.track.is_some() {
             self.track_push(v);
         }
         self.pushes += 1;
-        self.max_len = self.max_len.max(self.len);
+        self.max_len = self.max_len.max(self.len());
     }
 
     /// Pops the head; returns (vertex, dead).
     #[inline(always)]
     pub fn pop(&mut self) -> (u32, bool) {
-        debug_assert!(self.len > 0);
-        let e = self.buf[self.head];
-        self.head = (self.head + 1) & self.mask;
-        self.len -= 1;
+        debug_assert!(!self.is_empty());
+        let e = self.buf[(self.pops & self.mask) as usize];
         self.pops += 1;
         let dead = e & DEAD != 0;
         self.live -= !dead as usize;
@@ -169,19 +170,20 @@ impl Frontier {
         }
     }
 
+    #[cold]
     fn grow(&mut self) {
         let mut nb = vec![0u32; self.buf.len() * 2];
-        for (k, slot) in nb.iter_mut().enumerate().take(self.len) {
-            *slot = self.raw(k);
+        let nmask = nb.len() as u64 - 1;
+        for p in self.pops..self.pushes {
+            nb[(p & nmask) as usize] = self.buf[(p & self.mask) as usize];
         }
         self.buf = nb;
-        self.mask = self.buf.len() - 1;
-        self.head = 0;
+        self.mask = nmask;
     }
 
     /// Empties the frontier (a new component starts). Counts the dropped entries as pops.
     pub fn clear(&mut self) {
-        while self.len > 0 {
+        while !self.is_empty() {
             self.pop();
         }
     }
@@ -192,10 +194,10 @@ impl Frontier {
         let t = self.track.as_ref()?;
         match t.count[v as usize] {
             0 => None,
-            1 => Some(signed_offset((t.last_push[v as usize] - self.pops) as usize, self.len)),
-            _ => (2..self.len)
+            1 => Some(signed_offset((t.last_push[v as usize] - self.pops) as usize, self.len())),
+            _ => (2..self.len())
                 .filter(|&k| self.vertex(k) == v)
-                .map(|k| signed_offset(k, self.len))
+                .map(|k| signed_offset(k, self.len()))
                 .min_by_key(|d| (d.unsigned_abs(), *d < 0)),
         }
     }
@@ -206,7 +208,7 @@ impl Frontier {
     /// (compaction), else rotate it to the tail. Returns false when the head is live (nothing done).
     #[inline(always)]
     pub fn skip_dead_head(&mut self) -> bool {
-        if self.len == 0 || !self.is_dead(0) {
+        if self.is_empty() || !self.is_dead(0) {
             return false;
         }
         if self.tail_dead() {
@@ -260,7 +262,7 @@ impl Frontier {
     #[inline(always)]
     pub fn close_left(&mut self) {
         self.pop();
-        let t = self.len - 1;
+        let t = self.len() - 1;
         self.set_live(t);
     }
 
