@@ -117,7 +117,7 @@ fn benches(c: &mut Criterion) {
     g.finish();
 
     let mut g = c.benchmark_group("decode");
-    g.sample_size(15).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(3));
+    g.sample_size(15).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(5));
     for case in &cases {
         g.throughput(Throughput::Elements(case.triangles));
         let n = case.triangles as usize;

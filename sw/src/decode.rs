@@ -36,9 +36,73 @@ pub struct Decoder<'a> {
     in_component: bool,
     finished: bool,
     failed: Option<CommandError>,
+    /// Resumed mid-stream: the whole-stream counts cannot be checked at END.
+    partial: bool,
+}
+
+/// Where a resumed decode starts: the decoder's state before a command, as a location map records it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct ResumePoint {
+    /// Bit offset of the command in the command stream.
+    pub bit: u64,
+    /// Index of the command.
+    pub command: u64,
+    /// Frontier length and push/pop counts before the command (implicit steps not yet run).
+    pub frontier_len: u32,
+    pub pops: u64,
+    /// Index of the next vertex a NEW introduces.
+    pub next_vertex: u32,
+    pub in_component: bool,
 }
 
 impl<'a> Decoder<'a> {
+    /// Resumes decoding mid-stream on a dummy frontier (the paper's incremental decompression):
+    /// `frontier` holds `point.frontier_len` entries, of unknown vertex unless the caller knows better.
+    /// The header is parsed but the CRC is not checked (the caller holds a stream it verified).
+    pub fn resume(bytes: &'a [u8], point: &ResumePoint, frontier: Frontier) -> Result<Self, FormatError> {
+        let header = Header::parse(bytes)?;
+        let body = &bytes[..bytes.len() - CRC_LEN];
+        let (voff, coff) = (header.vertex_array_offset(), header.command_offset());
+        let ctx = CodeContext { status_bits: header.status_bits(), vertex_id_bits: header.vertex_id_bits() };
+        Ok(Decoder {
+            header,
+            ctx,
+            reader: BitReader::at(&body[coff..], header.command_bits, point.bit),
+            vertex_bytes: &body[voff..coff],
+            frontier,
+            next_vertex: point.next_vertex,
+            command: point.command,
+            triangles: 0,
+            deleted: 0,
+            components: 0,
+            in_component: point.in_component,
+            finished: false,
+            failed: None,
+            partial: true,
+        })
+    }
+
+    /// The state before the next command, for a location map.
+    pub fn resume_point(&self) -> ResumePoint {
+        ResumePoint {
+            bit: self.reader.pos(),
+            command: self.command,
+            frontier_len: self.frontier.len() as u32,
+            pops: self.frontier.pops(),
+            next_vertex: self.next_vertex,
+            in_component: self.in_component,
+        }
+    }
+
+    /// Mutable access to the frontier (an editor plants known vertices or watches some).
+    pub fn frontier_mut(&mut self) -> &mut Frontier {
+        &mut self.frontier
+    }
+
+    pub fn is_finished(&self) -> bool {
+        self.finished
+    }
+
     /// Validates the header, lengths and the CRC-32, then positions at the first command.
     pub fn new(bytes: &'a [u8]) -> Result<Self, FormatError> {
         let header = Header::parse(bytes)?;
@@ -65,6 +129,7 @@ impl<'a> Decoder<'a> {
             in_component: false,
             finished: false,
             failed: None,
+            partial: false,
         })
     }
 
@@ -311,6 +376,9 @@ impl<'a> Decoder<'a> {
     }
 
     fn check_end(&self) -> Result<(), CommandErrorKind> {
+        if self.partial {
+            return Ok(());
+        }
         let h = &self.header;
         let checks = [
             ("vertices", self.next_vertex as u64, h.traversed_vertices() as u64),

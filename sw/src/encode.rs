@@ -144,6 +144,12 @@ fn third(tri: [u32; 3], a: u32) -> u32 {
 
 /// Compresses `mesh` into a BFT stream.
 pub fn compress(mesh: &Mesh, opts: &EncodeOptions) -> Result<Encoded, EncodeError> {
+    compress_on_grid(mesh, opts, None)
+}
+
+/// As [`compress`], on a given quantization box (min, max) instead of the mesh's own bounding box, so a
+/// recompression keeps every quantized coordinate. Positions must lie inside the box.
+pub fn compress_on_grid(mesh: &Mesh, opts: &EncodeOptions, grid: Option<([f64; 3], [f64; 3])>) -> Result<Encoded, EncodeError> {
     if !(1..=16).contains(&opts.quant_bits) {
         return Err(EncodeError::QuantBits(opts.quant_bits));
     }
@@ -199,6 +205,10 @@ pub fn compress(mesh: &Mesh, opts: &EncodeOptions) -> Result<Encoded, EncodeErro
     if lo[0] > hi[0] {
         lo = [0.0; 3];
         hi = [0.0; 3];
+    }
+    if let Some((gmin, gmax)) = grid {
+        lo = gmin;
+        hi = gmax;
     }
 
     let ctx = CodeContext { status_bits: opts.status_bits, vertex_id_bits: format::id_bits((nv as u32).max(1)) };

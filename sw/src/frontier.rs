@@ -27,6 +27,35 @@ pub struct Frontier {
     pops: u64,
     max_len: usize,
     track: Option<Occurrences>,
+    /// When set, the dead flag of every popped entry, indexed by push number from `pop_log_base`.
+    pop_log: Option<bitvec::vec::BitVec<u64>>,
+    pop_log_base: u64,
+    watch: Option<Watch>,
+    /// Any of the hooks above is set: the hot path tests one flag.
+    hooked: bool,
+}
+
+/// Counts how many times each of a few watched vertices stands on the frontier (an editor waiting for a
+/// vertex to leave it).
+#[derive(Clone, Debug, Default)]
+pub struct Watch {
+    /// Sorted vertex ids.
+    pub ids: Vec<u32>,
+    pub counts: Vec<u32>,
+    /// Pushes seen per watched vertex.
+    pub pushes: Vec<u32>,
+}
+
+impl Watch {
+    pub fn new(mut ids: Vec<u32>) -> Self {
+        ids.sort_unstable();
+        ids.dedup();
+        let n = ids.len();
+        Watch { ids, counts: vec![0; n], pushes: vec![0; n] }
+    }
+    pub fn count(&self, v: u32) -> Option<u32> {
+        self.ids.binary_search(&v).ok().map(|i| self.counts[i])
+    }
 }
 
 impl Default for Frontier {
@@ -37,23 +66,45 @@ impl Default for Frontier {
 
 impl Frontier {
     pub fn new() -> Self {
-        Frontier { buf: vec![0; 64], mask: 63, live: 0, pushes: 0, pops: 0, max_len: 0, track: None }
+        Frontier { buf: vec![0; 64], mask: 63, live: 0, pushes: 0, pops: 0, max_len: 0, track: None, pop_log: None, pop_log_base: 0, watch: None, hooked: false }
     }
 
     /// A frontier that also tracks where each of `vertices` vertices stands (for the encoder).
     pub fn with_tracking(vertices: usize) -> Self {
         let mut f = Self::new();
         f.track = Some(Occurrences { count: vec![0; vertices], last_push: vec![0; vertices] });
+        f.hooked = true;
         f
     }
 
     /// The paper's dummy frontier: `len` entries of unknown vertex, with the given dead flags.
     pub fn dummy(dead: impl IntoIterator<Item = bool>) -> Self {
+        Self::dummy_at(0, dead)
+    }
+
+    /// A dummy frontier whose head is push number `pops` (so positions and push numbers line up with the
+    /// stream's): one entry of unknown vertex per flag.
+    pub fn dummy_at(pops: u64, dead: impl IntoIterator<Item = bool>) -> Self {
         let mut f = Self::new();
+        f.pops = pops;
+        f.pushes = pops;
         for d in dead {
             f.push(UNKNOWN, d);
         }
+        f.max_len = 0;
         f
+    }
+
+    /// Puts a known vertex id into the entry at offset `k`, keeping its dead flag (an editor that knows
+    /// which vertex a dummy entry holds).
+    pub fn plant(&mut self, k: usize, v: u32) {
+        let i = self.slot(k);
+        self.buf[i] = (self.buf[i] & DEAD) | (v & !DEAD);
+    }
+
+    /// Push number of the entry at offset `k`.
+    pub fn push_number(&self, k: usize) -> u64 {
+        self.pops + k as u64
     }
 
     #[inline(always)]
@@ -129,7 +180,7 @@ impl Frontier {
         let i = (self.pushes & self.mask) as usize;
         self.buf[i] = v | if dead { DEAD } else { 0 };
         self.live += !dead as usize;
-        if self.track.is_some() {
+        if self.hooked {
             self.track_push(v);
         }
         self.pushes += 1;
@@ -145,14 +196,49 @@ impl Frontier {
         let dead = e & DEAD != 0;
         self.live -= !dead as usize;
         let v = e & !DEAD;
-        if self.track.is_some() {
-            self.track_pop(v);
+        if self.hooked {
+            self.track_pop(v, dead);
         }
         (v, dead)
     }
 
+    /// Starts logging the dead flag of every entry as it leaves the frontier (the editor's record of
+    /// which entries a dummy frontier holds dead).
+    pub fn log_pops(&mut self) {
+        self.pop_log = Some(bitvec::vec::BitVec::new());
+        self.pop_log_base = self.pops;
+        self.hooked = true;
+    }
+
+    /// Starts counting the entries of the given vertices (those already on the frontier included).
+    pub fn set_watch(&mut self, ids: Vec<u32>) {
+        let mut w = Watch::new(ids);
+        for k in 0..self.len() {
+            if let Ok(i) = w.ids.binary_search(&self.vertex(k)) {
+                w.counts[i] += 1;
+            }
+        }
+        self.watch = Some(w);
+        self.hooked = true;
+    }
+
+    pub fn watch(&self) -> Option<&Watch> {
+        self.watch.as_ref()
+    }
+
+    /// The pop log: bit `p - base` is entry `p`'s flag when popped.
+    pub fn take_pop_log(&mut self) -> Option<(u64, bitvec::vec::BitVec<u64>)> {
+        self.pop_log.take().map(|l| (self.pop_log_base, l))
+    }
+
     #[cold]
     fn track_push(&mut self, v: u32) {
+        if let Some(w) = &mut self.watch {
+            if let Ok(i) = w.ids.binary_search(&v) {
+                w.counts[i] += 1;
+                w.pushes[i] += 1;
+            }
+        }
         if let Some(t) = &mut self.track {
             if let Some(c) = t.count.get_mut(v as usize) {
                 *c += 1;
@@ -162,7 +248,15 @@ impl Frontier {
     }
 
     #[cold]
-    fn track_pop(&mut self, v: u32) {
+    fn track_pop(&mut self, v: u32, dead: bool) {
+        if let Some(l) = &mut self.pop_log {
+            l.push(dead);
+        }
+        if let Some(w) = &mut self.watch {
+            if let Ok(i) = w.ids.binary_search(&v) {
+                w.counts[i] -= 1;
+            }
+        }
         if let Some(t) = &mut self.track {
             if let Some(c) = t.count.get_mut(v as usize) {
                 *c -= 1;

@@ -4,6 +4,8 @@
 pub mod bits;
 pub mod command;
 pub mod corpus;
+pub mod crc;
+pub mod edit;
 pub mod decode;
 pub mod encode;
 pub mod format;

@@ -68,6 +68,16 @@ fn encode(mesh: &Mesh, status_bits: bool, max_frontier: usize) -> Vec<u8> {
     compress(mesh, &opts).expect("generated meshes compress").bytes
 }
 
+/// A mesh with faceless vertices, compressed keeping them as isolated records.
+fn with_isolated(status_bits: bool) -> Vec<u8> {
+    let mut m = generate::sphere(3, 5);
+    m.positions.extend([[0.25, 0.5, 0.75], [2.0, -1.0, 0.0], [-0.5, 0.5, 0.5]]);
+    let opts = EncodeOptions { status_bits, keep_unreferenced: true, ..Default::default() };
+    let bytes = compress(&m, &opts).expect("compresses").bytes;
+    assert_eq!(header_of(&bytes).isolated_vertices, 3);
+    bytes
+}
+
 /// A random soup small enough for bit-flip sweeps whose stream contains OLD commands.
 fn soup_with_old(status_bits: bool) -> Vec<u8> {
     for seed in 0..200 {
@@ -99,6 +109,7 @@ fn small_samples() -> Vec<Sample> {
         s("soup_old+status", soup_with_old(true)),
         s("sphere_colours", encode(&coloured_sphere(), false, 1 << 20)),
         s("torus_frontier4", encode(&generate::torus_with_holes(8, 4, 1, 2), false, 4)),
+        s("sphere_isolated+status", with_isolated(true)),
     ]
 }
 
@@ -111,6 +122,7 @@ fn all_samples() -> Vec<Sample> {
     v.push(s("sphere8", encode(&generate::sphere(8, 16), false, 1 << 20)));
     v.push(s("torus_holes16+status", encode(&generate::torus_with_holes(16, 8, 3, 2), true, 1 << 20)));
     v.push(s("soup60", encode(&generate::random_soup(60, 120, 3), false, 1 << 20)));
+    v.push(s("sphere_isolated", with_isolated(false)));
     v
 }
 
@@ -472,6 +484,14 @@ fn hostile_headers_are_rejected_without_allocating() {
         if h.vertex_count > 0 {
             case("vertex_count-1", &|hh| hh.vertex_count -= 1);
         }
+        for v in [h.vertex_count + 1, u32::MAX, 0x7fff_fffe] {
+            case(&format!("isolated_vertices={v:#x}"), &|hh| hh.isolated_vertices = v);
+        }
+        case("isolated_vertices=vertex_count", &|hh| hh.isolated_vertices = hh.vertex_count);
+        case("isolated_vertices+1", &|hh| hh.isolated_vertices += 1);
+        if h.isolated_vertices > 0 {
+            case("isolated_vertices-1", &|hh| hh.isolated_vertices -= 1);
+        }
         case("vertex_count=MAX,q16,colours", &|hh| {
             hh.vertex_count = 0x7fff_fffe;
             hh.quant_bits = 16;
@@ -517,6 +537,9 @@ fn hostile_headers_are_rejected_without_allocating() {
             case(&format!("command_bits={bits:#x}"), &|hh| hh.command_bits = bits);
         }
         for (name, hh) in cases {
+            if hh == h {
+                continue; // e.g. isolated_vertices = vertex_count = 0 on the empty mesh
+            }
             let b = with_header(&s.bytes, &hh);
             let (r, largest) = largest_alloc(|| decode_checked(&b));
             let e = r.expect_err(&format!("{}: {name} decoded", s.name));
@@ -618,10 +641,12 @@ fn random_command_bodies_are_typed_errors_or_consistent() {
     let mut hist = BTreeMap::<String, u64>::new();
     for _ in 0..4000 {
         let p = rng.next_u64();
+        let vertex_count = (p >> 16) as u32 % 20;
         let params = BodyParams {
             flags: p as u16 & 3,
             quant_bits: 1 + (p >> 8) as u8 % 16,
-            vertex_count: (p >> 16) as u32 % 20,
+            vertex_count,
+            isolated: if p >> 44 & 3 == 0 { (p >> 48) as u32 % (vertex_count + 1) } else { 0 },
             max_frontier: (p >> 24) as u32 % 12,
         };
         // Mostly behind a seed triangle (written by the library's encoder): otherwise nearly every body
@@ -657,6 +682,7 @@ fn random_command_sequences_are_typed_errors_or_consistent() {
             flags: p as u16 & 1,
             quant_bits: 4,
             vertex_count: 3 + (p >> 8) as u32 % 24,
+            isolated: if p >> 40 & 3 == 0 { 1 + (p >> 44) as u32 % 3 } else { 0 },
             max_frontier: if p >> 16 & 1 == 0 { 0 } else { 3 + (p >> 20) as u32 % 8 },
         };
         let n = 1 + rng.below(40) as usize;
@@ -713,6 +739,8 @@ struct BodyParams {
     flags: u16,
     quant_bits: u8,
     vertex_count: u32,
+    /// Faceless vertices at the end of the vertex array (at most vertex_count).
+    isolated: u32,
     /// 0: as large as the header allows (command_count + 3).
     max_frontier: u32,
 }
@@ -721,18 +749,21 @@ struct BodyParams {
 /// called again when the vertex count, and so the vertex-id width, changes) + CRC, as the fuzz target
 /// does, and decodes it, fixing the header's counts from CountMismatch errors. Returns the outcome.
 fn body_stream_decode(p: &BodyParams, mut body_for: impl FnMut(&Header) -> (Vec<u8>, u64)) -> String {
+    // Fields not set here (any added later) come from a real empty stream's header.
+    let base = header_of(&encode(&Mesh::default(), false, 1 << 20));
     let mut h = Header {
         flags: p.flags,
         quant_bits: p.quant_bits,
         bbox_min: [0.0; 3],
         bbox_max: [1.0; 3],
         vertex_count: p.vertex_count,
+        isolated_vertices: p.isolated.min(p.vertex_count),
         triangle_count: 0,
         command_count: 0,
         component_count: 0,
         max_frontier: 0,
-        isolated_vertices: 0,
         command_bits: 0,
+        ..base
     };
     let mut last = String::new();
     for _ in 0..6 {
@@ -756,7 +787,8 @@ fn body_stream_decode(p: &BodyParams, mut body_for: impl FnMut(&Header) -> (Vec<
                 last = format!("CountMismatch({what})");
                 let found = found as u32;
                 match what {
-                    "vertices" => h.vertex_count = found,
+                    // Vertices introduced by NEW: the isolated ones follow them.
+                    "vertices" => h.vertex_count = found + h.isolated_vertices,
                     "triangles" => h.triangle_count = found,
                     "commands" => h.command_count = found.max(1),
                     "components" => h.component_count = found,

@@ -1,0 +1,851 @@
+//! Compression-domain editing (paper §4): edit a mesh while it stays a BFT stream.
+//!
+//! A [`Session`] holds the stream (with a status bit per face command), a location map of one entry per
+//! K commands, the dead flag each frontier entry carries when it reaches the head (so a dummy frontier
+//! has the right flags), and the vertex instance table. Deletes flip status bits in place; add-face
+//! appends a one-face component; move-vertex rewrites a vertex record. The CRC-32 is updated from the
+//! changed bytes only. Nothing here does I/O.
+
+pub mod generic;
+pub mod script;
+
+use crate::bits::BitWriter;
+use crate::command::{parse_command, write_command, CodeContext, Command, Corner, Opcode};
+use crate::decode::{decode_all, Decoder, Event, ResumePoint};
+use crate::encode::EncodeOptions;
+use crate::format::{self, Header, StreamError, CRC_LEN, FLAG_STATUS_BITS};
+use crate::frontier::{Frontier, UNKNOWN};
+use crate::mesh::Mesh;
+use bitvec::vec::BitVec;
+pub use script::EditOp;
+use thiserror::Error;
+
+/// How an edit finds its target mesh point.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+pub enum Locate {
+    /// The paper's method: decode from the substream of the vertex's first appearance until the vertex
+    /// has left the frontier.
+    #[default]
+    Paper,
+}
+
+#[derive(Clone, Debug)]
+pub struct EditOptions {
+    /// Commands per location-map entry (the paper's 100).
+    pub map_interval: usize,
+    pub locate: Locate,
+    /// Recompress when deleted faces plus appended components exceed this share of all face commands.
+    pub recompress_threshold: Option<f64>,
+}
+
+impl Default for EditOptions {
+    fn default() -> Self {
+        EditOptions { map_interval: 100, locate: Locate::Paper, recompress_threshold: Some(0.5) }
+    }
+}
+
+/// One location-map entry: the decoder's state before command `point.command`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MapEntry {
+    pub point: ResumePoint,
+    /// Command index of the START of the component the point lies in (resuming there gives a frontier
+    /// with every vertex known).
+    pub component_start: u64,
+    /// The tail entry's dead flag at that point (the only flag of a dummy frontier that is not the
+    /// entry's flag when it reaches the head).
+    pub tail_dead: bool,
+}
+
+/// Errors of an edit primitive (the script layer adds the op's index).
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum EditError {
+    #[error("vertex {v} out of range (the session has {count} vertices)")]
+    VertexOutOfRange { v: u32, count: u32 },
+    #[error("vertex {v} has no live face")]
+    NoLiveFace { v: u32 },
+    #[error("no live face has the edge {v0}-{v1}")]
+    NoSuchEdge { v0: u32, v1: u32 },
+    #[error("no live face ({v0}, {v1}, {v2}) in that cyclic order")]
+    NoSuchFace { v0: u32, v1: u32, v2: u32 },
+    #[error("face ({v0}, {v1}, {v2}) repeats a vertex")]
+    RepeatedVertex { v0: u32, v1: u32, v2: u32 },
+    #[error("face ({v0}, {v1}, {v2}) is already live with that orientation")]
+    DuplicateFace { v0: u32, v1: u32, v2: u32 },
+    #[error("position ({x}, {y}, {z}) lies outside the stream's quantization box {min:?}..{max:?}")]
+    OutsideBox { x: f64, y: f64, z: f64, min: [f64; 3], max: [f64; 3] },
+    #[error("stream: {0}")]
+    Stream(#[from] StreamError),
+    #[error("the session's stream is corrupt: {0}")]
+    Corrupt(String),
+}
+
+/// What the undo of one primitive needs.
+#[derive(Clone, Debug)]
+enum Undo {
+    /// Status bits set by a delete (absolute bit positions in the command stream), valid in `epoch`.
+    Deleted { bits: Vec<u64>, faces: Vec<[u32; 3]>, epoch: u32 },
+    /// A face appended by add-face: its status bit, valid in `epoch`.
+    Added { bit: u64, face: [u32; 3], epoch: u32 },
+    /// A vertex record before a move.
+    Moved { v: u32, record: ([u32; 3], u16) },
+}
+
+/// A face met by incremental decompression.
+#[derive(Clone, Copy, Debug)]
+struct Met {
+    v: [u32; 3],
+    /// Index of the command that enumerated it.
+    command: u64,
+    /// Met in a window opened at an explicit instance: its unknown corners may be any vertex. (In a
+    /// first-appearance window of v, unknown corners predate v and so have smaller ids.)
+    from_instance: bool,
+    deleted: bool,
+    /// Absolute position of the status bit in the command stream.
+    status_bit: u64,
+}
+
+/// Counters of what the session did, for measurements.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct SessionStats {
+    pub commands_decoded: u64,
+    pub resumes: u64,
+    pub recompressions: u64,
+}
+
+/// An editing session over one BFT stream.
+#[derive(Clone, Debug)]
+pub struct Session {
+    bytes: Vec<u8>,
+    header: Header,
+    opts: EditOptions,
+    map: Vec<MapEntry>,
+    /// Bit p: dead flag of the frontier entry with push number p when it left the frontier.
+    exit_dead: BitVec<u64>,
+    /// Vertex instance table: (stream vertex id, command index) of every explicit instance beyond the
+    /// first (OLD commands and OLD corners of START), sorted by vertex id.
+    instances: Vec<(u32, u64)>,
+    /// CRC-32 of the bytes before `prefix_len` (everything up to the byte where END starts).
+    prefix_crc: u32,
+    prefix_len: usize,
+    /// Bit offset of END in the command stream.
+    end_bit: u64,
+    /// Session vertex id -> stream vertex id, and back; None while they are equal.
+    to_stream: Option<Vec<u32>>,
+    to_session: Option<Vec<u32>>,
+    deleted_faces: u64,
+    appended: u64,
+    epoch: u32,
+    undo: Vec<Undo>,
+    pub stats: SessionStats,
+}
+
+fn corrupt(e: impl std::fmt::Display) -> EditError {
+    EditError::Corrupt(e.to_string())
+}
+
+/// Re-serializes a stream's commands with a status bit per face command (all clear).
+fn with_status_bits(bytes: &[u8]) -> Result<Vec<u8>, StreamError> {
+    let mut d = Decoder::new(bytes)?;
+    let h = *d.header();
+    if h.status_bits() {
+        return Ok(bytes.to_vec());
+    }
+    let ctx = CodeContext { status_bits: false, vertex_id_bits: h.vertex_id_bits() };
+    let out_ctx = CodeContext { status_bits: true, ..ctx };
+    let cmds = &bytes[h.command_offset()..bytes.len() - CRC_LEN];
+    // Validate the whole stream with the golden decoder first, then re-serialize command by command.
+    while d.step()? != Event::Finished {}
+    let mut r = crate::bits::BitReader::new(cmds, h.command_bits);
+    let mut w = BitWriter::new();
+    loop {
+        let cmd = parse_command(&mut r, &ctx).map_err(|kind| {
+            StreamError::Command(format::CommandError { bit: r.pos(), command: 0, kind })
+        })?;
+        write_command(&mut w, &out_ctx, &cmd);
+        if cmd == Command::End {
+            break;
+        }
+    }
+    let (cbytes, cbits) = w.finish();
+    let nh = Header { flags: h.flags | FLAG_STATUS_BITS, command_bits: cbits, ..h };
+    Ok(assemble(&nh, &bytes[h.vertex_array_offset()..h.command_offset()], &cbytes))
+}
+
+fn assemble(h: &Header, varray: &[u8], cmds: &[u8]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(format::HEADER_LEN + varray.len() + cmds.len() + CRC_LEN);
+    out.extend_from_slice(&h.to_bytes());
+    out.extend_from_slice(varray);
+    out.extend_from_slice(cmds);
+    let crc = format::stream_crc(&out);
+    out.extend_from_slice(&crc.to_le_bytes());
+    out
+}
+
+fn is_degenerate(t: [u32; 3]) -> bool {
+    t[0] == t[1] || t[1] == t[2] || t[0] == t[2]
+}
+
+/// Same triangle, same cyclic order (any rotation).
+pub fn same_oriented(a: [u32; 3], b: [u32; 3]) -> bool {
+    (0..3).any(|r| a[0] == b[r] && a[1] == b[(r + 1) % 3] && a[2] == b[(r + 2) % 3])
+}
+
+impl Session {
+    /// Opens a stream for editing: gives it status bits if it has none, and builds the location map,
+    /// the exit flags and the vertex instance table in one decoding pass.
+    pub fn open(bytes: &[u8], opts: EditOptions) -> Result<Session, StreamError> {
+        let bytes = with_status_bits(bytes)?;
+        let header = Header::parse(&bytes)?;
+        let mut s = Session {
+            bytes,
+            header,
+            opts,
+            map: Vec::new(),
+            exit_dead: BitVec::new(),
+            instances: Vec::new(),
+            prefix_crc: 0,
+            prefix_len: 0,
+            end_bit: 0,
+            to_stream: None,
+            to_session: None,
+            deleted_faces: 0,
+            appended: 0,
+            epoch: 0,
+            undo: Vec::new(),
+            stats: SessionStats::default(),
+        };
+        s.index()?;
+        Ok(s)
+    }
+
+    /// The one pass that builds the location map, exit flags and instance table.
+    fn index(&mut self) -> Result<(), StreamError> {
+        let k = self.opts.map_interval.max(1) as u64;
+        let mut d = Decoder::new(&self.bytes)?;
+        d.frontier_mut().log_pops();
+        let mut map = Vec::new();
+        let mut instances = Vec::new();
+        let mut deleted = 0;
+        let end_bit;
+        let mut component_start = 0;
+        loop {
+            let p = d.resume_point();
+            if p.command % k == 0 {
+                let f = d.frontier();
+                let tail_dead = !f.is_empty() && f.tail_dead();
+                map.push(MapEntry { point: p, component_start, tail_dead });
+            }
+            let ev = d.step()?;
+            match ev {
+                Event::Triangle { deleted: del, op, bit, command, .. } => {
+                    deleted += del as u64;
+                    if op == Opcode::Start {
+                        component_start = command;
+                    }
+                    if matches!(op, Opcode::Old | Opcode::Start) {
+                        let ctx = CodeContext { status_bits: true, vertex_id_bits: self.header.vertex_id_bits() };
+                        let cmds = self.command_bytes();
+                        let mut r = crate::bits::BitReader::at(cmds, self.header.command_bits, bit);
+                        match parse_command(&mut r, &ctx) {
+                            Ok(Command::Old { vertex, .. }) => instances.push((vertex, command)),
+                            Ok(Command::Start { corners, .. }) => {
+                                for c in corners {
+                                    if let Corner::Old(v) = c {
+                                        instances.push((v, command));
+                                    }
+                                }
+                            }
+                            _ => {}
+                        }
+                    }
+                }
+                Event::Finished => {
+                    end_bit = p.bit;
+                    break;
+                }
+                Event::NullEdge { .. } => {}
+            }
+        }
+        // Entries still on the frontier at END never reach the head again; log them as they are.
+        let f = d.frontier_mut();
+        while !f.is_empty() {
+            f.pop();
+        }
+        let (base, log) = f.take_pop_log().expect("pop log enabled above");
+        debug_assert_eq!(base, 0);
+        instances.sort_unstable();
+        self.map = map;
+        self.exit_dead = log;
+        self.instances = instances;
+        self.deleted_faces = deleted;
+        self.end_bit = end_bit;
+        self.prefix_len = self.header.command_offset() + (end_bit / 8) as usize;
+        self.prefix_crc = crc32fast::hash(&self.bytes[..self.prefix_len]);
+        Ok(())
+    }
+
+    fn command_bytes(&self) -> &[u8] {
+        &self.bytes[self.header.command_offset()..self.bytes.len() - CRC_LEN]
+    }
+
+    /// The edited stream (with status bits).
+    pub fn bytes(&self) -> &[u8] {
+        &self.bytes
+    }
+    pub fn header(&self) -> &Header {
+        &self.header
+    }
+    pub fn location_map(&self) -> &[MapEntry] {
+        &self.map
+    }
+    pub fn vertex_count(&self) -> u32 {
+        self.header.vertex_count
+    }
+    pub fn deleted_faces(&self) -> u64 {
+        self.deleted_faces
+    }
+    pub fn appended_components(&self) -> u64 {
+        self.appended
+    }
+
+    /// Bytes of editor data beyond the stream: location map, exit flags, instance table, id maps.
+    pub fn auxiliary_bytes(&self) -> usize {
+        self.map.len() * std::mem::size_of::<MapEntry>()
+            + self.exit_dead.as_raw_slice().len() * 8
+            + self.instances.len() * std::mem::size_of::<(u32, u64)>()
+            + self.to_stream.as_ref().map_or(0, |m| m.len() * 8)
+    }
+
+    /// Share of face commands that are deleted or appended.
+    pub fn overhead(&self) -> f64 {
+        let faces = self.header.triangle_count.max(1) as f64;
+        (self.deleted_faces + self.appended) as f64 / faces
+    }
+
+    fn stream_id(&self, v: u32) -> Result<u32, EditError> {
+        if v >= self.header.vertex_count {
+            return Err(EditError::VertexOutOfRange { v, count: self.header.vertex_count });
+        }
+        Ok(self.to_stream.as_ref().map_or(v, |m| m[v as usize]))
+    }
+    fn session_id(&self, s: u32) -> u32 {
+        if s == UNKNOWN {
+            return s;
+        }
+        self.to_session.as_ref().map_or(s, |m| m[s as usize])
+    }
+
+    // ---- incremental decompression ---------------------------------------------------------------
+
+    /// A decoder resumed at location-map entry `j` on a dummy frontier with the right dead flags.
+    fn resume_at(&self, j: usize) -> Result<Decoder<'_>, EditError> {
+        let e = &self.map[j];
+        let p = e.point;
+        let len = p.frontier_len as u64;
+        let flags = (0..len).map(|i| {
+            if i + 1 == len {
+                e.tail_dead
+            } else {
+                self.exit_dead.get((p.pops + i) as usize).map(|b| *b).unwrap_or(false)
+            }
+        });
+        let f = Frontier::dummy_at(p.pops, flags);
+        Decoder::resume(&self.bytes, &p, f).map_err(|e| EditError::Stream(e.into()))
+    }
+
+    /// Location-map entry of the substream holding stream vertex `s`'s first appearance.
+    fn entry_of_vertex(&self, s: u32) -> usize {
+        self.map.partition_point(|e| e.point.next_vertex <= s).saturating_sub(1)
+    }
+
+    fn entry_of_command(&self, c: u64) -> usize {
+        self.map.partition_point(|e| e.point.command <= c).saturating_sub(1)
+    }
+
+    /// Every face that uses stream vertex `s` (live and deleted), by incremental decompression: from
+    /// its first appearance until it has left the frontier, and likewise from each explicit instance.
+    fn faces_of(&mut self, targets: &[u32]) -> Result<Vec<Met>, EditError> {
+        // Sites: (location-map entry to resume at, command the window must get past): the first
+        // appearance, and every explicit instance.
+        let mut sites: Vec<(usize, u64)> = Vec::new();
+        let traversed = self.header.traversed_vertices();
+        for &s in targets {
+            if s < traversed {
+                sites.push((self.entry_of_vertex(s), 0));
+            }
+            let lo = self.instances.partition_point(|&(v, _)| v < s);
+            for &(_, c) in self.instances[lo..].iter().take_while(|&&(v, _)| v == s) {
+                sites.push((self.entry_of_command(c), c));
+            }
+        }
+        sites.sort_unstable();
+        let mut out: Vec<Met> = Vec::new();
+        let mut decoded_to = 0u64; // windows that a previous one already covered are skipped
+        let mut i = 0;
+        while i < sites.len() {
+            let (j, mut until) = sites[i];
+            while i + 1 < sites.len() && sites[i + 1].0 == j {
+                i += 1;
+                until = until.max(sites[i].1);
+            }
+            i += 1;
+            if until > 0 && until < decoded_to {
+                continue;
+            }
+            let (met, stop) = self.window(j, targets, until)?;
+            decoded_to = decoded_to.max(stop);
+            for m in met {
+                if !out.iter().any(|o| o.status_bit == m.status_bit) {
+                    out.push(m);
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    /// Decodes from entry `j`, past command `until`, until every target vertex that appeared has left
+    /// the frontier again. Returns the faces using any target and the command index where it stopped.
+    fn window(&mut self, j: usize, targets: &[u32], until: u64) -> Result<(Vec<Met>, u64), EditError> {
+        let mut d = self.resume_at(j)?;
+        d.frontier_mut().set_watch(targets.to_vec());
+        let mut met = Vec::new();
+        let mut decoded = 0u64;
+        let mut appeared = false;
+        loop {
+            let ev = d.step().map_err(|e| EditError::Stream(e.into()))?;
+            decoded += 1;
+            match ev {
+                Event::Triangle { v, deleted, op, bit, command } => {
+                    if v.iter().any(|x| targets.contains(x)) {
+                        appeared = true;
+                        met.push(Met { v, command, deleted, status_bit: bit + op.code_len() as u64, from_instance: until > 0 });
+                    }
+                }
+                Event::NullEdge { .. } => {}
+                Event::Finished => break,
+            }
+            let w = d.frontier().watch().expect("watch set above");
+            if w.pushes.iter().any(|&p| p > 0) {
+                appeared = true;
+            }
+            if appeared && d.command_index() > until && w.counts.iter().all(|&c| c == 0) {
+                break;
+            }
+        }
+        let stop = d.command_index();
+        drop(d);
+        self.stats.commands_decoded += decoded;
+        self.stats.resumes += 1;
+        Ok((met, stop))
+    }
+
+    /// Gives faces met in instance windows with corners on the dummy frontier their real vertices, by decoding from the
+    /// start of their component (where the frontier is empty, so every vertex is known).
+    fn resolve(&mut self, met: &mut [Met]) -> Result<(), EditError> {
+        for m in met.iter_mut().filter(|m| m.from_instance && m.v.contains(&UNKNOWN)) {
+            let cs = self.map[self.entry_of_command(m.command)].component_start;
+            let mut d = self.resume_at(self.entry_of_command(cs))?;
+            let mut decoded = 0;
+            loop {
+                let ev = d.step().map_err(|e| EditError::Stream(e.into()))?;
+                decoded += 1;
+                match ev {
+                    Event::Triangle { v, command, .. } if command == m.command => {
+                        m.v = v;
+                        break;
+                    }
+                    Event::Finished => return Err(corrupt("face vanished while resolving its corners")),
+                    _ => {}
+                }
+            }
+            drop(d);
+            self.stats.commands_decoded += decoded;
+            self.stats.resumes += 1;
+        }
+        Ok(())
+    }
+
+    /// Live faces using `target` whose corners are all known (resolving the others).
+    fn live_faces_known(&mut self, target: u32) -> Result<Vec<Met>, EditError> {
+        let mut met: Vec<Met> = self.faces_of(&[target])?.into_iter().filter(|m| !m.deleted).collect();
+        self.resolve(&mut met)?;
+        Ok(met)
+    }
+
+    // ---- in-place changes --------------------------------------------------------------------------
+
+    /// Flips the status bit at absolute command-stream bit `bit`, updating the CRC.
+    fn flip_status(&mut self, bit: u64) {
+        let at = self.header.command_offset() + (bit / 8) as usize;
+        let mask = 0x80u8 >> (bit % 8);
+        let was = self.bytes[at] & mask != 0;
+        self.bytes[at] ^= mask;
+        if was {
+            self.deleted_faces -= 1;
+        } else {
+            self.deleted_faces += 1;
+        }
+        self.patched(at, mask);
+    }
+
+    /// Bookkeeping after byte `at` was XORed with `x`.
+    fn patched(&mut self, at: usize, x: u8) {
+        if at < self.prefix_len {
+            self.prefix_crc ^= crate::crc::delta(self.prefix_len as u64, at as u64, x);
+        }
+        self.write_crc();
+    }
+
+    fn write_crc(&mut self) {
+        let end = self.bytes.len() - CRC_LEN;
+        let tail = crc32fast::hash(&self.bytes[self.prefix_len..end]);
+        let mut h = crc32fast::Hasher::new_with_initial_len(self.prefix_crc, self.prefix_len as u64);
+        h.combine(&crc32fast::Hasher::new_with_initial_len(tail, (end - self.prefix_len) as u64));
+        let crc = h.finalize();
+        self.bytes[end..].copy_from_slice(&crc.to_le_bytes());
+    }
+
+    /// Writes a header field range and updates the CRC.
+    fn set_header(&mut self, h: Header) {
+        let nb = h.to_bytes();
+        for (i, &b) in nb.iter().enumerate() {
+            let x = self.bytes[i] ^ b;
+            if x != 0 {
+                self.bytes[i] = b;
+                self.prefix_crc ^= crate::crc::delta(self.prefix_len as u64, i as u64, x);
+            }
+        }
+        self.header = h;
+    }
+
+    // ---- the primitives ----------------------------------------------------------------------------
+
+    /// Applies one primitive; on error nothing has changed.
+    pub fn apply(&mut self, op: &EditOp) -> Result<(), EditError> {
+        match *op {
+            EditOp::MoveVertex { v, to } => self.move_vertex(v, [to.0, to.1, to.2]),
+            EditOp::DeleteVertex { v } => self.delete_vertex(v),
+            EditOp::DeleteEdge { v0, v1 } => self.delete_edge(v0, v1),
+            EditOp::DeleteFace { v0, v1, v2 } => self.delete_face(v0, v1, v2),
+            EditOp::AddFace { v0, v1, v2 } => self.add_face(v0, v1, v2),
+        }?;
+        self.maybe_recompress()
+    }
+
+    fn delete_met(&mut self, met: Vec<Met>) {
+        let bits: Vec<u64> = met.iter().map(|m| m.status_bit).collect();
+        let faces = met.iter().map(|m| m.v.map(|x| self.session_id(x))).collect();
+        for &b in &bits {
+            self.flip_status(b);
+        }
+        self.undo.push(Undo::Deleted { bits, faces, epoch: self.epoch });
+    }
+
+    pub fn delete_vertex(&mut self, v: u32) -> Result<(), EditError> {
+        let s = self.stream_id(v)?;
+        let met: Vec<Met> = self.faces_of(&[s])?.into_iter().filter(|m| !m.deleted && m.v.contains(&s)).collect();
+        if met.is_empty() {
+            return Err(EditError::NoLiveFace { v });
+        }
+        self.delete_met(met);
+        Ok(())
+    }
+
+    pub fn delete_edge(&mut self, v0: u32, v1: u32) -> Result<(), EditError> {
+        let (s0, s1) = (self.stream_id(v0)?, self.stream_id(v1)?);
+        let target = s0.min(s1);
+        let met: Vec<Met> =
+            self.live_faces_known(target)?.into_iter().filter(|m| m.v.contains(&s0) && m.v.contains(&s1)).collect();
+        if met.is_empty() || s0 == s1 {
+            return Err(EditError::NoSuchEdge { v0, v1 });
+        }
+        self.delete_met(met);
+        Ok(())
+    }
+
+    /// The live faces equal to (s0, s1, s2) with that orientation.
+    fn find_face(&mut self, t: [u32; 3]) -> Result<Vec<Met>, EditError> {
+        let target = *t.iter().min().unwrap();
+        Ok(self.live_faces_known(target)?.into_iter().filter(|m| same_oriented(m.v, t)).collect())
+    }
+
+    pub fn delete_face(&mut self, v0: u32, v1: u32, v2: u32) -> Result<(), EditError> {
+        let t = [self.stream_id(v0)?, self.stream_id(v1)?, self.stream_id(v2)?];
+        let mut met = self.find_face(t)?;
+        if met.is_empty() {
+            return Err(EditError::NoSuchFace { v0, v1, v2 });
+        }
+        met.truncate(1);
+        self.delete_met(met);
+        Ok(())
+    }
+
+    pub fn add_face(&mut self, v0: u32, v1: u32, v2: u32) -> Result<(), EditError> {
+        let t = [self.stream_id(v0)?, self.stream_id(v1)?, self.stream_id(v2)?];
+        if is_degenerate(t) {
+            return Err(EditError::RepeatedVertex { v0, v1, v2 });
+        }
+        if !self.find_face(t)?.is_empty() {
+            return Err(EditError::DuplicateFace { v0, v1, v2 });
+        }
+        let bit = self.append_face(t)?;
+        self.undo.push(Undo::Added { bit, face: [v0, v1, v2], epoch: self.epoch });
+        Ok(())
+    }
+
+    /// Appends START(OLD t0, OLD t1, OLD t2) and three NULLs before END; returns the status bit's position.
+    fn append_face(&mut self, t: [u32; 3]) -> Result<u64, EditError> {
+        let h = self.header;
+        let ctx = CodeContext { status_bits: true, vertex_id_bits: h.vertex_id_bits() };
+        let start = Command::Start { status: false, corners: t.map(Corner::Old) };
+        let mut w = BitWriter::new();
+        // Re-write the partial byte where END starts, then START and END.
+        let e = self.end_bit;
+        let coff = h.command_offset();
+        let first = coff + (e / 8) as usize;
+        let keep = (e % 8) as u32;
+        if keep > 0 {
+            w.write((self.bytes[first] >> (8 - keep)) as u64, keep);
+        }
+        // A one-face component: its seed, then a NULL for each of the three frontier edges.
+        write_command(&mut w, &ctx, &start);
+        for _ in 0..3 {
+            write_command(&mut w, &ctx, &Command::Null);
+        }
+        let new_end = e + w.bit_len() - keep as u64;
+        write_command(&mut w, &ctx, &Command::End);
+        let (tail, _) = w.finish();
+        let status_bit = e + Opcode::Start.code_len() as u64;
+        let nh = Header {
+            triangle_count: h.triangle_count + 1,
+            command_count: h.command_count + 4,
+            component_count: h.component_count + 1,
+            command_bits: new_end + Opcode::End.code_len() as u64,
+            max_frontier: h.max_frontier.max(3),
+            ..h
+        };
+        if nh.triangle_count == u32::MAX || nh.stream_len().is_none() {
+            return Err(corrupt("stream too large to append to"));
+        }
+        self.set_header(nh);
+        self.bytes.truncate(first);
+        self.bytes.extend_from_slice(&tail);
+        self.bytes.extend_from_slice(&[0; CRC_LEN]);
+        // The prefix CRC now extends over the bytes before the new END.
+        let new_prefix = coff + (new_end / 8) as usize;
+        let add = crc32fast::hash(&self.bytes[self.prefix_len..new_prefix]);
+        let mut hs = crc32fast::Hasher::new_with_initial_len(self.prefix_crc, self.prefix_len as u64);
+        hs.combine(&crc32fast::Hasher::new_with_initial_len(add, (new_prefix - self.prefix_len) as u64));
+        self.prefix_crc = hs.finalize();
+        self.prefix_len = new_prefix;
+        self.end_bit = new_end;
+        self.write_crc();
+        // The appended START is a new instance of each corner.
+        for v in t {
+            let c = (h.command_count - 1) as u64; // the START took END's index
+            let pos = self.instances.partition_point(|&x| x < (v, c));
+            self.instances.insert(pos, (v, c));
+        }
+        self.appended += 1;
+        Ok(status_bit)
+    }
+
+    pub fn move_vertex(&mut self, v: u32, to: [f64; 3]) -> Result<(), EditError> {
+        let s = self.stream_id(v)?;
+        let h = self.header;
+        let step = h.step();
+        let span = step * ((1u64 << h.quant_bits) - 1) as f64;
+        let slack = step / 2.0 + step * 1e-9;
+        let inside = |i: usize| to[i].is_finite() && to[i] >= h.bbox_min[i] - slack && to[i] <= h.bbox_min[i] + span + slack;
+        if !(0..3).all(inside) {
+            let max = [0, 1, 2].map(|i| h.bbox_min[i] + span);
+            return Err(EditError::OutsideBox { x: to[0], y: to[1], z: to[2], min: h.bbox_min, max });
+        }
+        let q = [0, 1, 2].map(|i| format::quantize(to[i], h.bbox_min[i], step, h.quant_bits));
+        let old = self.record(s);
+        self.write_record(s, (q, old.1));
+        self.undo.push(Undo::Moved { v, record: old });
+        Ok(())
+    }
+
+    fn record(&self, s: u32) -> ([u32; 3], u16) {
+        let h = &self.header;
+        crate::decode::read_vertex_record(h, &self.bytes[h.vertex_array_offset()..h.command_offset()], s)
+            .expect("vertex id checked")
+    }
+
+    fn write_record(&mut self, s: u32, rec: ([u32; 3], u16)) {
+        let h = self.header;
+        let qb = h.quant_bits as u32;
+        let base = (h.vertex_array_offset() as u64) * 8 + s as u64 * h.vertex_record_bits();
+        let mut w = BitWriter::new();
+        for q in rec.0 {
+            w.write(q as u64, qb);
+        }
+        if h.colours() {
+            w.write(rec.1 as u64, 16);
+        }
+        let (bits, n) = w.finish();
+        let (first, last) = ((base / 8) as usize, ((base + n - 1) / 8) as usize);
+        let old: Vec<u8> = self.bytes[first..=last].to_vec();
+        for i in 0..n {
+            let b = (bits[(i / 8) as usize] >> (7 - i % 8)) & 1;
+            let p = base + i;
+            let mask = 0x80u8 >> (p % 8);
+            let at = (p / 8) as usize;
+            self.bytes[at] = if b != 0 { self.bytes[at] | mask } else { self.bytes[at] & !mask };
+        }
+        for (i, o) in old.iter().enumerate() {
+            let x = o ^ self.bytes[first + i];
+            if x != 0 {
+                self.prefix_crc ^= crate::crc::delta(self.prefix_len as u64, (first + i) as u64, x);
+            }
+        }
+        self.write_crc();
+    }
+
+    // ---- undo ------------------------------------------------------------------------------------
+
+    /// Undoes the last primitive; false when there is nothing to undo.
+    pub fn undo(&mut self) -> Result<bool, EditError> {
+        let Some(u) = self.undo.pop() else { return Ok(false) };
+        match u {
+            Undo::Deleted { bits, faces, epoch } => {
+                if epoch == self.epoch {
+                    for b in bits {
+                        self.flip_status(b);
+                    }
+                } else {
+                    // The stream was recompressed since: put the faces back as appended components.
+                    for f in faces {
+                        let t = [self.stream_id(f[0])?, self.stream_id(f[1])?, self.stream_id(f[2])?];
+                        self.append_face(t)?;
+                    }
+                }
+            }
+            Undo::Added { bit, face, epoch } => {
+                if epoch == self.epoch {
+                    self.flip_status(bit);
+                } else {
+                    let t = [self.stream_id(face[0])?, self.stream_id(face[1])?, self.stream_id(face[2])?];
+                    let met = self.find_face(t)?;
+                    if let Some(m) = met.first() {
+                        self.flip_status(m.status_bit);
+                    }
+                }
+            }
+            Undo::Moved { v, record } => {
+                let s = self.stream_id(v)?;
+                self.write_record(s, record);
+            }
+        }
+        Ok(true)
+    }
+
+    pub fn can_undo(&self) -> bool {
+        !self.undo.is_empty()
+    }
+
+    // ---- recompression -----------------------------------------------------------------------------
+
+    fn maybe_recompress(&mut self) -> Result<(), EditError> {
+        if let Some(t) = self.opts.recompress_threshold {
+            if self.overhead() > t {
+                self.recompress()?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Gives this epoch's undo records the full vertex triples of their faces (a window may have met a
+    /// face with corners on the dummy frontier), so they survive a recompression.
+    fn resolve_undo_faces(&mut self) -> Result<(), EditError> {
+        let epoch = self.epoch;
+        let needed = self.undo.iter().any(|u| matches!(u, Undo::Deleted { epoch: e, faces, .. } if *e == epoch && faces.iter().any(|f| f.contains(&UNKNOWN))));
+        if !needed {
+            return Ok(());
+        }
+        let mut by_bit = std::collections::HashMap::new();
+        let mut d = Decoder::new(&self.bytes).map_err(|e| EditError::Stream(e.into()))?;
+        loop {
+            match d.step().map_err(|e| EditError::Stream(e.into()))? {
+                Event::Triangle { v, op, bit, .. } => {
+                    by_bit.insert(bit + op.code_len() as u64, v);
+                }
+                Event::NullEdge { .. } => {}
+                Event::Finished => break,
+            }
+        }
+        let to_session = self.to_session.clone();
+        let sid = |x: u32| to_session.as_ref().map_or(x, |m| m[x as usize]);
+        for u in &mut self.undo {
+            if let Undo::Deleted { bits, faces, epoch: e } = u {
+                if *e == epoch {
+                    *faces = bits.iter().map(|b| by_bit[b].map(sid)).collect();
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Decodes the live mesh with session vertex ids (faceless vertices included).
+    pub fn live_mesh(&self) -> Result<Mesh, EditError> {
+        let d = decode_all(&self.bytes)?;
+        let n = d.mesh.positions.len();
+        let mut positions = vec![[0.0; 3]; n];
+        let mut colors = d.mesh.colors.as_ref().map(|_| vec![[0u8; 3]; n]);
+        for s in 0..n {
+            let v = self.session_id(s as u32) as usize;
+            positions[v] = d.mesh.positions[s];
+            if let (Some(c), Some(dc)) = (&mut colors, &d.mesh.colors) {
+                c[v] = dc[s];
+            }
+        }
+        let triangles = d.mesh.triangles.iter().map(|t| t.map(|x| self.session_id(x))).collect();
+        Ok(Mesh { positions, colors, triangles })
+    }
+
+    /// Recompresses the live mesh on the same quantization grid, keeping session vertex ids.
+    pub fn recompress(&mut self) -> Result<(), EditError> {
+        self.resolve_undo_faces()?;
+        let mesh = self.live_mesh()?;
+        let enc = self.encode_on_grid(&mesh, true, true)?;
+        // Stream id of each session vertex.
+        let to_stream: Vec<u32> = enc.index_map.iter().map(|&x| x as u32).collect();
+        let mut to_session = vec![0u32; to_stream.len()];
+        for (v, &s) in to_stream.iter().enumerate() {
+            to_session[s as usize] = v as u32;
+        }
+        let identity = to_stream.iter().enumerate().all(|(v, &s)| v as u32 == s);
+        self.bytes = enc.bytes;
+        self.header = Header::parse(&self.bytes).map_err(|e| EditError::Stream(e.into()))?;
+        self.to_stream = (!identity).then_some(to_stream);
+        self.to_session = (!identity).then_some(to_session);
+        self.appended = 0;
+        self.epoch += 1;
+        self.stats.recompressions += 1;
+        self.index().map_err(EditError::Stream)?;
+        Ok(())
+    }
+
+    /// Compresses `mesh` on this stream's grid (its bounding box and quantization bits).
+    fn encode_on_grid(&self, mesh: &Mesh, status_bits: bool, keep: bool) -> Result<crate::encode::Encoded, EditError> {
+        let h = self.header;
+        let opts = EncodeOptions {
+            quant_bits: h.quant_bits,
+            max_frontier: (h.max_frontier as usize).max(1 << 20),
+            status_bits,
+            keep_unreferenced: keep,
+        };
+        crate::encode::compress_on_grid(mesh, &opts, Some((h.bbox_min, h.bbox_max))).map_err(corrupt)
+    }
+
+    /// Ends the session: recompresses without status bits and drops faceless vertices. Returns the
+    /// stream and, for each session vertex id, its id in the final stream (-1 when dropped).
+    pub fn finalize(self) -> Result<(Vec<u8>, Vec<i64>), EditError> {
+        let mesh = self.live_mesh()?;
+        let enc = self.encode_on_grid(&mesh, false, false)?;
+        Ok((enc.bytes, enc.index_map))
+    }
+}
+

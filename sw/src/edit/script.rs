@@ -1,0 +1,81 @@
+//! Edit scripts: a RON list of primitives, vertex ids as `cde decompress` lists them.
+//!
+//! `[ MoveVertex(v: 17, to: (0.25, -1.0, 3.5)), DeleteVertex(v: 5), DeleteEdge(v0: 3, v1: 9),
+//!    DeleteFace(v0: 1, v1: 2, v2: 3), AddFace(v0: 1, v1: 2, v2: 7) ]`
+
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// One edit primitive (paper §4.1).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum EditOp {
+    /// Sets the vertex's position (quantized to the stream's grid).
+    MoveVertex { v: u32, to: (f64, f64, f64) },
+    /// Removes every live face that uses v.
+    DeleteVertex { v: u32 },
+    /// Removes every live face that has both v0 and v1.
+    DeleteEdge { v0: u32, v1: u32 },
+    /// Removes one live face with these vertices in this cyclic order (any rotation).
+    DeleteFace { v0: u32, v1: u32, v2: u32 },
+    /// Adds the face with this orientation.
+    AddFace { v0: u32, v1: u32, v2: u32 },
+}
+
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum ScriptError {
+    #[error("{0}")]
+    Parse(String),
+    #[error("op {index} ({op:?}): {reason}")]
+    Op { index: usize, op: EditOp, reason: super::EditError },
+}
+
+/// Parses a RON script. Errors carry RON's line and column.
+pub fn parse_script(text: &str) -> Result<Vec<EditOp>, ScriptError> {
+    ron::from_str(text).map_err(|e| ScriptError::Parse(format!("line {}, column {}: {}", e.position.line, e.position.col, e.code)))
+}
+
+/// Writes a script in the same syntax (one op per line).
+pub fn to_ron(ops: &[EditOp]) -> String {
+    let mut s = String::from("[\n");
+    for op in ops {
+        s.push_str("    ");
+        s.push_str(&ron::to_string(op).expect("ops serialize"));
+        s.push_str(",\n");
+    }
+    s.push_str("]\n");
+    s
+}
+
+impl super::Session {
+    /// Applies a script whole or not at all: on the first failing op the session is left exactly as it
+    /// was before the script, and the error names the op.
+    pub fn apply_script(&mut self, ops: &[EditOp]) -> Result<(), ScriptError> {
+        let snapshot = self.clone();
+        for (index, op) in ops.iter().enumerate() {
+            if let Err(reason) = self.apply(op) {
+                *self = snapshot;
+                return Err(ScriptError::Op { index, op: *op, reason });
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_issue_syntax_parses_and_round_trips() {
+        let text = "[ MoveVertex(v: 17, to: (0.25, -1.0, 3.5)), DeleteVertex(v: 5), DeleteEdge(v0: 3, v1: 9),
+            DeleteFace(v0: 1, v1: 2, v2: 3), AddFace(v0: 1, v1: 2, v2: 7) ]";
+        let ops = parse_script(text).unwrap();
+        assert_eq!(ops.len(), 5);
+        assert_eq!(ops[0], EditOp::MoveVertex { v: 17, to: (0.25, -1.0, 3.5) });
+        assert_eq!(parse_script(&to_ron(&ops)).unwrap(), ops);
+        assert!(matches!(parse_script("[ DeleteVertex(v: -1) ]"), Err(ScriptError::Parse(_))));
+        assert!(matches!(parse_script("[ DeleteVertex(v: 1, w: 2) ]"), Err(ScriptError::Parse(_))));
+        assert!(matches!(parse_script("[ Explode(v: 1) ]"), Err(ScriptError::Parse(_))));
+    }
+}
