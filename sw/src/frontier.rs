@@ -44,6 +44,9 @@ pub struct Watch {
     pub counts: Vec<u32>,
     /// Pushes seen per watched vertex.
     pub pushes: Vec<u32>,
+    /// Push numbers of each watched vertex's entries still on the frontier (those pushed while
+    /// watching, plus those present when the watch started).
+    pub entries: Vec<Vec<u64>>,
 }
 
 impl Watch {
@@ -51,7 +54,7 @@ impl Watch {
         ids.sort_unstable();
         ids.dedup();
         let n = ids.len();
-        Watch { ids, counts: vec![0; n], pushes: vec![0; n] }
+        Watch { ids, counts: vec![0; n], pushes: vec![0; n], entries: vec![Vec::new(); n] }
     }
     pub fn count(&self, v: u32) -> Option<u32> {
         self.ids.binary_search(&v).ok().map(|i| self.counts[i])
@@ -216,6 +219,7 @@ impl Frontier {
         for k in 0..self.len() {
             if let Ok(i) = w.ids.binary_search(&self.vertex(k)) {
                 w.counts[i] += 1;
+                w.entries[i].push(self.push_number(k));
             }
         }
         self.watch = Some(w);
@@ -224,6 +228,20 @@ impl Frontier {
 
     pub fn watch(&self) -> Option<&Watch> {
         self.watch.as_ref()
+    }
+
+    /// Whether the entry at offset `k` has a live edge on either side (its own, or the previous
+    /// entry's, which for the head is the tail's).
+    pub fn has_live_incident_edge(&self, k: usize) -> bool {
+        let prev = if k == 0 { self.len() - 1 } else { k - 1 };
+        !self.is_dead(k) || !self.is_dead(prev)
+    }
+
+    /// Whether any watched vertex still has an entry with a live incident edge: only such an entry can
+    /// take part in a later face (a REF never names an entry whose both edges are dead).
+    pub fn watched_live(&self) -> bool {
+        let Some(w) = &self.watch else { return false };
+        w.entries.iter().flatten().any(|&p| self.has_live_incident_edge((p - self.pops) as usize))
     }
 
     /// The pop log: bit `p - base` is entry `p`'s flag when popped.
@@ -237,6 +255,7 @@ impl Frontier {
             if let Ok(i) = w.ids.binary_search(&v) {
                 w.counts[i] += 1;
                 w.pushes[i] += 1;
+                w.entries[i].push(self.pushes);
             }
         }
         if let Some(t) = &mut self.track {
@@ -255,6 +274,8 @@ impl Frontier {
         if let Some(w) = &mut self.watch {
             if let Ok(i) = w.ids.binary_search(&v) {
                 w.counts[i] -= 1;
+                let p = self.pops - 1;
+                w.entries[i].retain(|&e| e != p);
             }
         }
         if let Some(t) = &mut self.track {
@@ -284,13 +305,18 @@ impl Frontier {
 
     /// Offset of the occurrence of tracked vertex `v` nearest the head or tail, as a signed distance
     /// (`k` from the head if `k <= len/2`, else `k - len`). None when `v` is not on the frontier.
+    /// Only occurrences with a live incident edge are candidates: an editor stops following a vertex
+    /// once none of its entries has one, so a REF must never name such an entry (OLD is used instead).
     pub fn nearest_offset(&self, v: u32) -> Option<i64> {
         let t = self.track.as_ref()?;
         match t.count[v as usize] {
             0 => None,
-            1 => Some(signed_offset((t.last_push[v as usize] - self.pops) as usize, self.len())),
+            1 => {
+                let k = (t.last_push[v as usize] - self.pops) as usize;
+                self.has_live_incident_edge(k).then(|| signed_offset(k, self.len()))
+            }
             _ => (2..self.len())
-                .filter(|&k| self.vertex(k) == v)
+                .filter(|&k| self.vertex(k) == v && self.has_live_incident_edge(k))
                 .map(|k| signed_offset(k, self.len()))
                 .min_by_key(|d| (d.unsigned_abs(), *d < 0)),
         }

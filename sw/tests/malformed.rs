@@ -749,22 +749,15 @@ struct BodyParams {
 /// called again when the vertex count, and so the vertex-id width, changes) + CRC, as the fuzz target
 /// does, and decodes it, fixing the header's counts from CountMismatch errors. Returns the outcome.
 fn body_stream_decode(p: &BodyParams, mut body_for: impl FnMut(&Header) -> (Vec<u8>, u64)) -> String {
-    // Fields not set here (any added later) come from a real empty stream's header.
-    let base = header_of(&encode(&Mesh::default(), false, 1 << 20));
-    let mut h = Header {
-        flags: p.flags,
-        quant_bits: p.quant_bits,
-        bbox_min: [0.0; 3],
-        bbox_max: [1.0; 3],
-        vertex_count: p.vertex_count,
-        isolated_vertices: p.isolated.min(p.vertex_count),
-        triangle_count: 0,
-        command_count: 0,
-        component_count: 0,
-        max_frontier: 0,
-        command_bits: 0,
-        ..base
-    };
+    // Fields not set here (any added later) keep a real empty stream's values.
+    let mut h = header_of(&encode(&Mesh::default(), false, 1 << 20));
+    h.flags = p.flags;
+    h.quant_bits = p.quant_bits;
+    h.bbox_min = [0.0; 3];
+    h.bbox_max = [1.0; 3];
+    h.vertex_count = p.vertex_count;
+    h.isolated_vertices = p.isolated.min(p.vertex_count);
+    (h.triangle_count, h.command_count, h.component_count, h.max_frontier, h.command_bits) = (0, 0, 0, 0, 0);
     let mut last = String::new();
     for _ in 0..6 {
         let (body, bits) = body_for(&h);

@@ -424,11 +424,11 @@ impl Session {
                 Event::NullEdge { .. } => {}
                 Event::Finished => break,
             }
-            let w = d.frontier().watch().expect("watch set above");
-            if w.pushes.iter().any(|&p| p > 0) {
+            let f = d.frontier();
+            if f.watch().expect("watch set above").pushes.iter().any(|&p| p > 0) {
                 appeared = true;
             }
-            if appeared && d.command_index() > until && w.counts.iter().all(|&c| c == 0) {
+            if appeared && d.command_index() > until && !f.watched_live() {
                 break;
             }
         }
