@@ -655,8 +655,8 @@ impl Session {
         let h = self.header;
         let step = h.step();
         let span = step * ((1u64 << h.quant_bits) - 1) as f64;
-        let slack = step / 2.0 + step * 1e-9;
-        let inside = |i: usize| to[i].is_finite() && to[i] >= h.bbox_min[i] - slack && to[i] <= h.bbox_min[i] + span + slack;
+        // The quantization box: every axis spans min .. min + (2^bits - 1) * step.
+        let inside = |i: usize| to[i].is_finite() && to[i] >= h.bbox_min[i] && to[i] <= h.bbox_min[i] + span;
         if !(0..3).all(inside) {
             let max = [0, 1, 2].map(|i| h.bbox_min[i] + span);
             return Err(EditError::OutsideBox { x: to[0], y: to[1], z: to[2], min: h.bbox_min, max });
