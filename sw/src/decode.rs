@@ -36,6 +36,8 @@ pub struct Decoder<'a> {
     in_component: bool,
     finished: bool,
     failed: Option<CommandError>,
+    /// Finished or failed: `step` has nothing more to decode.
+    halted: bool,
     /// Resumed mid-stream: the whole-stream counts cannot be checked at END.
     partial: bool,
 }
@@ -78,6 +80,7 @@ impl<'a> Decoder<'a> {
             in_component: point.in_component,
             finished: false,
             failed: None,
+            halted: false,
             partial: true,
         })
     }
@@ -129,6 +132,7 @@ impl<'a> Decoder<'a> {
             in_component: false,
             finished: false,
             failed: None,
+            halted: false,
             partial: false,
         })
     }
@@ -170,17 +174,18 @@ impl<'a> Decoder<'a> {
     fn fail(&mut self, bit: u64, kind: CommandErrorKind) -> CommandError {
         let e = CommandError { bit, command: self.command, kind };
         self.failed = Some(e.clone());
+        self.halted = true;
         e
     }
 
     /// Decodes the next command.
     #[inline]
     pub fn step(&mut self) -> Result<Event, CommandError> {
-        if let Some(e) = &self.failed {
-            return Err(e.clone());
-        }
-        if self.finished {
-            return Ok(Event::Finished);
+        if self.halted {
+            return match &self.failed {
+                Some(e) => Err(e.clone()),
+                None => Ok(Event::Finished),
+            };
         }
         // Implicit steps: dead heads are skipped or dropped without a command.
         self.frontier.settle();
@@ -193,13 +198,13 @@ impl<'a> Decoder<'a> {
         }
         // One dispatch on the opcode: the frequent payload-free commands go straight to their transition;
         // the others parse their payload (pure, on a copy of the reader) first.
-        let mut r = self.reader;
-        let result = parse_head(&mut r, &self.ctx).and_then(|(op, status)| {
+        // Parsing advances the reader; after an error the decoder is failed for good, so where the
+        // reader stopped no longer matters.
+        let result = parse_head(&mut self.reader, &self.ctx).and_then(|(op, status)| {
             let cmd = match op {
                 Opcode::New | Opcode::CloseRight | Opcode::CloseLeft => None,
-                _ => Some(parse_payload(&mut r, &self.ctx, op, status)?),
+                _ => Some(parse_payload(&mut self.reader, &self.ctx, op, status)?),
             };
-            self.reader = r;
             match (op, cmd) {
                 (Opcode::New, _) => self.new_cmd(status, bit),
                 (Opcode::CloseRight, _) => self.close_right(status, bit),
@@ -308,6 +313,7 @@ impl<'a> Decoder<'a> {
                 }
                 self.check_end()?;
                 self.finished = true;
+                self.halted = true;
                 Ok(Event::Finished)
             }
             Command::Start { corners, .. } => {

@@ -343,7 +343,10 @@ impl Frontier {
     /// Runs implicit steps until the head is live or no live edge remains.
     #[inline(always)]
     pub fn settle(&mut self) {
-        while self.live > 0 && self.skip_dead_head() {}
+        // A live edge means a non-empty frontier, so the head can be read without a length check.
+        while self.live > 0 && self.is_dead(0) {
+            self.skip_dead_head();
+        }
     }
 
     /// NEW / OLD: triangle (a, b, w) with w pushed after a.
