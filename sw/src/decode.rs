@@ -33,6 +33,8 @@ pub struct Decoder<'a> {
     triangles: u64,
     deleted: u64,
     components: u64,
+    /// Components seeded by three vertices seen before (what add-face appends).
+    old_seeds: u64,
     in_component: bool,
     finished: bool,
     failed: Option<CommandError>,
@@ -77,6 +79,7 @@ impl<'a> Decoder<'a> {
             triangles: 0,
             deleted: 0,
             components: 0,
+            old_seeds: 0,
             in_component: point.in_component,
             finished: false,
             failed: None,
@@ -129,6 +132,7 @@ impl<'a> Decoder<'a> {
             triangles: 0,
             deleted: 0,
             components: 0,
+            old_seeds: 0,
             in_component: false,
             finished: false,
             failed: None,
@@ -156,6 +160,9 @@ impl<'a> Decoder<'a> {
     }
     pub fn components(&self) -> u64 {
         self.components
+    }
+    pub fn old_seeded_components(&self) -> u64 {
+        self.old_seeds
     }
 
     /// Quantized coordinates (and 5:5:5 colour word, 0 without colours) of stream vertex `i`.
@@ -337,6 +344,7 @@ impl<'a> Decoder<'a> {
                 self.frontier.seed(v);
                 self.in_component = true;
                 self.components += 1;
+                self.old_seeds += corners.iter().all(|c| matches!(c, Corner::Old(_))) as u64;
                 Ok(self.face(v, status, op, bit))
             }
             Command::Null => {
@@ -460,6 +468,10 @@ pub struct DecodeStats {
     pub deleted: u64,
     pub commands: u64,
     pub components: u64,
+    /// One-face components seeded by three old vertices: what add-face appends.
+    pub appended_components: u64,
+    /// Status bits in the stream (one per face command when the header flag is set).
+    pub status_bits: u64,
     pub max_frontier: u64,
     pub connectivity_bits: u64,
     pub histogram: std::collections::BTreeMap<Opcode, u64>,
@@ -499,6 +511,8 @@ pub fn decode_all(bytes: &[u8]) -> Result<Decoded, StreamError> {
     stats.deleted = faces.len() as u64 - triangles.len() as u64;
     stats.commands = d.command_index();
     stats.components = d.components();
+    stats.appended_components = d.old_seeded_components();
+    stats.status_bits = if h.status_bits() { stats.triangles } else { 0 };
     stats.max_frontier = d.frontier().max_len() as u64;
     for op in Opcode::ALL {
         if hist[op as usize] > 0 {

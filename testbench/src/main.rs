@@ -3,6 +3,7 @@
 //! Errors are one line on stderr (`cde: cannot read FILE: reason`) with exit code 1; usage errors
 //! are clap's, with exit code 2. Every output file is written atomically (see [`output`]).
 
+mod edit_cmd;
 mod output;
 mod progress;
 mod report;
@@ -67,6 +68,40 @@ enum Cmd {
         #[arg(long)]
         json: bool,
     },
+    /// Run the cycle model of the hardware decoder on a stream and report cycles and stalls.
+    Sim {
+        /// Input stream (.bft).
+        input: PathBuf,
+        /// Hardware parameters (RON); the built-in defaults (traces/configs/default.ron) otherwise.
+        #[arg(long, value_name = "HW.ron")]
+        config: Option<PathBuf>,
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Apply a RON edit script to a stream in the compressed domain (whole or not at all). The output
+    /// keeps status bits: it is what the hardware decodes.
+    Edit {
+        /// Input stream (.bft).
+        input: PathBuf,
+        /// Edit script (RON list of primitives).
+        #[arg(long, value_name = "EDITS.ron")]
+        script: PathBuf,
+        /// Output stream (.bft).
+        #[arg(short = 'o', long = "output", value_name = "OUT.bft")]
+        output: PathBuf,
+    },
+    /// End an editing session: recompress without status bits (vertices may be renumbered).
+    Finalize {
+        /// Input stream (.bft), usually the output of `cde edit`.
+        input: PathBuf,
+        /// Output stream (.bft).
+        #[arg(short = 'o', long = "output", value_name = "OUT.bft")]
+        output: PathBuf,
+        /// Also write, one line per vertex id of the input, its id in the output or -1 if dropped.
+        #[arg(long, value_name = "MAP.txt")]
+        index_map: Option<PathBuf>,
+    },
     /// Compress, decode and check a mesh end to end (a generated torus with holes by default).
     Demo {
         /// Use this mesh instead of the built-in one.
@@ -92,6 +127,9 @@ fn main() -> ExitCode {
         Cmd::Decompress { input, output } => cmd_decompress(&input, &output),
         Cmd::Stats { input, json } => cmd_stats(&input, json),
         Cmd::Demo { mesh, out } => cmd_demo(mesh.as_deref(), out.as_deref()),
+        Cmd::Edit { input, script, output } => edit_cmd::cmd_edit(&input, &script, &output),
+        Cmd::Finalize { input, output, index_map } => edit_cmd::cmd_finalize(&input, &output, index_map.as_deref()),
+        Cmd::Sim { input, config, json } => cmd_sim(&input, config.as_deref(), json),
     };
     match result {
         Ok(code) => code,
@@ -105,13 +143,14 @@ fn main() -> ExitCode {
 }
 
 /// Prints to stdout; a closed pipe (`cde stats x | head`) is not an error worth a panic.
+#[macro_export]
 macro_rules! say {
     ($($t:tt)*) => {{
-        let _ = writeln!(io::stdout().lock(), $($t)*);
+        let _ = writeln!(std::io::stdout().lock(), $($t)*);
     }};
 }
 
-fn cannot(verb: &str, path: &Path, reason: impl Display) -> anyhow::Error {
+pub(crate) fn cannot(verb: &str, path: &Path, reason: impl Display) -> anyhow::Error {
     anyhow!("cannot {verb} {}: {reason}", path.display())
 }
 
@@ -294,6 +333,93 @@ fn cmd_stats(input: &Path, json: bool) -> Result<ExitCode> {
         let _ = io::stdout().lock().write_all(r.table(&input.display().to_string()).as_bytes());
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The `sim` report: counters of one run of the cycle model. The JSON keys are a public interface.
+#[derive(serde::Serialize)]
+struct SimReport {
+    cycles: u64,
+    commands: u64,
+    triangles: u64,
+    suppressed: u64,
+    vertices: u64,
+    commands_per_cycle: f64,
+    stalls: std::collections::BTreeMap<&'static str, u64>,
+    implicit_steps: u64,
+    ref_ram_reads: u64,
+    max_frontier: u64,
+    done: bool,
+    error: Option<SimError>,
+}
+
+#[derive(serde::Serialize)]
+struct SimError {
+    code: &'static str,
+    cycle: u64,
+    command: u64,
+    bit: u64,
+    detail: u64,
+}
+
+fn cmd_sim(input: &Path, config: Option<&Path>, json: bool) -> Result<ExitCode> {
+    let cfg = match config {
+        Some(p) => {
+            let text = std::fs::read_to_string(p).map_err(|e| cannot("read", p, e))?;
+            rtl_model::Config::from_ron(&text).map_err(|e| cannot("read", p, e))?
+        }
+        None => rtl_model::Config::default(),
+    };
+    let bytes = progress::read_file(input).map_err(|e| cannot("read", input, e))?;
+    let run = with_spinner(format!("simulating {}", input.display()), || rtl_model::simulate(&cfg, &bytes, false))
+        .map_err(|e| cannot("read", config.unwrap_or(input), e))?;
+    let p = &run.perf;
+    let stalls: std::collections::BTreeMap<&'static str, u64> = [
+        ("input_starvation", p.stall_input_starvation),
+        ("output_backpressure", p.stall_output_backpressure),
+        ("frontier_hazard", p.stall_frontier_hazard),
+        ("implicit_step", p.stall_implicit_step),
+        ("vertex_wait", p.stall_vertex_wait),
+        ("other", p.stall_other),
+    ]
+    .into_iter()
+    .collect();
+    let report = SimReport {
+        cycles: p.cycles,
+        commands: p.commands,
+        triangles: p.triangles,
+        suppressed: p.suppressed,
+        vertices: p.vertices,
+        commands_per_cycle: p.commands_per_cycle(),
+        stalls,
+        implicit_steps: p.implicit_steps,
+        ref_ram_reads: p.ref_ram_reads,
+        max_frontier: p.max_frontier,
+        done: run.done,
+        error: run.error.map(|e| SimError { code: e.code.name(), cycle: e.cycle.0, command: e.command, bit: e.bit, detail: e.detail }),
+    };
+    if json {
+        say!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        say!("sim {}", input.display());
+        say!("  cycles         {}", p.cycles);
+        say!("  commands       {} ({:.3} per cycle)", p.commands, p.commands_per_cycle());
+        say!("  triangles      {} emitted, {} suppressed", p.triangles, p.suppressed);
+        say!("  vertices       {}", p.vertices);
+        say!("  implicit steps {} ({} rotations, {} compactions)", p.implicit_steps, p.rotations, p.compactions);
+        say!("  REF RAM reads  {}", p.ref_ram_reads);
+        say!("  max frontier   {}", p.max_frontier);
+        say!("  stall cycles   {}", p.stalls());
+        for (k, v) in &report.stalls {
+            say!("    {:<20} {}", k, v);
+        }
+    }
+    match run.error {
+        None => Ok(ExitCode::SUCCESS),
+        Some(e) => {
+            eprintln!("cde: sim {}: the hardware stops: {e}", input.display());
+            Ok(ExitCode::FAILURE)
+        }
+    }
 }
 
 fn plural(n: u64, what: &str) -> String {

@@ -20,6 +20,11 @@ pub struct StreamReport {
     /// Commands, START and END included.
     pub commands: u64,
     pub components: u64,
+    /// One-face components seeded by three old vertices (what the editor's add-face appends).
+    pub appended_components: u64,
+    /// Status bits in the command stream, and their share of its bits.
+    pub status_bit_count: u64,
+    pub status_bit_overhead: f64,
     /// Length of the command stream in bits.
     pub connectivity_bits: u64,
     /// connectivity_bits / triangles (0 without triangles).
@@ -53,6 +58,9 @@ impl StreamReport {
             deleted_triangles: s.deleted,
             commands: s.commands,
             components: s.components,
+            appended_components: s.appended_components,
+            status_bit_count: s.status_bits,
+            status_bit_overhead: if s.connectivity_bits == 0 { 0.0 } else { s.status_bits as f64 / s.connectivity_bits as f64 },
             connectivity_bits: s.connectivity_bits,
             bits_per_triangle: if s.triangles == 0 { 0.0 } else { s.connectivity_bits as f64 / s.triangles as f64 },
             max_frontier: s.max_frontier,
@@ -84,13 +92,23 @@ impl StreamReport {
             self.triangles.to_string()
         };
         row(&mut o, "triangles", tri);
-        row(&mut o, "components", self.components.to_string());
+        let comps = if self.appended_components > 0 {
+            format!("{} ({} appended one-face components)", self.components, self.appended_components)
+        } else {
+            self.components.to_string()
+        };
+        row(&mut o, "components", comps);
         row(&mut o, "commands", self.commands.to_string());
         row(&mut o, "connectivity bits", self.connectivity_bits.to_string());
         row(&mut o, "bits/triangle", format!("{:.3}", self.bits_per_triangle));
         row(&mut o, "max frontier", format!("{} (header {})", self.max_frontier, self.header_max_frontier));
         row(&mut o, "quantization", format!("{} bits", self.quant_bits));
-        row(&mut o, "status bits", if self.status_bits { "yes" } else { "no" }.to_string());
+        let sb = if self.status_bits {
+            format!("yes: {} bits, {:.1}% of the command stream", self.status_bit_count, 100.0 * self.status_bit_overhead)
+        } else {
+            "no".to_string()
+        };
+        row(&mut o, "status bits", sb);
         row(&mut o, "colours", if self.colours { "yes (5:5:5)" } else { "no" }.to_string());
         let _ = writeln!(o, "  {:<14} {:>12} {:>8}", "opcode", "count", "share");
         let total: u64 = self.histogram.values().sum();
