@@ -71,6 +71,11 @@ fn compare(name: &str, s: &Session, g: &GenericEditor, step: f64) -> Result<(), 
 
 /// Runs a random script on both editors and checks them after every op, after undo and finalize.
 fn run(name: &str, mesh: &Mesh, seed: u64, ops: usize, opts: EditOptions) -> Result<usize, String> {
+    run_checked(name, mesh, seed, ops, opts, 1)
+}
+
+/// As `run`, comparing the full meshes every `every` ops (and at the end).
+fn run_checked(name: &str, mesh: &Mesh, seed: u64, ops: usize, opts: EditOptions, every: usize) -> Result<usize, String> {
     let enc = compress(mesh, &EncodeOptions::default()).map_err(|e| e.to_string())?;
     let dec = decode_all(&enc.bytes).map_err(|e| e.to_string())?;
     let mut s = Session::open(&enc.bytes, opts).map_err(|e| e.to_string())?;
@@ -92,9 +97,11 @@ fn run(name: &str, mesh: &Mesh, seed: u64, ops: usize, opts: EditOptions) -> Res
             (Err(x), Err(y)) if discriminant(x) == discriminant(y) => {}
             _ => return Err(format!("{name} op {i} {op:?}: cde {a:?} generic {b:?}")),
         }
-        compare(&format!("{name} after op {i} {op:?}"), &s, &g, step)?;
-        // Every stream the editor holds is a valid stream for the golden decoder (CRC included).
-        decode_all(s.bytes()).map_err(|e| format!("{name} op {i}: edited stream does not decode: {e}"))?;
+        if i % every == 0 || i + 1 == ops {
+            compare(&format!("{name} after op {i} {op:?}"), &s, &g, step)?;
+            // Every stream the editor holds is a valid stream for the golden decoder (CRC included).
+            decode_all(s.bytes()).map_err(|e| format!("{name} op {i}: edited stream does not decode: {e}"))?;
+        }
     }
     // Finalize: a plain stream whose mesh equals the oracle's, through the reported id map.
     let (fin, map) = s.clone().finalize().map_err(|e| e.to_string())?;
@@ -108,7 +115,9 @@ fn run(name: &str, mesh: &Mesh, seed: u64, ops: usize, opts: EditOptions) -> Res
     let mut u = 0;
     while s.undo().map_err(|e| e.to_string())? {
         assert!(g.undo(), "{name}: oracle has fewer undo steps");
-        compare(&format!("{name} after undo {u}"), &s, &g, step)?;
+        if u % every == 0 {
+            compare(&format!("{name} after undo {u}"), &s, &g, step)?;
+        }
         u += 1;
     }
     let m = s.live_mesh().map_err(|e| e.to_string())?;
@@ -162,4 +171,19 @@ fn regression_undo_across_recompression() {
     let mesh = generate::by_name("sphere", 6, 4632146493830005919).unwrap();
     let opts = EditOptions { map_interval: 1, recompress_threshold: Some(0.25), ..Default::default() };
     run("sphere", &mesh, 4632146493830005919, 40, opts).unwrap();
+}
+
+#[test]
+fn cde_matches_generic_on_real_meshes() {
+    let Some(files) = sw::corpus::meshes_or_skip("cde_matches_generic_on_real_meshes") else { return };
+    let mut total = 0;
+    for (k, path) in files.iter().enumerate() {
+        let mesh = sw::io::read_mesh_file(path).unwrap().mesh;
+        let big = mesh.triangles.len() > 50_000;
+        let opts = EditOptions { recompress_threshold: (k % 3 == 0).then_some(0.002), ..Default::default() };
+        let name = path.file_name().unwrap().to_string_lossy().to_string();
+        total += run_checked(&name, &mesh, k as u64, if big { 120 } else { 80 }, opts, if big { 40 } else { 1 }).unwrap();
+    }
+    eprintln!("{total} primitives applied on {} real meshes", files.len());
+    assert!(total > 1000);
 }
