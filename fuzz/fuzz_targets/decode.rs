@@ -13,7 +13,8 @@
 //! reports (a few re-runs), so the END checks and the Ok path are reachable.
 //!
 //! Parameter bytes (see also `seedgen`):
-//!   p0: bit 0 status bits, bit 1 colours, bits 2..=4 padding bits cut from the body's last byte
+//!   p0: bit 0 status bits, bit 1 colours, bits 2..=4 padding bits cut from the body's last byte,
+//!       bits 5..=7 isolated (faceless) vertices at the end of the vertex array
 //!   p1: vertex count, low 8 bits
 //!   p2: bits 0..=3 quant_bits - 1, bits 4..=7 vertex count bits 8..=11
 //!   p3: max_frontier (0: as large as the header allows, command_count + 3)
@@ -87,6 +88,7 @@ struct Params {
     flags: u16,
     pad: u64,
     vertex_count: u32,
+    isolated: u32,
     quant_bits: u8,
     max_frontier: u32,
 }
@@ -97,6 +99,7 @@ impl Params {
             flags: p[0] as u16 & 3,
             pad: (p[0] >> 2 & 7) as u64,
             vertex_count: p[1] as u32 | ((p[2] >> 4) as u32) << 8,
+            isolated: (p[0] >> 5) as u32,
             quant_bits: 1 + (p[2] & 15),
             max_frontier: p[3] as u32,
         }
@@ -107,18 +110,15 @@ impl Params {
 /// counts from the decoder's CountMismatch reports. `body_for` re-makes the body when the vertex count
 /// (and so the vertex-id width) changes.
 fn run_with_header(p: &Params, mut body_for: impl FnMut(&Header) -> (Vec<u8>, u64)) {
-    let mut h = Header {
-        flags: p.flags,
-        quant_bits: p.quant_bits,
-        bbox_min: [-1.0, 0.0, 0.5],
-        bbox_max: [1.0, 2.0, 0.5],
-        vertex_count: p.vertex_count,
-        triangle_count: 0,
-        command_count: 0,
-        component_count: 0,
-        max_frontier: 0,
-        command_bits: 0,
-    };
+    // Fields not set here (any added later) keep a real (empty) stream's values.
+    let mut h = base_header();
+    h.flags = p.flags;
+    h.quant_bits = p.quant_bits;
+    h.bbox_min = [-1.0, 0.0, 0.5];
+    h.bbox_max = [1.0, 2.0, 0.5];
+    h.vertex_count = p.vertex_count;
+    h.isolated_vertices = p.isolated.min(p.vertex_count);
+    (h.triangle_count, h.command_count, h.component_count, h.max_frontier, h.command_bits) = (0, 0, 0, 0, 0);
     let mut buf = Vec::new();
     for _ in 0..6 {
         let (body, bits) = body_for(&h);
@@ -144,7 +144,8 @@ fn run_with_header(p: &Params, mut body_for: impl FnMut(&Header) -> (Vec<u8>, u6
             Err(StreamError::Command(CommandError { kind: CommandErrorKind::CountMismatch { what, found, .. }, .. })) => {
                 let found = found.min(u32::MAX as u64) as u32;
                 match what {
-                    "vertices" => h.vertex_count = found,
+                    // Vertices introduced by NEW; the isolated ones follow them in the array.
+                    "vertices" => h.vertex_count = found.saturating_add(h.isolated_vertices),
                     "triangles" => h.triangle_count = found,
                     "commands" => h.command_count = found.max(1),
                     "components" => h.component_count = found,
@@ -154,6 +155,15 @@ fn run_with_header(p: &Params, mut body_for: impl FnMut(&Header) -> (Vec<u8>, u6
             _ => return,
         }
     }
+}
+
+/// The header of a real stream (of the empty mesh), for the fields the target does not set.
+fn base_header() -> Header {
+    static BASE: std::sync::OnceLock<Header> = std::sync::OnceLock::new();
+    *BASE.get_or_init(|| {
+        let bytes = sw::compress(&sw::Mesh::default(), &Default::default()).expect("empty mesh compresses").bytes;
+        Header::parse(&bytes).expect("empty stream header parses")
+    })
 }
 
 /// Mode 3: bytes as structured commands, written by the library's encoder.

@@ -100,6 +100,16 @@ impl<'a> Decoder<'a> {
         }
     }
 
+    /// Ends the decoder, handing back its frontier (an editor reuses the allocation).
+    pub fn into_frontier(self) -> Frontier {
+        self.frontier
+    }
+
+    /// Runs the implicit steps that the next `step` would run first (idempotent).
+    pub fn settle(&mut self) {
+        self.frontier.settle();
+    }
+
     /// Mutable access to the frontier (an editor plants known vertices or watches some).
     pub fn frontier_mut(&mut self) -> &mut Frontier {
         &mut self.frontier

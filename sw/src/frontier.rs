@@ -47,6 +47,8 @@ pub struct Watch {
     /// Push numbers of each watched vertex's entries still on the frontier (those pushed while
     /// watching, plus those present when the watch started).
     pub entries: Vec<Vec<u64>>,
+    /// Every push and pop of a watched vertex's entry while watching: (push number, popped?).
+    pub log: Vec<(u64, bool)>,
 }
 
 impl Watch {
@@ -54,7 +56,7 @@ impl Watch {
         ids.sort_unstable();
         ids.dedup();
         let n = ids.len();
-        Watch { ids, counts: vec![0; n], pushes: vec![0; n], entries: vec![Vec::new(); n] }
+        Watch { ids, counts: vec![0; n], pushes: vec![0; n], entries: vec![Vec::new(); n], log: Vec::new() }
     }
     pub fn count(&self, v: u32) -> Option<u32> {
         self.ids.binary_search(&v).ok().map(|i| self.counts[i])
@@ -96,6 +98,44 @@ impl Frontier {
         }
         f.max_len = 0;
         f
+    }
+
+    /// As [`Self::dummy_at`], from a packed bit array of dead flags (bit p of `dead` = entry with push
+    /// number p, LSB first in each word), with the tail's flag given apart; reuses `buf`'s allocation.
+    pub fn dummy_from_bits(pops: u64, len: usize, dead: &[u64], tail_dead: bool, mut buf: Vec<u32>) -> Self {
+        let cap = (len + 64).next_power_of_two().max(64);
+        buf.clear();
+        buf.resize(cap, 0);
+        let mask = cap as u64 - 1;
+        let mut live = 0usize;
+        for i in 0..len as u64 {
+            let p = pops + i;
+            let d = if i + 1 == len as u64 {
+                tail_dead
+            } else {
+                dead.get((p / 64) as usize).is_some_and(|w| (w >> (p % 64)) & 1 != 0)
+            };
+            live += !d as usize;
+            buf[(p & mask) as usize] = UNKNOWN | if d { DEAD } else { 0 };
+        }
+        Frontier {
+            buf,
+            mask,
+            live,
+            pushes: pops + len as u64,
+            pops,
+            max_len: 0,
+            track: None,
+            pop_log: None,
+            pop_log_base: 0,
+            watch: None,
+            hooked: false,
+        }
+    }
+
+    /// Gives back the buffer for reuse.
+    pub fn into_buffer(self) -> Vec<u32> {
+        self.buf
     }
 
     /// Puts a known vertex id into the entry at offset `k`, keeping its dead flag (an editor that knows
@@ -256,6 +296,7 @@ impl Frontier {
                 w.counts[i] += 1;
                 w.pushes[i] += 1;
                 w.entries[i].push(self.pushes);
+                w.log.push((self.pushes, false));
             }
         }
         if let Some(t) = &mut self.track {
@@ -276,6 +317,7 @@ impl Frontier {
                 w.counts[i] -= 1;
                 let p = self.pops - 1;
                 w.entries[i].retain(|&e| e != p);
+                w.log.push((p, true));
             }
         }
         if let Some(t) = &mut self.track {

@@ -10,6 +10,8 @@ fn main() {
     std::fs::create_dir_all(&out).unwrap();
     let mut coloured = generate::sphere(3, 5);
     coloured.colors = Some((0..coloured.positions.len()).map(|i| [(i * 37) as u8, (i * 91) as u8, 7]).collect());
+    let mut isolated = generate::sphere(3, 5);
+    isolated.positions.extend([[0.25, 0.5, 0.75], [2.0, -1.0, 0.0]]);
     let meshes: Vec<(&str, Mesh, bool, usize)> = vec![
         ("empty", Mesh::default(), false, 1 << 20),
         ("sphere", generate::sphere(3, 5), true, 1 << 20),
@@ -21,18 +23,20 @@ fn main() {
         ("soup", generate::random_soup(12, 24, 1), false, 1 << 20),
         ("soup_status", generate::random_soup(40, 80, 2), true, 1 << 20),
         ("coloured", coloured, false, 1 << 20),
+        ("isolated", isolated, true, 1 << 20),
     ];
     let mut total = 0;
     for (name, mesh, status_bits, max_frontier) in meshes {
-        let opts = EncodeOptions { status_bits, max_frontier, quant_bits: 10, ..Default::default() };
+        let opts = EncodeOptions { status_bits, max_frontier, quant_bits: 10, keep_unreferenced: true, ..Default::default() };
         let bytes = compress(&mesh, &opts).unwrap().bytes;
         let h = Header::parse(&bytes).unwrap();
         assert!(h.vertex_count < 4096, "{name}: too many vertices for the parameter bytes");
+        assert!(h.isolated_vertices < 8, "{name}: too many isolated vertices for the parameter bytes");
         // Mode 2/3 parameters: flags, pad, vertex count, quant bits, max_frontier 0 (= loosest).
         let body = &bytes[h.command_offset()..bytes.len() - 4];
         let pad = body.len() as u64 * 8 - h.command_bits;
         let params = [
-            (h.flags as u8 & 3) | (pad as u8) << 2,
+            (h.flags as u8 & 3) | (pad as u8) << 2 | (h.isolated_vertices as u8) << 5,
             h.vertex_count as u8,
             (h.quant_bits - 1) | ((h.vertex_count >> 8) as u8) << 4,
             0,
@@ -45,5 +49,10 @@ fn main() {
             total += data.len();
         }
     }
-    eprintln!("wrote 20 seeds, {total} bytes, to {out}");
+    // Mode 3 (structured commands, one selector byte each, see the target): a seed triangle, a few NEWs,
+    // closes, a NULL and a REF, behind status bits and 8 vertices.
+    let structured = [1u8, 8, 15, 0, 0x0a, 0x00, 0x80, 0x00, 0x03, 0x00, 0x04, 0x06, 0x07, 0x01, 0x00, 0x05, 0x0b];
+    std::fs::write(format!("{out}/seed-structured-fan"), structured).unwrap();
+    total += structured.len();
+    eprintln!("wrote 23 seeds, {total} bytes, to {out}");
 }

@@ -7,6 +7,7 @@
 //! changed bytes only. Nothing here does I/O.
 
 pub mod generic;
+pub mod halfedge;
 pub mod script;
 
 use crate::bits::BitWriter;
@@ -25,8 +26,11 @@ use thiserror::Error;
 pub enum Locate {
     /// The paper's method: decode from the substream of the vertex's first appearance until the vertex
     /// has left the frontier.
-    #[default]
     Paper,
+    /// Jumps by frontier position: follow each frontier entry of the vertex by its push number, resuming
+    /// only where that entry is touched (its push, its turn at the head, and the REFs that name it).
+    #[default]
+    Jump,
 }
 
 #[derive(Clone, Debug)]
@@ -40,7 +44,7 @@ pub struct EditOptions {
 
 impl Default for EditOptions {
     fn default() -> Self {
-        EditOptions { map_interval: 100, locate: Locate::Paper, recompress_threshold: Some(0.5) }
+        EditOptions { map_interval: 100, locate: Locate::Jump, recompress_threshold: Some(0.5) }
     }
 }
 
@@ -90,6 +94,17 @@ enum Undo {
     Moved { v: u32, record: ([u32; 3], u16) },
 }
 
+/// Where a jump window may stop.
+#[derive(Clone, Copy, Debug)]
+enum JumpStop {
+    /// Once this command has run.
+    Command(u64),
+    /// Once the entry with this push number has left the frontier.
+    Popped(u64),
+    /// Once the vertex has been pushed (its first appearance).
+    Appeared,
+}
+
 /// A face met by incremental decompression.
 #[derive(Clone, Copy, Debug)]
 struct Met {
@@ -124,6 +139,9 @@ pub struct Session {
     /// Vertex instance table: (stream vertex id, command index) of every explicit instance beyond the
     /// first (OLD commands and OLD corners of START), sorted by vertex id.
     instances: Vec<(u32, u64)>,
+    /// Side index of the targets positions cannot foresee: (push number of the entry a REF names,
+    /// command index of the REF), sorted.
+    refs: Vec<(u64, u64)>,
     /// CRC-32 of the bytes before `prefix_len` (everything up to the byte where END starts).
     prefix_crc: u32,
     prefix_len: usize,
@@ -136,6 +154,8 @@ pub struct Session {
     appended: u64,
     epoch: u32,
     undo: Vec<Undo>,
+    /// A frontier buffer kept between resumes.
+    spare: Vec<u32>,
     pub stats: SessionStats,
 }
 
@@ -203,6 +223,7 @@ impl Session {
             map: Vec::new(),
             exit_dead: BitVec::new(),
             instances: Vec::new(),
+            refs: Vec::new(),
             prefix_crc: 0,
             prefix_len: 0,
             end_bit: 0,
@@ -212,6 +233,7 @@ impl Session {
             appended: 0,
             epoch: 0,
             undo: Vec::new(),
+            spare: Vec::new(),
             stats: SessionStats::default(),
         };
         s.index()?;
@@ -228,7 +250,10 @@ impl Session {
         let mut deleted = 0;
         let end_bit;
         let mut component_start = 0;
+        let mut refs = Vec::new();
+        let ctx = CodeContext { status_bits: true, vertex_id_bits: self.header.vertex_id_bits() };
         loop {
+            d.settle();
             let p = d.resume_point();
             if p.command % k == 0 {
                 let f = d.frontier();
@@ -242,12 +267,16 @@ impl Session {
                     if op == Opcode::Start {
                         component_start = command;
                     }
-                    if matches!(op, Opcode::Old | Opcode::Start) {
-                        let ctx = CodeContext { status_bits: true, vertex_id_bits: self.header.vertex_id_bits() };
+                    if matches!(op, Opcode::Old | Opcode::Start | Opcode::Ref) {
                         let cmds = self.command_bytes();
                         let mut r = crate::bits::BitReader::at(cmds, self.header.command_bits, bit);
                         match parse_command(&mut r, &ctx) {
                             Ok(Command::Old { vertex, .. }) => instances.push((vertex, command)),
+                            Ok(Command::Ref { offset, .. }) => {
+                                let k = crate::frontier::offset_from_signed(offset, p.frontier_len as usize)
+                                    .expect("the decoder accepted this REF");
+                                refs.push((p.pops + k as u64, command));
+                            }
                             Ok(Command::Start { corners, .. }) => {
                                 for c in corners {
                                     if let Corner::Old(v) = c {
@@ -274,6 +303,8 @@ impl Session {
         let (base, log) = f.take_pop_log().expect("pop log enabled above");
         debug_assert_eq!(base, 0);
         instances.sort_unstable();
+        refs.sort_unstable();
+        self.refs = refs;
         self.map = map;
         self.exit_dead = log;
         self.instances = instances;
@@ -313,6 +344,7 @@ impl Session {
         self.map.len() * std::mem::size_of::<MapEntry>()
             + self.exit_dead.as_raw_slice().len() * 8
             + self.instances.len() * std::mem::size_of::<(u32, u64)>()
+            + self.refs.len() * std::mem::size_of::<(u64, u64)>()
             + self.to_stream.as_ref().map_or(0, |m| m.len() * 8)
     }
 
@@ -338,18 +370,10 @@ impl Session {
     // ---- incremental decompression ---------------------------------------------------------------
 
     /// A decoder resumed at location-map entry `j` on a dummy frontier with the right dead flags.
-    fn resume_at(&self, j: usize) -> Result<Decoder<'_>, EditError> {
-        let e = &self.map[j];
+    fn resume_at(&self, j: usize, buf: Vec<u32>) -> Result<Decoder<'_>, EditError> {
+        let e = self.map[j];
         let p = e.point;
-        let len = p.frontier_len as u64;
-        let flags = (0..len).map(|i| {
-            if i + 1 == len {
-                e.tail_dead
-            } else {
-                self.exit_dead.get((p.pops + i) as usize).map(|b| *b).unwrap_or(false)
-            }
-        });
-        let f = Frontier::dummy_at(p.pops, flags);
+        let f = Frontier::dummy_from_bits(p.pops, p.frontier_len as usize, self.exit_dead.as_raw_slice(), e.tail_dead, buf);
         Decoder::resume(&self.bytes, &p, f).map_err(|e| EditError::Stream(e.into()))
     }
 
@@ -365,6 +389,148 @@ impl Session {
     /// Every face that uses stream vertex `s` (live and deleted), by incremental decompression: from
     /// its first appearance until it has left the frontier, and likewise from each explicit instance.
     fn faces_of(&mut self, targets: &[u32]) -> Result<Vec<Met>, EditError> {
+        if self.opts.locate == Locate::Jump && targets.len() == 1 {
+            return self.faces_of_jump(targets[0]);
+        }
+        self.faces_of_paper(targets)
+    }
+
+    /// The jump method for one stream vertex `s`: every frontier entry of `s` is followed by its push
+    /// number. An entry takes part in faces only (a) right after its push, while it is the tail (NEW,
+    /// REF or OLD that pushed it, CLOSE_LEFT), (b) when it and the two entries before it reach the head
+    /// (as F[0], F[1] or F[2]), and (c) when a REF names it — so the editor resumes at the location-map
+    /// entry just before each of those moments, with the known entries of `s` planted in the dummy
+    /// frontier, and follows the entries those moments create.
+    fn faces_of_jump(&mut self, s: u32) -> Result<Vec<Met>, EditError> {
+        use std::collections::{BTreeMap, BTreeSet};
+        let mut out: Vec<Met> = Vec::new();
+        // Known entries of s: push number -> popped yet (as far as the windows saw).
+        let mut alive: BTreeSet<u64> = BTreeSet::new();
+        let mut pop_done: BTreeSet<u64> = BTreeSet::new();
+        // Command intervals during which each entry was known to a window.
+        let mut known: BTreeMap<u64, Vec<(u64, u64)>> = BTreeMap::new();
+        let mut ref_done: BTreeSet<u64> = BTreeSet::new();
+        let mut starts: Vec<(usize, u64)> = Vec::new();
+        if s < self.header.traversed_vertices() {
+            starts.push((self.entry_of_vertex(s), 0));
+        }
+        let lo = self.instances.partition_point(|&(v, _)| v < s);
+        for &(_, c) in self.instances[lo..].iter().take_while(|&&(v, _)| v == s) {
+            starts.push((self.entry_of_command(c), c));
+        }
+        // Appearance windows: until the command that introduces s has run.
+        for (j, until) in starts {
+            let stop = if until == 0 { JumpStop::Appeared } else { JumpStop::Command(until) };
+            self.jump_window(s, j, stop, &mut alive, &mut pop_done, &mut known, &mut out)?;
+        }
+        loop {
+            // Entries whose turn at the head has not been decoded, oldest first; then REFs naming known
+            // entries outside the windows that knew them.
+            if let Some(&e) = alive.iter().find(|e| !pop_done.contains(e)) {
+                let j = self.map.partition_point(|m| m.point.pops + 2 <= e).saturating_sub(1);
+                self.jump_window(s, j, JumpStop::Popped(e), &mut alive, &mut pop_done, &mut known, &mut out)?;
+                pop_done.insert(e);
+                continue;
+            }
+            let mut pending = None;
+            'find: for (&e, spans) in &known {
+                let lo = self.refs.partition_point(|&(t, _)| t < e);
+                for &(_, c) in self.refs[lo..].iter().take_while(|&&(t, _)| t == e) {
+                    if !ref_done.contains(&c) && !spans.iter().any(|&(a, b)| a <= c && c < b) {
+                        pending = Some(c);
+                        break 'find;
+                    }
+                }
+            }
+            let Some(c) = pending else { break };
+            ref_done.insert(c);
+            let j = self.entry_of_command(c);
+            self.jump_window(s, j, JumpStop::Command(c), &mut alive, &mut pop_done, &mut known, &mut out)?;
+        }
+        Ok(out)
+    }
+
+    /// One resumed window of the jump method; see [`Self::faces_of_jump`].
+    #[allow(clippy::too_many_arguments)]
+    fn jump_window(
+        &mut self,
+        s: u32,
+        j: usize,
+        stop: JumpStop,
+        alive: &mut std::collections::BTreeSet<u64>,
+        pop_done: &mut std::collections::BTreeSet<u64>,
+        known: &mut std::collections::BTreeMap<u64, Vec<(u64, u64)>>,
+        out: &mut Vec<Met>,
+    ) -> Result<(), EditError> {
+        let buf = std::mem::take(&mut self.spare);
+        let mut d = self.resume_at(j, buf)?;
+        let p = self.map[j].point;
+        let first_cmd = p.command;
+        let start_pops = p.pops;
+        let pushes0 = p.pops + p.frontier_len as u64;
+        // Plant the known entries of s that stand on the frontier here: entry e stands on it exactly
+        // while pops <= e < pushes. `known` holds every entry ever discovered.
+        let planted: Vec<u64> = known.range(p.pops..pushes0).map(|(&e, _)| e).collect();
+        for &e in &planted {
+            d.frontier_mut().plant((e - p.pops) as usize, s);
+        }
+        d.frontier_mut().set_watch(vec![s]);
+        let mut since: std::collections::BTreeMap<u64, u64> = planted.iter().map(|&e| (e, first_cmd)).collect();
+        let mut decoded = 0u64;
+        let mut logged = 0usize;
+        loop {
+            let cmd_before = d.command_index();
+            let ev = d.step().map_err(|e| EditError::Stream(e.into()))?;
+            decoded += 1;
+            if let Event::Triangle { v, deleted, op, bit, command } = ev {
+                if v.contains(&s) && !out.iter().any(|o| o.command == command) {
+                    out.push(Met { v, command, deleted, status_bit: bit + op.code_len() as u64, from_instance: false });
+                }
+            }
+            let f = d.frontier();
+            let w = f.watch().expect("watch set above");
+            for &(e, popped) in &w.log[logged..] {
+                if popped {
+                    alive.remove(&e);
+                    if let Some(a) = since.remove(&e) {
+                        known.entry(e).or_default().push((a, cmd_before + 1));
+                    }
+                    // Its turn at the head was decoded here if the window began early enough.
+                    if start_pops + 2 <= e {
+                        pop_done.insert(e);
+                    }
+                } else {
+                    alive.insert(e);
+                    known.entry(e).or_default();
+                    since.insert(e, cmd_before);
+                }
+            }
+            logged = w.log.len();
+            if ev == Event::Finished {
+                break;
+            }
+            let done = match stop {
+                JumpStop::Command(c) => d.command_index() > c,
+                JumpStop::Popped(e) => f.pops() > e,
+                JumpStop::Appeared => w.pushes[0] > 0,
+            };
+            // An entry of s pushed here stays interesting while it is the tail (CLOSE_LEFT).
+            let tail_is_s = !f.is_empty() && w.entries[0].contains(&(f.pushes() - 1));
+            if done && !tail_is_s {
+                break;
+            }
+        }
+        let end = d.command_index();
+        for (e, a) in since {
+            known.entry(e).or_default().push((a, end));
+        }
+        self.spare = d.into_frontier().into_buffer();
+        self.stats.commands_decoded += decoded;
+        self.stats.resumes += 1;
+        Ok(())
+    }
+
+    fn faces_of_paper(&mut self, targets: &[u32]) -> Result<Vec<Met>, EditError> {
         // Sites: (location-map entry to resume at, command the window must get past): the first
         // appearance, and every explicit instance.
         let mut sites: Vec<(usize, u64)> = Vec::new();
@@ -406,7 +572,8 @@ impl Session {
     /// Decodes from entry `j`, past command `until`, until every target vertex that appeared has left
     /// the frontier again. Returns the faces using any target and the command index where it stopped.
     fn window(&mut self, j: usize, targets: &[u32], until: u64) -> Result<(Vec<Met>, u64), EditError> {
-        let mut d = self.resume_at(j)?;
+        let buf = std::mem::take(&mut self.spare);
+        let mut d = self.resume_at(j, buf)?;
         d.frontier_mut().set_watch(targets.to_vec());
         let mut met = Vec::new();
         let mut decoded = 0u64;
@@ -433,7 +600,7 @@ impl Session {
             }
         }
         let stop = d.command_index();
-        drop(d);
+        self.spare = d.into_frontier().into_buffer();
         self.stats.commands_decoded += decoded;
         self.stats.resumes += 1;
         Ok((met, stop))
@@ -444,7 +611,7 @@ impl Session {
     fn resolve(&mut self, met: &mut [Met]) -> Result<(), EditError> {
         for m in met.iter_mut().filter(|m| m.from_instance && m.v.contains(&UNKNOWN)) {
             let cs = self.map[self.entry_of_command(m.command)].component_start;
-            let mut d = self.resume_at(self.entry_of_command(cs))?;
+            let mut d = self.resume_at(self.entry_of_command(cs), Vec::new())?;
             let mut decoded = 0;
             loop {
                 let ev = d.step().map_err(|e| EditError::Stream(e.into()))?;
@@ -466,9 +633,34 @@ impl Session {
     }
 
     /// Live faces using `target` whose corners are all known (resolving the others).
-    fn live_faces_known(&mut self, target: u32) -> Result<Vec<Met>, EditError> {
+    /// Live faces that use every vertex of `all` (stream ids), with those vertices known: the paper's
+    /// method decodes from the smallest one's first appearance (the others come later, so they are
+    /// known); jumps follow each vertex and join the faces they meet by command index.
+    fn live_faces_with(&mut self, all: &[u32]) -> Result<Vec<Met>, EditError> {
+        let target = *all.iter().min().expect("at least one vertex");
+        if self.opts.locate == Locate::Paper {
+            let mut met: Vec<Met> = self.faces_of(&[target])?.into_iter().filter(|m| !m.deleted).collect();
+            self.resolve(&mut met)?;
+            return Ok(met.into_iter().filter(|m| all.iter().all(|x| m.v.contains(x))).collect());
+        }
         let mut met: Vec<Met> = self.faces_of(&[target])?.into_iter().filter(|m| !m.deleted).collect();
-        self.resolve(&mut met)?;
+        let mut others: Vec<u32> = all.iter().copied().filter(|&x| x != target).collect();
+        others.sort_unstable();
+        others.dedup();
+        for o in others {
+            let theirs = self.faces_of(&[o])?;
+            met.retain_mut(|m| match theirs.iter().find(|t| t.command == m.command) {
+                Some(t) => {
+                    for i in 0..3 {
+                        if m.v[i] == UNKNOWN {
+                            m.v[i] = t.v[i];
+                        }
+                    }
+                    true
+                }
+                None => false,
+            });
+        }
         Ok(met)
     }
 
@@ -553,9 +745,8 @@ impl Session {
 
     pub fn delete_edge(&mut self, v0: u32, v1: u32) -> Result<(), EditError> {
         let (s0, s1) = (self.stream_id(v0)?, self.stream_id(v1)?);
-        let target = s0.min(s1);
         let met: Vec<Met> =
-            self.live_faces_known(target)?.into_iter().filter(|m| m.v.contains(&s0) && m.v.contains(&s1)).collect();
+            self.live_faces_with(&[s0, s1])?.into_iter().filter(|m| m.v.contains(&s0) && m.v.contains(&s1)).collect();
         if met.is_empty() || s0 == s1 {
             return Err(EditError::NoSuchEdge { v0, v1 });
         }
@@ -565,8 +756,7 @@ impl Session {
 
     /// The live faces equal to (s0, s1, s2) with that orientation.
     fn find_face(&mut self, t: [u32; 3]) -> Result<Vec<Met>, EditError> {
-        let target = *t.iter().min().unwrap();
-        Ok(self.live_faces_known(target)?.into_iter().filter(|m| same_oriented(m.v, t)).collect())
+        Ok(self.live_faces_with(&t)?.into_iter().filter(|m| same_oriented(m.v, t)).collect())
     }
 
     pub fn delete_face(&mut self, v0: u32, v1: u32, v2: u32) -> Result<(), EditError> {
