@@ -1,10 +1,55 @@
 //! In-place updates of the stream's CRC-32: the CRC is linear, so flipping bits changes it by the CRC of
-//! the flip pattern alone. The shift over the bytes after a change is a multiplication by x^(8n) mod P,
-//! which `crc32fast`'s `combine` (zlib's crc32_combine) does in O(log n).
-
-use crc32fast::Hasher;
+//! the flip pattern alone. Carrying that pattern over the n bytes that follow it is a multiplication by
+//! x^(8n) modulo the CRC polynomial, done here in O(log n) with a table of x^(2^k) (as zlib's
+//! crc32_combine does), so an edit costs a few hundred operations however long the stream is.
 
 const POLY: u32 = 0xEDB8_8320;
+
+/// a * b modulo the CRC polynomial, in the reflected bit order the CRC uses.
+fn multmodp(a: u32, mut b: u32) -> u32 {
+    let mut m = 1u32 << 31;
+    let mut p = 0u32;
+    loop {
+        if a & m != 0 {
+            p ^= b;
+            if a & (m - 1) == 0 {
+                break;
+            }
+        }
+        m >>= 1;
+        b = if b & 1 != 0 { (b >> 1) ^ POLY } else { b >> 1 };
+    }
+    p
+}
+
+/// x^(2^k) modulo the polynomial, k = 0..64 (x is 1 << 30 in the reflected order).
+fn x2n_table() -> &'static [u32; 64] {
+    static TABLE: std::sync::OnceLock<[u32; 64]> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        let mut t = [0u32; 64];
+        let mut p = 1u32 << 30;
+        for slot in t.iter_mut() {
+            *slot = p;
+            p = multmodp(p, p);
+        }
+        t
+    })
+}
+
+/// x^(8n) modulo the polynomial.
+fn x8nmodp(mut n: u64) -> u32 {
+    let t = x2n_table();
+    let mut p = 1u32 << 31; // x^0
+    let mut k = 3; // 8n = n << 3
+    while n != 0 {
+        if n & 1 != 0 {
+            p = multmodp(t[k & 63], p);
+        }
+        n >>= 1;
+        k += 1;
+    }
+    p
+}
 
 /// CRC register of the single byte `x` from a zero register (the table entry of the reflected CRC).
 fn byte_term(x: u8) -> u32 {
@@ -15,20 +60,28 @@ fn byte_term(x: u8) -> u32 {
     r
 }
 
-/// Multiplies a CRC register by x^(8n) mod P: the effect of n zero bytes.
-fn shift(r: u32, n: u64) -> u32 {
-    let mut h = Hasher::new_with_initial_len(r, 0);
-    h.combine(&Hasher::new_with_initial_len(0, n));
-    h.finalize()
-}
-
 /// The change to the CRC-32 of a `len`-byte message when byte `at` is XORed with `x`.
 pub fn delta(len: u64, at: u64, x: u8) -> u32 {
     debug_assert!(at < len);
     if x == 0 {
         return 0;
     }
-    shift(byte_term(x), len - at - 1)
+    multmodp(x8nmodp(len - at - 1), byte_term(x))
+}
+
+/// The factor that carries a CRC over `n` zero bytes (x^(8n) mod P); apply it with [`shift`].
+pub fn shift_factor(n: u64) -> u32 {
+    x8nmodp(n)
+}
+
+/// Carries `crc` over the bytes a [`shift_factor`] stands for.
+pub fn shift(factor: u32, crc: u32) -> u32 {
+    multmodp(factor, crc)
+}
+
+/// CRC-32 of A followed by B, from crc(A), crc(B) and B's length.
+pub fn combine(crc_a: u32, crc_b: u32, len_b: u64) -> u32 {
+    multmodp(x8nmodp(len_b), crc_a) ^ crc_b
 }
 
 #[cfg(test)]
@@ -44,5 +97,14 @@ mod tests {
             msg[at] ^= x;
             assert_eq!(crc, crc32fast::hash(&msg), "flip at {at}");
         }
+    }
+
+    #[test]
+    fn combine_matches_concatenation() {
+        let a: Vec<u8> = (0..777u32).map(|i| (i * 7) as u8).collect();
+        let b: Vec<u8> = (0..1234u32).map(|i| (i * 13 + 5) as u8).collect();
+        let ab: Vec<u8> = a.iter().chain(&b).copied().collect();
+        assert_eq!(combine(crc32fast::hash(&a), crc32fast::hash(&b), b.len() as u64), crc32fast::hash(&ab));
+        assert_eq!(combine(crc32fast::hash(&a), crc32fast::hash(&[]), 0), crc32fast::hash(&a));
     }
 }

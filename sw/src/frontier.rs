@@ -105,18 +105,26 @@ impl Frontier {
     pub fn dummy_from_bits(pops: u64, len: usize, dead: &[u64], tail_dead: bool, mut buf: Vec<u32>) -> Self {
         let cap = (len + 64).next_power_of_two().max(64);
         buf.clear();
-        buf.resize(cap, 0);
+        buf.resize(cap, UNKNOWN);
         let mask = cap as u64 - 1;
+        // The entries occupy at most two contiguous runs of the ring buffer; fill them word by word.
         let mut live = 0usize;
-        for i in 0..len as u64 {
-            let p = pops + i;
-            let d = if i + 1 == len as u64 {
-                tail_dead
-            } else {
-                dead.get((p / 64) as usize).is_some_and(|w| (w >> (p % 64)) & 1 != 0)
-            };
-            live += !d as usize;
-            buf[(p & mask) as usize] = UNKNOWN | if d { DEAD } else { 0 };
+        let mut p = pops;
+        let end = pops + len.saturating_sub(1) as u64; // the tail is set apart
+        while p < end {
+            let slot = (p & mask) as usize;
+            let run = (end - p).min(cap as u64 - slot as u64).min(64 - p % 64) as usize;
+            let word = dead.get((p / 64) as usize).copied().unwrap_or(0) >> (p % 64);
+            for (i, e) in buf[slot..slot + run].iter_mut().enumerate() {
+                *e = UNKNOWN | (((word >> i) & 1) as u32) << 31;
+            }
+            let bits = if run == 64 { word } else { word & ((1u64 << run) - 1) };
+            live += run - bits.count_ones() as usize;
+            p += run as u64;
+        }
+        if len > 0 {
+            buf[(end & mask) as usize] = UNKNOWN | if tail_dead { DEAD } else { 0 };
+            live += !tail_dead as usize;
         }
         Frontier {
             buf,
@@ -250,6 +258,16 @@ impl Frontier {
     pub fn log_pops(&mut self) {
         self.pop_log = Some(bitvec::vec::BitVec::new());
         self.pop_log_base = self.pops;
+        self.hooked = true;
+    }
+
+    /// Starts watching one vertex whose entries on the frontier are exactly those with the given push
+    /// numbers (no scan of the frontier).
+    pub fn set_watch_known(&mut self, v: u32, entries: Vec<u64>) {
+        let mut w = Watch::new(vec![v]);
+        w.counts[0] = entries.len() as u32;
+        w.entries[0] = entries;
+        self.watch = Some(w);
         self.hooked = true;
     }
 

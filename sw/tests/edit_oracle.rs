@@ -134,7 +134,7 @@ fn cde_matches_generic_on_generated_meshes() {
         for size in [3u32, 6, 12] {
             let mesh = generate::by_name(name, size, k as u64).unwrap();
             for thresh in [None, Some(0.3)] {
-                let opts = EditOptions { recompress_threshold: thresh, ..Default::default() };
+                let opts = EditOptions { recompress_threshold: thresh, cross_check: true, ..Default::default() };
                 total += run(&format!("{name}/{size}/{thresh:?}"), &mesh, size as u64 * 31 + k as u64, 60, opts).unwrap();
             }
         }
@@ -149,7 +149,7 @@ proptest! {
     fn cde_matches_generic_under_proptest(kind in 0usize..5, size in 2u32..10, seed in any::<u64>(), k in 1usize..40, recompress in any::<bool>()) {
         let name = generate::GENERATORS[kind];
         let mesh = generate::by_name(name, size, seed).unwrap();
-        let opts = EditOptions { map_interval: k, recompress_threshold: recompress.then_some(0.25), ..Default::default() };
+        let opts = EditOptions { map_interval: k, recompress_threshold: recompress.then_some(0.25), cross_check: true, ..Default::default() };
         run(name, &mesh, seed, 40, opts).map_err(TestCaseError::fail)?;
     }
 }
@@ -169,7 +169,7 @@ fn script_applies_whole_or_not_at_all() {
 #[test]
 fn regression_undo_across_recompression() {
     let mesh = generate::by_name("sphere", 6, 4632146493830005919).unwrap();
-    let opts = EditOptions { map_interval: 1, recompress_threshold: Some(0.25), ..Default::default() };
+    let opts = EditOptions { map_interval: 1, recompress_threshold: Some(0.25), cross_check: true, ..Default::default() };
     run("sphere", &mesh, 4632146493830005919, 40, opts).unwrap();
 }
 
@@ -180,10 +180,26 @@ fn cde_matches_generic_on_real_meshes() {
     for (k, path) in files.iter().enumerate() {
         let mesh = sw::io::read_mesh_file(path).unwrap().mesh;
         let big = mesh.triangles.len() > 50_000;
-        let opts = EditOptions { recompress_threshold: (k % 3 == 0).then_some(0.002), ..Default::default() };
+        let opts = EditOptions { recompress_threshold: (k % 3 == 0).then_some(0.002), cross_check: !big, ..Default::default() };
         let name = path.file_name().unwrap().to_string_lossy().to_string();
         total += run_checked(&name, &mesh, k as u64, if big { 120 } else { 80 }, opts, if big { 40 } else { 1 }).unwrap();
     }
     eprintln!("{total} primitives applied on {} real meshes", files.len());
     assert!(total > 1000);
+}
+
+#[test]
+fn regression_jump_undo_after_recompression() {
+    let mesh = generate::by_name("sphere", 4, 10346037747283621785).unwrap();
+    let opts = EditOptions { map_interval: 19, recompress_threshold: Some(0.25), cross_check: true, ..Default::default() };
+    run("sphere", &mesh, 10346037747283621785, 40, opts).unwrap();
+}
+
+#[test]
+fn paper_method_matches_generic() {
+    for name in ["torus_holes", "soup", "grid"] {
+        let mesh = generate::by_name(name, 10, 7).unwrap();
+        let opts = EditOptions { locate: sw::edit::Locate::Paper, recompress_threshold: Some(0.3), ..Default::default() };
+        run(&format!("paper/{name}"), &mesh, 99, 80, opts).unwrap();
+    }
 }

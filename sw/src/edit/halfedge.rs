@@ -542,9 +542,9 @@ impl HalfEdgeEditor {
                 want[g[1].1 as usize] = g[0].1;
             }
         }
-        for h in 0..nh {
-            if self.half_edges[h].twin != want[h] {
-                return Err(format!("half-edge {h}: twin {} but the rule gives {}", self.half_edges[h].twin, want[h]));
+        for (h, (he, &w)) in self.half_edges.iter().zip(&want).enumerate() {
+            if he.twin != w {
+                return Err(format!("half-edge {h}: twin {} but the rule gives {w}", he.twin));
             }
         }
         // Fans cover every live corner exactly once, from the right vertex.

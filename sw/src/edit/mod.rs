@@ -40,11 +40,14 @@ pub struct EditOptions {
     pub locate: Locate,
     /// Recompress when deleted faces plus appended components exceed this share of all face commands.
     pub recompress_threshold: Option<f64>,
+    /// Locate every target with both methods and fail with [`EditError::Corrupt`] if they disagree
+    /// (for tests: the paper's method checks the jumps).
+    pub cross_check: bool,
 }
 
 impl Default for EditOptions {
     fn default() -> Self {
-        EditOptions { map_interval: 100, locate: Locate::Jump, recompress_threshold: Some(0.5) }
+        EditOptions { map_interval: 100, locate: Locate::Jump, recompress_threshold: Some(0.5), cross_check: false }
     }
 }
 
@@ -145,6 +148,10 @@ pub struct Session {
     /// CRC-32 of the bytes before `prefix_len` (everything up to the byte where END starts).
     prefix_crc: u32,
     prefix_len: usize,
+    /// CRC of the bytes from `prefix_len` to the CRC field, and the factor that carries a CRC over
+    /// them: the stream's CRC is `shift(tail_factor, prefix_crc) ^ tail_crc`.
+    tail_crc: u32,
+    tail_factor: u32,
     /// Bit offset of END in the command stream.
     end_bit: u64,
     /// Session vertex id -> stream vertex id, and back; None while they are equal.
@@ -226,6 +233,8 @@ impl Session {
             refs: Vec::new(),
             prefix_crc: 0,
             prefix_len: 0,
+            tail_crc: 0,
+            tail_factor: 0,
             end_bit: 0,
             to_stream: None,
             to_session: None,
@@ -312,6 +321,7 @@ impl Session {
         self.end_bit = end_bit;
         self.prefix_len = self.header.command_offset() + (end_bit / 8) as usize;
         self.prefix_crc = crc32fast::hash(&self.bytes[..self.prefix_len]);
+        self.retail();
         Ok(())
     }
 
@@ -390,7 +400,18 @@ impl Session {
     /// its first appearance until it has left the frontier, and likewise from each explicit instance.
     fn faces_of(&mut self, targets: &[u32]) -> Result<Vec<Met>, EditError> {
         if self.opts.locate == Locate::Jump && targets.len() == 1 {
-            return self.faces_of_jump(targets[0]);
+            let jumped = self.faces_of_jump(targets[0])?;
+            if self.opts.cross_check {
+                let paper = self.faces_of_paper(targets)?;
+                let mut a: Vec<u64> = jumped.iter().map(|m| m.command).collect();
+                let mut b: Vec<u64> = paper.iter().map(|m| m.command).collect();
+                a.sort_unstable();
+                b.sort_unstable();
+                if a != b {
+                    return Err(corrupt(format!("locate methods disagree on vertex {}: jump {a:?}, paper {b:?}", targets[0])));
+                }
+            }
+            return Ok(jumped);
         }
         self.faces_of_paper(targets)
     }
@@ -426,7 +447,9 @@ impl Session {
         loop {
             // Entries whose turn at the head has not been decoded, oldest first; then REFs naming known
             // entries outside the windows that knew them.
-            if let Some(&e) = alive.iter().find(|e| !pop_done.contains(e)) {
+            // Every discovered entry needs its turn at the head decoded, even one that a later
+            // window saw leave the frontier (that window may have begun after e-2 was at the head).
+            if let Some(e) = known.keys().copied().find(|e| !pop_done.contains(e)) {
                 let j = self.map.partition_point(|m| m.point.pops + 2 <= e).saturating_sub(1);
                 self.jump_window(s, j, JumpStop::Popped(e), &mut alive, &mut pop_done, &mut known, &mut out)?;
                 pop_done.insert(e);
@@ -474,7 +497,7 @@ impl Session {
         for &e in &planted {
             d.frontier_mut().plant((e - p.pops) as usize, s);
         }
-        d.frontier_mut().set_watch(vec![s]);
+        d.frontier_mut().set_watch_known(s, planted.clone());
         let mut since: std::collections::BTreeMap<u64, u64> = planted.iter().map(|&e| (e, first_cmd)).collect();
         let mut decoded = 0u64;
         let mut logged = 0usize;
@@ -684,16 +707,22 @@ impl Session {
     fn patched(&mut self, at: usize, x: u8) {
         if at < self.prefix_len {
             self.prefix_crc ^= crate::crc::delta(self.prefix_len as u64, at as u64, x);
+        } else {
+            self.retail();
         }
         self.write_crc();
     }
 
+    /// Recomputes the tail's CRC and shift factor after the bytes past the prefix changed.
+    fn retail(&mut self) {
+        let end = self.bytes.len() - CRC_LEN;
+        self.tail_crc = crc32fast::hash(&self.bytes[self.prefix_len..end]);
+        self.tail_factor = crate::crc::shift_factor((end - self.prefix_len) as u64);
+    }
+
     fn write_crc(&mut self) {
         let end = self.bytes.len() - CRC_LEN;
-        let tail = crc32fast::hash(&self.bytes[self.prefix_len..end]);
-        let mut h = crc32fast::Hasher::new_with_initial_len(self.prefix_crc, self.prefix_len as u64);
-        h.combine(&crc32fast::Hasher::new_with_initial_len(tail, (end - self.prefix_len) as u64));
-        let crc = h.finalize();
+        let crc = crate::crc::shift(self.tail_factor, self.prefix_crc) ^ self.tail_crc;
         self.bytes[end..].copy_from_slice(&crc.to_le_bytes());
     }
 
@@ -824,11 +853,10 @@ impl Session {
         // The prefix CRC now extends over the bytes before the new END.
         let new_prefix = coff + (new_end / 8) as usize;
         let add = crc32fast::hash(&self.bytes[self.prefix_len..new_prefix]);
-        let mut hs = crc32fast::Hasher::new_with_initial_len(self.prefix_crc, self.prefix_len as u64);
-        hs.combine(&crc32fast::Hasher::new_with_initial_len(add, (new_prefix - self.prefix_len) as u64));
-        self.prefix_crc = hs.finalize();
+        self.prefix_crc = crate::crc::combine(self.prefix_crc, add, (new_prefix - self.prefix_len) as u64);
         self.prefix_len = new_prefix;
         self.end_bit = new_end;
+        self.retail();
         self.write_crc();
         // The appended START is a new instance of each corner.
         for v in t {
