@@ -412,6 +412,9 @@ fn cmd_sim(input: &Path, config: Option<&Path>, json: bool) -> Result<ExitCode> 
         for (k, v) in &report.stalls {
             say!("    {:<20} {}", k, v);
         }
+        if let Some(e) = &run.error {
+            say!("  error register {e}");
+        }
     }
     match run.error {
         None => Ok(ExitCode::SUCCESS),

@@ -137,7 +137,9 @@ fn check_mesh(name: &str, mesh: &sw::Mesh, cfg: &Config, seed: u64, backpressure
 
 #[test]
 fn real_meshes_match_golden_decoder() {
-    let Some(files) = sw::corpus::meshes_or_skip("real_meshes_match_golden_decoder") else { return };
+    let Some(files) = sw::corpus::meshes_or_skip("real_meshes_match_golden_decoder") else {
+        return;
+    };
     let cfg = Config::default();
     for (i, f) in files.iter().enumerate() {
         let loaded = sw::io::read_mesh_file(f).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
@@ -157,6 +159,50 @@ fn generated_meshes_match_golden_decoder() {
                 continue;
             }
             check_mesh(&format!("{gen} {size}"), &mesh, &cfg, seed, true);
+        }
+    }
+}
+
+/// Encoder options the default runs do not use: colours, coarse quantization, isolated vertices, a
+/// frontier limit (forced NULLs), on every hardware variant.
+#[test]
+fn encoder_options_match_golden_decoder() {
+    let mut mesh = sw::generate::by_name("torus_holes", 16, 5).unwrap();
+    let n = mesh.positions.len();
+    mesh.colors = Some((0..n).map(|i| [(i * 7) as u8, (i * 13) as u8, (i * 29) as u8]).collect());
+    // Unreferenced vertices: kept as isolated records with keep_unreferenced.
+    mesh.positions.push([9.0, 9.0, 9.0]);
+    mesh.positions.push([-9.0, 9.0, 9.0]);
+    if let Some(c) = mesh.colors.as_mut() {
+        c.push([1, 2, 3]);
+        c.push([4, 5, 6]);
+    }
+    let soup = sw::generate::by_name("soup", 50, 9).unwrap();
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../traces/configs");
+    for cfg_name in ["default.ron", "small_frontier.ron", "narrow_bus.ron"] {
+        let cfg = Config::from_ron(&std::fs::read_to_string(dir.join(cfg_name)).unwrap()).unwrap();
+        for (mi, m) in [&mesh, &soup].into_iter().enumerate() {
+            for opts in [
+                EncodeOptions { quant_bits: 11, keep_unreferenced: true, ..Default::default() },
+                EncodeOptions { quant_bits: 3, status_bits: true, keep_unreferenced: true, ..Default::default() },
+                EncodeOptions { max_frontier: 12, ..Default::default() },
+                EncodeOptions { max_frontier: 5, status_bits: true, quant_bits: 1, ..Default::default() },
+            ] {
+                let enc = sw::compress(m, &opts).expect("compress");
+                let h = Header::parse(&enc.bytes).unwrap();
+                if mi == 0 {
+                    assert!(h.colours() && (h.isolated_vertices >= 2 || !opts.keep_unreferenced), "{h:?}");
+                }
+                let mut bytes = enc.bytes.clone();
+                let mut g = golden(&bytes);
+                if opts.status_bits {
+                    set_random_status_bits(&mut bytes, &g, 90, mi as u64);
+                    g = golden(&bytes);
+                }
+                let name = format!("mesh {mi} {opts:?} on {cfg_name}");
+                check(&name, &cfg, &bytes, &g, 256, 0);
+                check(&name, &cfg, &bytes, &g, 100, 3);
+            }
         }
     }
 }
@@ -213,7 +259,9 @@ fn malformed_streams_fail_at_the_same_command() {
                         assert_eq!(me.command, e.command, "golden: {e}; model: {me}");
                         agree_fail += 1;
                     }
-                    (Err(e), Some(me)) => panic!("golden fails outside the commands ({e}), model: {me}"),
+                    (Err(e), Some(me)) => {
+                        panic!("golden fails outside the commands ({e}), model: {me}")
+                    }
                     (Ok(_), Some(me)) => panic!("golden decodes, model fails: {me}"),
                     (Err(e), None) => panic!("golden fails ({e}), model decodes"),
                 }
@@ -247,11 +295,57 @@ fn hostile_headers_rejected_like_golden() {
                 // The golden decoder accepts the header but may fail on a command: then the model must
                 // fail at the same command.
                 match sw::decode_all(&b) {
-                    Err(sw::StreamError::Command(e)) => assert_eq!(e.command, me.command, "byte {byte}: {e} / {me}"),
+                    Err(sw::StreamError::Command(e)) => {
+                        assert_eq!(e.command, me.command, "byte {byte}: {e} / {me}")
+                    }
                     other => panic!("byte {byte}: golden {:?}, model {me}", other.err()),
                 }
             }
             (Err(e), None) => panic!("byte {byte}: golden rejects ({e}), model decodes"),
         }
+    }
+}
+
+/// Hand-built streams at the corners of docs/format.md (see docs/rtl.md section 10): both decoders agree
+/// on whether they decode and, if they do, on the triangles; if not, on the failing command.
+#[test]
+fn format_corner_cases_agree() {
+    use rtl_model::stream::{build, Spec, C};
+    let cfg = Config::default();
+    let cases: Vec<(&str, u32, Vec<C>)> = vec![
+        // CLOSE_RIGHT whose F[1] edge is dead: [3 2* 1 4 0 5] -> (3, 2, 1).
+        ("close_right_dead_f1", 6, {
+            let mut c = vec![C::start(), C::new(), C::Null, C::new(), C::new(), C::cr()];
+            c.extend(std::iter::repeat_n(C::Null, 5));
+            c.push(C::End);
+            c
+        }),
+        ("null_outside_component", 3, vec![C::start(), C::Null, C::Null, C::Null, C::Null, C::End]),
+        ("close_both_n4", 4, vec![C::start(), C::new(), C::cb(), C::End]),
+        ("start_two_sided", 3, vec![C::start(), C::cb(), C::End]),
+        ("ref_tail_n3", 3, vec![C::start(), C::rf(-1), C::End]),
+        ("end_with_live_edge", 3, vec![C::start(), C::End]),
+        ("empty_stream_end_only", 0, vec![C::End]),
+    ];
+    for (name, vc, cmds) in cases {
+        let s = build(&Spec::plain(vc), &cmds);
+        let gold = sw::decode_all(&s);
+        let r = run_model(&cfg, &s, 256, 0);
+        match (&gold, r.error) {
+            (Ok(d), None) => {
+                let live: Vec<[u32; 3]> = d.faces.iter().map(|f| f.0).collect();
+                let model: Vec<[u32; 3]> = r.triangles.iter().map(|t| t.v).collect();
+                assert_eq!(model, live, "{name}");
+            }
+            (Err(sw::StreamError::Command(e)), Some(me)) => assert_eq!(e.command, me.command, "{name}: {e} / {me}"),
+            (g, m) => panic!("{name}: golden {:?}, model {:?}", g.as_ref().err(), m),
+        }
+        eprintln!(
+            "{name}: golden {}",
+            match &gold {
+                Ok(_) => "ok".to_string(),
+                Err(e) => e.to_string(),
+            }
+        );
     }
 }

@@ -1,0 +1,113 @@
+//! A 256-bit MSB-first shift register: the bit aligners of the command decoder and the vertex channel.
+
+/// Bits enter at the bottom (after the `n` valid ones) and leave at the top.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct BitBuf {
+    hi: u128,
+    lo: u128,
+    n: u32,
+}
+
+impl BitBuf {
+    pub const CAP: u32 = 256;
+
+    pub fn len(&self) -> u32 {
+        self.n
+    }
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+    /// The top 128 bits (valid ones: `min(len, 128)`, the rest zero).
+    #[inline]
+    pub fn peek(&self) -> u128 {
+        self.hi
+    }
+    /// Drops the top `k` bits (k <= len, k <= 128).
+    #[inline]
+    pub fn consume(&mut self, k: u32) {
+        debug_assert!(k <= self.n && k <= 128);
+        if k == 0 {
+            return;
+        }
+        if k == 128 {
+            self.hi = self.lo;
+            self.lo = 0;
+        } else {
+            self.hi = (self.hi << k) | (self.lo >> (128 - k));
+            self.lo <<= k;
+        }
+        self.n -= k;
+    }
+    /// Appends the top `nb` bits of `bits` (MSB-aligned, the rest zero); needs `len + nb <= 256`.
+    #[inline]
+    pub fn append(&mut self, bits: u128, nb: u32) {
+        debug_assert!(nb <= 128 && self.n + nb <= Self::CAP);
+        if nb == 0 {
+            return;
+        }
+        let bits = if nb == 128 { bits } else { bits & !(u128::MAX >> nb) };
+        let n = self.n;
+        if n == 0 {
+            self.hi = bits;
+        } else if n < 128 {
+            self.hi |= bits >> n;
+            self.lo |= bits << (128 - n);
+        } else if n == 128 {
+            self.lo = bits;
+        } else {
+            self.lo |= bits >> (n - 128);
+        }
+        self.n += nb;
+    }
+}
+
+/// The top `k` bits of `x` as an integer (k <= 64).
+#[inline]
+pub fn top(x: u128, k: u32) -> u64 {
+    if k == 0 {
+        0
+    } else {
+        (x >> (128 - k)) as u64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn append_consume_round_trip() {
+        let mut b = BitBuf::default();
+        // Append 3-bit groups 0..80 and read them back, crossing the 128-bit boundary.
+        let mut expect = Vec::new();
+        let mut x = 0u64;
+        for i in 0..80u64 {
+            let v = (i * 5 + 3) & 7;
+            expect.push(v);
+            if b.len() + 3 > BitBuf::CAP {
+                break;
+            }
+            b.append((v as u128) << 125, 3);
+            x += 1;
+        }
+        assert_eq!(b.len() as u64, 3 * x);
+        for &v in expect.iter().take(x as usize) {
+            assert_eq!(top(b.peek(), 3), v);
+            b.consume(3);
+        }
+        assert!(b.is_empty());
+    }
+
+    #[test]
+    fn full_width_appends() {
+        let mut b = BitBuf::default();
+        b.append(u128::MAX, 128);
+        b.append(1u128 << 127, 128);
+        assert_eq!(b.len(), 256);
+        b.consume(128);
+        assert_eq!(b.peek(), 1u128 << 127);
+        b.consume(1);
+        assert_eq!(b.peek(), 0);
+        assert_eq!(b.len(), 127);
+    }
+}

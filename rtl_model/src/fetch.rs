@@ -1,0 +1,277 @@
+//! External memory, the fetch unit (three read streams on one memory port) and the word FIFOs.
+
+use crate::model::{Model, Wires};
+
+/// Which read stream a memory request belongs to.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[repr(u8)]
+pub enum StreamId {
+    #[default]
+    Header = 0,
+    Command = 1,
+    Vertex = 2,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct MemReq {
+    pub stream: StreamId,
+    /// Word address (byte address / word_bytes).
+    pub addr: u64,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct MemRsp {
+    pub stream: StreamId,
+    pub addr: u64,
+    /// The word's bytes, first byte in the top 8 bits (MSB-aligned); bytes past the image read as 0.
+    pub data: u128,
+}
+
+/// `i mod cap` for `i < 2 cap` (ring indices) without a division.
+#[inline]
+pub fn wrap(i: usize, cap: usize) -> usize {
+    if i >= cap {
+        i - cap
+    } else {
+        i
+    }
+}
+
+/// Reads `w` bytes at word address `addr` of the image, MSB-aligned.
+pub fn read_word(image: &[u8], addr: u64, w: u32) -> u128 {
+    let start = addr.saturating_mul(w as u64);
+    if w == 8 && start.saturating_add(8) <= image.len() as u64 {
+        let s = start as usize;
+        let mut a = [0u8; 8];
+        a.copy_from_slice(&image[s..s + 8]);
+        return (u64::from_be_bytes(a) as u128) << 64;
+    }
+    let mut x: u128 = 0;
+    for i in 0..w as u64 {
+        let b = match start.checked_add(i) {
+            Some(a) if a < image.len() as u64 => image[a as usize],
+            _ => 0,
+        };
+        x |= (b as u128) << (120 - 8 * i);
+    }
+    x
+}
+
+/// The external memory: a pipeline of `read_latency` stages accepting one request a cycle.
+#[derive(Clone, Debug)]
+pub struct Memory {
+    /// Slot `head` holds the request issued `read_latency` cycles ago.
+    pipe: Vec<Option<MemReq>>,
+    head: usize,
+    /// Requests in flight (for the probe).
+    in_flight: u32,
+}
+
+pub struct MemNext {
+    slot: Option<MemReq>,
+    in_flight: u32,
+}
+
+impl Memory {
+    pub fn new(latency: u32) -> Memory {
+        Memory { pipe: vec![None; latency.max(1) as usize], head: 0, in_flight: 0 }
+    }
+    pub fn in_flight(&self) -> u32 {
+        self.in_flight
+    }
+    /// This cycle's response (the request issued `read_latency` cycles ago).
+    pub fn comb(&self, m: &Model) -> Option<MemRsp> {
+        self.pipe[self.head].map(|r| MemRsp {
+            stream: r.stream,
+            addr: r.addr,
+            data: read_word(&m.image, r.addr, m.cfg.mem.word_bytes),
+        })
+    }
+    pub fn next(&self, w: &Wires) -> MemNext {
+        let out = self.pipe[self.head].is_some() as u32;
+        MemNext { slot: w.fetch, in_flight: self.in_flight + w.fetch.is_some() as u32 - out }
+    }
+    pub fn commit(&mut self, n: MemNext) {
+        self.pipe[self.head] = n.slot;
+        self.head += 1;
+        if self.head == self.pipe.len() {
+            self.head = 0;
+        }
+        self.in_flight = n.in_flight;
+    }
+}
+
+/// The fetch unit: address generators for the header, the command stream and the vertex array, with
+/// credit-based flow control into the word FIFOs and a round-robin arbiter onto the memory port.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Fetch {
+    pub hdr_next: u64,
+    pub hdr_end: u64,
+    /// The command and vertex streams have been set up from the checked header.
+    pub started: bool,
+    pub cmd_next: u64,
+    pub cmd_end: u64,
+    pub vtx_next: u64,
+    pub vtx_end: u64,
+    pub in_flight: u32,
+    pub in_flight_cmd: u32,
+    pub in_flight_vtx: u32,
+    /// The last grant went to the vertex stream (round-robin state).
+    pub rr_vtx: bool,
+}
+
+impl Fetch {
+    pub fn reset(word_bytes: u32) -> Fetch {
+        // rr_vtx starts set: on the first tie the command stream goes first.
+        Fetch { hdr_end: 96 / word_bytes as u64, rr_vtx: true, ..Default::default() }
+    }
+
+    pub fn comb(&self, m: &Model) -> Option<MemReq> {
+        if m.ctl.halted() || self.in_flight >= m.cfg.mem.max_outstanding {
+            return None;
+        }
+        if self.hdr_next < self.hdr_end {
+            return Some(MemReq { stream: StreamId::Header, addr: self.hdr_next });
+        }
+        if !self.started {
+            return None;
+        }
+        let cmd_ok = self.cmd_next < self.cmd_end && m.cfifo.len() + self.in_flight_cmd < m.cfg.cmd_fifo_words;
+        let vtx_ok = self.vtx_next < self.vtx_end && m.vfifo.len() + self.in_flight_vtx < m.cfg.vtx_fifo_words;
+        let pick_vtx = match (cmd_ok, vtx_ok) {
+            (false, false) => return None,
+            (true, false) => false,
+            (false, true) => true,
+            (true, true) => !self.rr_vtx,
+        };
+        Some(if pick_vtx {
+            MemReq { stream: StreamId::Vertex, addr: self.vtx_next }
+        } else {
+            MemReq { stream: StreamId::Command, addr: self.cmd_next }
+        })
+    }
+
+    pub fn next(&self, m: &Model, w: &Wires) -> Fetch {
+        let mut n = *self;
+        if !self.started {
+            if let Some(h) = m.hdr.checked() {
+                let wb = m.cfg.mem.word_bytes as u64;
+                n.started = true;
+                n.vtx_next = 96 / wb;
+                n.vtx_end = if h.cmd_off > 96 { h.cmd_off.div_ceil(wb) } else { 96 / wb };
+                n.cmd_next = h.cmd_off / wb;
+                n.cmd_end = h.len.div_ceil(wb);
+            }
+        }
+        if let Some(r) = w.fetch {
+            n.in_flight += 1;
+            match r.stream {
+                StreamId::Header => n.hdr_next += 1,
+                StreamId::Command => {
+                    n.cmd_next += 1;
+                    n.in_flight_cmd += 1;
+                    n.rr_vtx = false;
+                }
+                StreamId::Vertex => {
+                    n.vtx_next += 1;
+                    n.in_flight_vtx += 1;
+                    n.rr_vtx = true;
+                }
+            }
+        }
+        if let Some(r) = w.mem {
+            n.in_flight -= 1;
+            match r.stream {
+                StreamId::Command => n.in_flight_cmd -= 1,
+                StreamId::Vertex => n.in_flight_vtx -= 1,
+                StreamId::Header => {}
+            }
+        }
+        n
+    }
+}
+
+/// A word FIFO (ring buffer) between the memory return path and a consumer.
+#[derive(Clone, Debug)]
+pub struct WordFifo {
+    buf: Vec<(u64, u128)>,
+    head: usize,
+    len: u32,
+    stream: StreamId,
+}
+
+pub struct FifoNext {
+    push: Option<(u64, u128)>,
+    pop: bool,
+}
+
+impl WordFifo {
+    pub fn new(cap: u32, stream: StreamId) -> WordFifo {
+        WordFifo { buf: vec![(0, 0); cap as usize], head: 0, len: 0, stream }
+    }
+    pub fn len(&self) -> u32 {
+        self.len
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+    pub fn front(&self) -> Option<(u64, u128)> {
+        if self.len > 0 {
+            Some(self.buf[self.head])
+        } else {
+            None
+        }
+    }
+    /// `pop`: the consumer takes the front word this cycle.
+    pub fn next(&self, w: &Wires, pop: bool) -> FifoNext {
+        let push = match w.mem {
+            Some(r) if r.stream == self.stream => Some((r.addr, r.data)),
+            _ => None,
+        };
+        FifoNext { push, pop: pop && self.len > 0 }
+    }
+    pub fn commit(&mut self, n: FifoNext) {
+        let cap = self.buf.len();
+        if n.pop {
+            self.head = if self.head + 1 == cap { 0 } else { self.head + 1 };
+            self.len -= 1;
+        }
+        if let Some(x) = n.push {
+            // Credits guarantee room; a word that found none would be a model bug, so it is dropped
+            // rather than overwriting (the equivalence tests would catch the loss).
+            if (self.len as usize) < cap {
+                let tail = wrap(self.head + self.len as usize, cap);
+                self.buf[tail] = x;
+                self.len += 1;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn words_are_msb_aligned_and_zero_past_the_image() {
+        let img = [1u8, 2, 3, 4, 5];
+        assert_eq!(read_word(&img, 0, 4), 0x0102_0304u128 << 96);
+        assert_eq!(read_word(&img, 1, 4), 0x0500_0000u128 << 96);
+        assert_eq!(read_word(&img, u64::MAX, 16), 0);
+        let img8: Vec<u8> = (0..16).collect();
+        assert_eq!(read_word(&img8, 1, 8), 0x0809_0a0b_0c0d_0e0fu128 << 64);
+    }
+
+    #[test]
+    fn word_fifo_order_and_capacity() {
+        let mut f = WordFifo::new(2, StreamId::Command);
+        f.commit(FifoNext { push: Some((1, 10)), pop: false });
+        f.commit(FifoNext { push: Some((2, 20)), pop: false });
+        f.commit(FifoNext { push: Some((3, 30)), pop: false }); // full: dropped (credits prevent it)
+        assert_eq!((f.len(), f.front()), (2, Some((1, 10))));
+        f.commit(FifoNext { push: Some((3, 30)), pop: true });
+        assert_eq!(f.front(), Some((2, 20)));
+        f.commit(FifoNext { push: None, pop: true });
+        assert_eq!(f.front(), Some((3, 30)));
+    }
+}

@@ -1,0 +1,321 @@
+//! The header unit: captures the 96 header bytes from the memory return path, checks them in one
+//! cycle (docs/format.md section 1) and holds the parsed fields for the other stages.
+
+use crate::fetch::StreamId;
+use crate::model::{Model, Wires};
+use crate::types::{ErrorCode, HeaderCheck};
+
+pub const HEADER_LEN: u64 = 96;
+pub const CRC_LEN: u64 = 4;
+pub const FLAG_STATUS_BITS: u16 = 1;
+pub const FLAG_COLOURS: u16 = 2;
+pub const MAX_VERTICES: u32 = (1 << 31) - 2;
+
+/// The parsed and checked header, with the values the stages derive from it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Hdr {
+    pub flags: u16,
+    pub quant_bits: u8,
+    pub vertex_count: u32,
+    pub triangle_count: u32,
+    pub command_count: u32,
+    pub component_count: u32,
+    pub max_frontier: u32,
+    pub isolated: u32,
+    pub command_bits: u64,
+    /// Bits per vertex record.
+    pub record_bits: u32,
+    /// Byte offset of the command stream.
+    pub cmd_off: u64,
+    /// Stream length in bytes.
+    pub len: u64,
+    /// Bits of an OLD id: max(1, ceil(log2 vertex_count)).
+    pub id_bits: u32,
+    /// Vertices NEW introduces: vertex_count - isolated.
+    pub traversed: u32,
+    /// Frontier limit: min(RAM depth, max_frontier).
+    pub limit: u64,
+    /// Watchdog budget in cycles (see docs/rtl.md).
+    pub budget: u64,
+}
+
+impl Hdr {
+    pub fn status_bits(&self) -> bool {
+        self.flags & FLAG_STATUS_BITS != 0
+    }
+    pub fn colours(&self) -> bool {
+        self.flags & FLAG_COLOURS != 0
+    }
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum HdrState {
+    /// Collecting header bytes.
+    #[default]
+    Collect,
+    /// All 96 bytes in: the check runs this cycle.
+    Check,
+    Ok(Hdr),
+    /// The check failed: (code, detail).
+    Bad(ErrorCode, u64),
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct HeaderUnit {
+    pub bytes: [u8; 96],
+    pub got: u32,
+    pub state: HdrState,
+}
+
+impl Default for HeaderUnit {
+    fn default() -> Self {
+        HeaderUnit { bytes: [0; 96], got: 0, state: HdrState::Collect }
+    }
+}
+
+pub fn id_bits(n: u32) -> u32 {
+    if n <= 2 {
+        1
+    } else {
+        32 - (n - 1).leading_zeros()
+    }
+}
+
+fn u16le(b: &[u8], o: usize) -> u16 {
+    u16::from_le_bytes([b[o], b[o + 1]])
+}
+fn u32le(b: &[u8], o: usize) -> u32 {
+    u32::from_le_bytes([b[o], b[o + 1], b[o + 2], b[o + 3]])
+}
+fn u64le(b: &[u8], o: usize) -> u64 {
+    let mut a = [0u8; 8];
+    a.copy_from_slice(&b[o..o + 8]);
+    u64::from_le_bytes(a)
+}
+
+/// The header checks (combinational in hardware). `len` is the stream length from the DMA descriptor.
+pub fn check_header(
+    b: &[u8; 96],
+    len: u64,
+    depth: u32,
+    mem_latency: u32,
+    word_bytes: u32,
+) -> Result<Hdr, (ErrorCode, u64)> {
+    let bad = |c: HeaderCheck| Err((ErrorCode::HeaderInvalid, c as u64));
+    if len < HEADER_LEN + CRC_LEN {
+        return bad(HeaderCheck::TooShort);
+    }
+    if b[0..4] != *b"CDEB" {
+        return bad(HeaderCheck::Magic);
+    }
+    if u16le(b, 4) != 1 {
+        return bad(HeaderCheck::Version);
+    }
+    let flags = u16le(b, 6);
+    if flags & !(FLAG_STATUS_BITS | FLAG_COLOURS) != 0 {
+        return bad(HeaderCheck::Flags);
+    }
+    let quant_bits = b[8];
+    if !(1..=16).contains(&quant_bits) {
+        return bad(HeaderCheck::QuantBits);
+    }
+    if b[9..16].iter().any(|&x| x != 0) {
+        return bad(HeaderCheck::Reserved);
+    }
+    let f = |i: usize| f64::from_bits(u64le(b, 16 + 8 * i));
+    for i in 0..6 {
+        if !f(i).is_finite() {
+            return bad(HeaderCheck::BboxNotFinite);
+        }
+    }
+    for i in 0..3 {
+        if f(3 + i) < f(i) {
+            return bad(HeaderCheck::BboxOrder);
+        }
+    }
+    let vertex_count = u32le(b, 64);
+    let triangle_count = u32le(b, 68);
+    let command_count = u32le(b, 72);
+    let component_count = u32le(b, 76);
+    let max_frontier = u32le(b, 80);
+    let isolated = u32le(b, 84);
+    let command_bits = u64le(b, 88);
+    if vertex_count > MAX_VERTICES {
+        return bad(HeaderCheck::VertexCount);
+    }
+    if isolated > vertex_count {
+        return bad(HeaderCheck::Isolated);
+    }
+    if command_count as u64 > command_bits {
+        return bad(HeaderCheck::CommandCount);
+    }
+    if triangle_count > command_count {
+        return bad(HeaderCheck::TriangleCount);
+    }
+    if component_count > triangle_count {
+        return bad(HeaderCheck::ComponentCount);
+    }
+    if max_frontier as u64 > command_count as u64 + 3 {
+        return bad(HeaderCheck::MaxFrontier);
+    }
+    let record_bits = 3 * quant_bits as u32 + if flags & FLAG_COLOURS != 0 { 16 } else { 0 };
+    let va_bytes = (vertex_count as u64 * record_bits as u64).div_ceil(8);
+    let cmd_bytes = command_bits.div_ceil(8);
+    let expected = (HEADER_LEN as u128) + va_bytes as u128 + cmd_bytes as u128 + CRC_LEN as u128;
+    if expected != len as u128 {
+        return bad(HeaderCheck::Length);
+    }
+    // The hardware's own limit: a stream whose frontier needs more entries than the RAM has.
+    if max_frontier > depth {
+        return Err((ErrorCode::FrontierOverflow, ((max_frontier as u64) << 32) | depth as u64));
+    }
+    let wb = word_bytes as u64;
+    let budget = 65_536u64
+        .saturating_add(2 * (mem_latency as u64 + 4) * (len / wb + 16))
+        .saturating_add(command_bits.saturating_mul(32))
+        .saturating_add(2 * vertex_count as u64);
+    Ok(Hdr {
+        flags,
+        quant_bits,
+        vertex_count,
+        triangle_count,
+        command_count,
+        component_count,
+        max_frontier,
+        isolated,
+        command_bits,
+        record_bits,
+        cmd_off: HEADER_LEN + va_bytes,
+        len,
+        id_bits: id_bits(vertex_count),
+        traversed: vertex_count - isolated,
+        limit: (depth as u64).min(max_frontier as u64),
+        budget,
+    })
+}
+
+impl HeaderUnit {
+    pub fn checked(&self) -> Option<&Hdr> {
+        match &self.state {
+            HdrState::Ok(h) => Some(h),
+            _ => None,
+        }
+    }
+
+    /// The next state, or None when it does not change (the common case, saving a copy).
+    pub fn next(&self, m: &Model, w: &Wires) -> Option<HeaderUnit> {
+        match self.state {
+            HdrState::Collect | HdrState::Check => {}
+            _ => return None,
+        }
+        if self.state == HdrState::Collect && !w.mem.is_some_and(|r| r.stream == StreamId::Header) {
+            return None;
+        }
+        let mut n = *self;
+        match self.state {
+            HdrState::Collect => {
+                if let Some(r) = w.mem {
+                    if r.stream == StreamId::Header {
+                        let wb = m.cfg.mem.word_bytes as usize;
+                        let base = r.addr as usize * wb;
+                        for i in 0..wb {
+                            let a = base + i;
+                            if a < 96 {
+                                n.bytes[a] = (r.data >> (120 - 8 * i)) as u8;
+                            }
+                        }
+                        n.got += wb as u32;
+                        if n.got >= 96 {
+                            n.state = HdrState::Check;
+                        }
+                    }
+                }
+            }
+            HdrState::Check => {
+                n.state = match check_header(
+                    &self.bytes,
+                    m.image.len() as u64,
+                    m.cfg.frontier.depth,
+                    m.cfg.mem.read_latency,
+                    m.cfg.mem.word_bytes,
+                ) {
+                    Ok(h) => HdrState::Ok(h),
+                    Err((c, d)) => HdrState::Bad(c, d),
+                }
+            }
+            _ => {}
+        }
+        Some(n)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::stream::{build, Spec, C};
+
+    fn good() -> Vec<u8> {
+        build(&Spec::plain(4), &[C::start(), C::new(), C::cl(), C::cb(), C::End])
+    }
+    fn check(s: &[u8]) -> Result<Hdr, (ErrorCode, u64)> {
+        let mut b = [0u8; 96];
+        let n = s.len().min(96);
+        b[..n].copy_from_slice(&s[..n]);
+        check_header(&b, s.len() as u64, 4096, 16, 8)
+    }
+
+    #[test]
+    fn accepts_a_good_header() {
+        let s = good();
+        let h = check(&s).unwrap();
+        assert_eq!((h.vertex_count, h.triangle_count, h.command_count, h.component_count), (4, 4, 5, 1));
+        assert_eq!(h.cmd_off, 96 + 24);
+        assert_eq!(h.id_bits, 2);
+        assert_eq!(h.limit, 4);
+        assert!(h.budget > 65_536);
+    }
+
+    #[test]
+    fn each_rule() {
+        let cases: Vec<(usize, Vec<u8>, HeaderCheck)> = vec![
+            (0, b"CDEX".to_vec(), HeaderCheck::Magic),
+            (4, 2u16.to_le_bytes().to_vec(), HeaderCheck::Version),
+            (6, 4u16.to_le_bytes().to_vec(), HeaderCheck::Flags),
+            (8, vec![0], HeaderCheck::QuantBits),
+            (8, vec![17], HeaderCheck::QuantBits),
+            (12, vec![1], HeaderCheck::Reserved),
+            (16, f64::NAN.to_le_bytes().to_vec(), HeaderCheck::BboxNotFinite),
+            (40, f64::INFINITY.to_le_bytes().to_vec(), HeaderCheck::BboxNotFinite),
+            (40, (-1.0f64).to_le_bytes().to_vec(), HeaderCheck::BboxOrder),
+            (64, (u32::MAX).to_le_bytes().to_vec(), HeaderCheck::VertexCount),
+            (84, 5u32.to_le_bytes().to_vec(), HeaderCheck::Isolated),
+            (72, 1000u32.to_le_bytes().to_vec(), HeaderCheck::CommandCount),
+            (68, 6u32.to_le_bytes().to_vec(), HeaderCheck::TriangleCount),
+            (76, 5u32.to_le_bytes().to_vec(), HeaderCheck::ComponentCount),
+            (80, 9u32.to_le_bytes().to_vec(), HeaderCheck::MaxFrontier),
+            (88, 40u64.to_le_bytes().to_vec(), HeaderCheck::Length),
+            (88, u64::MAX.to_le_bytes().to_vec(), HeaderCheck::Length),
+            (88, 3u64.to_le_bytes().to_vec(), HeaderCheck::CommandCount),
+        ];
+        for (off, bytes, want) in cases {
+            let mut s = good();
+            s[off..off + bytes.len()].copy_from_slice(&bytes);
+            assert_eq!(check(&s), Err((ErrorCode::HeaderInvalid, want as u64)), "{want:?}");
+        }
+        assert_eq!(check(&good()[..99]), Err((ErrorCode::HeaderInvalid, HeaderCheck::TooShort as u64)));
+        let mut s = good();
+        s.push(0);
+        assert_eq!(check(&s), Err((ErrorCode::HeaderInvalid, HeaderCheck::Length as u64)));
+        // Deeper than the RAM.
+        let s = good();
+        let mut b = [0u8; 96];
+        b.copy_from_slice(&s[..96]);
+        assert_eq!(check_header(&b, s.len() as u64, 2, 16, 8), Err((ErrorCode::FrontierOverflow, (4 << 32) | 2)));
+    }
+
+    #[test]
+    fn id_bits_rule() {
+        assert_eq!([0, 1, 2, 3, 4, 5, 8, 9].map(id_bits), [1, 1, 1, 2, 2, 3, 3, 4]);
+        assert_eq!(id_bits(MAX_VERTICES), 31);
+    }
+}

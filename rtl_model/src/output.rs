@@ -1,0 +1,259 @@
+//! Triangle assembly (the status-bit filter), the triangle output FIFO and the vertex channel.
+
+use crate::bits::{top, BitBuf};
+use crate::fetch::wrap;
+use crate::model::{Model, Wires};
+use crate::types::{Inputs, Triangle, VertexRecord};
+
+/// Triangle assembly: one register behind the execute stage. A live face moves on into the output
+/// FIFO; a deleted one (status bit set) is dropped here and counted as suppressed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Assembly {
+    pub slot: Option<Triangle>,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct AsmOut {
+    /// Into the output FIFO this cycle.
+    pub emit: Option<Triangle>,
+    /// Dropped by the status-bit filter this cycle.
+    pub suppress: Option<Triangle>,
+}
+
+impl Assembly {
+    /// The slot empties this cycle (registered state only, so the execute stage may use it).
+    fn moves(&self, m: &Model) -> bool {
+        match self.slot {
+            Some(t) => t.deleted || m.ofifo.len() < m.cfg.out_fifo,
+            None => false,
+        }
+    }
+    /// `asm.ready` towards the execute stage.
+    pub fn ready(&self, m: &Model) -> bool {
+        self.slot.is_none() || self.moves(m)
+    }
+    pub fn comb(&self, m: &Model) -> AsmOut {
+        let mut o = AsmOut::default();
+        if self.moves(m) {
+            let t = self.slot.unwrap_or_default();
+            if t.deleted {
+                o.suppress = Some(t);
+            } else {
+                o.emit = Some(t);
+            }
+        }
+        o
+    }
+    pub fn next(&self, m: &Model, w: &Wires) -> Assembly {
+        let moved = self.moves(m);
+        match w.fc.tri {
+            Some(t) => Assembly { slot: Some(t) },
+            None if moved => Assembly { slot: None },
+            None => *self,
+        }
+    }
+}
+
+/// The triangle output FIFO; its read side is the model's triangle port (`out.valid` / `out.ready`).
+#[derive(Clone, Debug)]
+pub struct TriFifo {
+    buf: Vec<Triangle>,
+    head: usize,
+    len: u32,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct OutPort {
+    /// `out.valid`: a triangle at the head, its vertices delivered.
+    pub valid: bool,
+    /// The head waits for its vertices' records.
+    pub vertex_wait: bool,
+    /// Transferred this cycle (valid and ready).
+    pub fire: Option<Triangle>,
+}
+
+pub struct TriFifoNext {
+    push: Option<Triangle>,
+    pop: bool,
+}
+
+impl TriFifo {
+    pub fn new(cap: u32) -> TriFifo {
+        TriFifo { buf: vec![Triangle::default(); cap as usize], head: 0, len: 0 }
+    }
+    pub fn len(&self) -> u32 {
+        self.len
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+    pub fn front(&self) -> Option<Triangle> {
+        if self.len > 0 {
+            Some(self.buf[self.head])
+        } else {
+            None
+        }
+    }
+    pub fn comb(&self, m: &Model, inp: &Inputs) -> OutPort {
+        let mut o = OutPort::default();
+        if m.ctl.halted() {
+            return o;
+        }
+        if let Some(t) = self.front() {
+            let maxv = t.v[0].max(t.v[1]).max(t.v[2]) as u64;
+            if m.cfg.vertex_before_triangle && maxv >= m.vtx.delivered {
+                o.vertex_wait = true;
+            } else {
+                o.valid = true;
+                if inp.tri_ready {
+                    o.fire = Some(t);
+                }
+            }
+        }
+        o
+    }
+    pub fn next(&self, w: &Wires) -> TriFifoNext {
+        TriFifoNext { push: w.asm.emit, pop: w.out.fire.is_some() }
+    }
+    pub fn commit(&mut self, n: TriFifoNext) {
+        let cap = self.buf.len();
+        if n.pop && self.len > 0 {
+            self.head = if self.head + 1 == cap { 0 } else { self.head + 1 };
+            self.len -= 1;
+        }
+        if let Some(t) = n.push {
+            if (self.len as usize) < cap {
+                self.buf[wrap(self.head + self.len as usize, cap)] = t;
+                self.len += 1;
+            }
+        }
+    }
+}
+
+/// The vertex channel: unpacks the vertex array (fetched on its own stream) one record a cycle into its
+/// output FIFO, whose read side is the model's vertex port (`vtx.valid` / `vtx.ready`).
+#[derive(Clone, Debug)]
+pub struct VertexChannel {
+    pub buf: BitBuf,
+    /// Records unpacked.
+    pub produced: u32,
+    /// Records delivered downstream.
+    pub delivered: u64,
+    fifo: Vec<VertexRecord>,
+    head: usize,
+    len: u32,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct VtxOut {
+    /// The unpacker takes the vertex FIFO's front word.
+    pub take: bool,
+    /// A record unpacked this cycle.
+    pub record: Option<VertexRecord>,
+    /// `vtx.valid`.
+    pub valid: bool,
+    /// Transferred this cycle.
+    pub fire: Option<VertexRecord>,
+}
+
+pub struct VtxNext {
+    buf: BitBuf,
+    produced: u32,
+    delivered: u64,
+    push: Option<VertexRecord>,
+    pop: bool,
+}
+
+impl VertexChannel {
+    pub fn new(cap: u32) -> VertexChannel {
+        VertexChannel {
+            buf: BitBuf::default(),
+            produced: 0,
+            delivered: 0,
+            fifo: vec![VertexRecord::default(); cap as usize],
+            head: 0,
+            len: 0,
+        }
+    }
+    pub fn fifo_len(&self) -> u32 {
+        self.len
+    }
+    pub fn comb(&self, m: &Model, inp: &Inputs) -> VtxOut {
+        let mut o = VtxOut::default();
+        let Some(h) = m.hdr.checked() else { return o };
+        if m.ctl.halted() || (self.produced == h.vertex_count && self.len == 0 && m.vfifo.is_empty()) {
+            return o;
+        }
+        let rb = h.record_bits;
+        let mut used = 0;
+        if self.produced < h.vertex_count && self.buf.len() >= rb && self.len < self.fifo.len() as u32 {
+            let x = self.buf.peek();
+            let qb = h.quant_bits as u32;
+            let q = [top(x, qb) as u32, top(x << qb, qb) as u32, top(x << (2 * qb), qb) as u32];
+            let colour = if h.colours() { top(x << (3 * qb), 16) as u16 } else { 0 };
+            o.record = Some(VertexRecord { index: self.produced, q, colour });
+            used = rb;
+        }
+        if !m.vfifo.is_empty() && self.buf.len() - used <= BitBuf::CAP - 128 {
+            o.take = true;
+        }
+        if self.len > 0 {
+            o.valid = true;
+            if inp.vtx_ready {
+                o.fire = Some(self.fifo[self.head]);
+            }
+        }
+        o
+    }
+    /// The next state, or None when nothing changes this cycle (the channel idles once the vertex
+    /// array has been delivered).
+    pub fn next(&self, m: &Model, w: &Wires) -> Option<VtxNext> {
+        if w.vtx.record.is_none() && !w.vtx.take && w.vtx.fire.is_none() {
+            return None;
+        }
+        let mut buf = self.buf;
+        let mut produced = self.produced;
+        if let Some(r) = w.vtx.record {
+            if let Some(h) = m.hdr.checked() {
+                buf.consume(h.record_bits);
+            }
+            produced += 1;
+            let _ = r;
+        }
+        if w.vtx.take {
+            if let (Some(h), Some((addr, data))) = (m.hdr.checked(), m.vfifo.front()) {
+                let wb = m.cfg.mem.word_bytes as u64;
+                let base = addr * wb;
+                let lo = base.max(96);
+                let hi = (base + wb).min(h.cmd_off);
+                if hi > lo {
+                    buf.append(data << (8 * (lo - base) as u32), ((hi - lo) * 8) as u32);
+                }
+            }
+        }
+        Some(VtxNext {
+            buf,
+            produced,
+            delivered: self.delivered + w.vtx.fire.is_some() as u64,
+            push: w.vtx.record,
+            pop: w.vtx.fire.is_some(),
+        })
+    }
+    pub fn commit(&mut self, n: Option<VtxNext>) {
+        let Some(n) = n else { return };
+        self.buf = n.buf;
+        self.produced = n.produced;
+        self.delivered = n.delivered;
+        let cap = self.fifo.len();
+        if n.pop && self.len > 0 {
+            self.head = if self.head + 1 == cap { 0 } else { self.head + 1 };
+            self.len -= 1;
+        }
+        if let Some(r) = n.push {
+            if (self.len as usize) < cap {
+                self.fifo[wrap(self.head + self.len as usize, cap)] = r;
+                self.len += 1;
+            }
+        }
+    }
+}
