@@ -63,10 +63,6 @@ impl Opcode {
     pub fn enumerates_face(self) -> bool {
         !matches!(self, Opcode::Null | Opcode::End)
     }
-
-    fn from_rank(r: u32) -> Opcode {
-        Opcode::ALL[r as usize]
-    }
 }
 
 const MAX_RANK: u32 = 8;
@@ -231,11 +227,21 @@ pub fn parse_command(r: &mut BitReader, ctx: &CodeContext) -> Result<Command, Co
 /// Parses the opcode and, for a face command in a stream with status bits, the status bit.
 #[inline(always)]
 pub fn parse_head(c: &mut BitReader, ctx: &CodeContext) -> Result<(Opcode, bool), CommandErrorKind> {
+    /// Per leading-ones count: the opcode, its code length, and whether it carries a status bit.
+    const HEAD: [(Opcode, u32, bool); 9] = {
+        let mut t = [(Opcode::New, 0, false); 9];
+        let mut r = 0;
+        while r < 9 {
+            let op = Opcode::ALL[r];
+            let len = if r as u32 == MAX_RANK { r as u32 } else { r as u32 + 1 };
+            t[r] = (op, len, !matches!(op, Opcode::Null | Opcode::End));
+            r += 1;
+        }
+        t
+    };
     let w = c.peek64();
-    let ones = (!w).leading_zeros().min(MAX_RANK);
-    let op = Opcode::from_rank(ones);
-    let has_status = ctx.status_bits && op.enumerates_face();
-    let code_len = if ones == MAX_RANK { ones } else { ones + 1 };
+    let (op, code_len, face) = HEAD[(!w).leading_zeros().min(MAX_RANK) as usize];
+    let has_status = ctx.status_bits && face;
     let len = code_len + has_status as u32;
     if len as u64 > c.left() {
         // A cut-off prefix, or a status bit missing after a complete one.

@@ -217,17 +217,18 @@ impl<'a> Decoder<'a> {
         // the others parse their payload (pure, on a copy of the reader) first.
         // Parsing advances the reader; after an error the decoder is failed for good, so where the
         // reader stopped no longer matters.
-        let result = parse_head(&mut self.reader, &self.ctx).and_then(|(op, status)| {
-            let cmd = match op {
-                Opcode::New | Opcode::CloseRight | Opcode::CloseLeft => None,
-                _ => Some(parse_payload(&mut self.reader, &self.ctx, op, status)?),
-            };
-            match (op, cmd) {
-                (Opcode::New, _) => self.new_cmd(status, bit),
-                (Opcode::CloseRight, _) => self.close_right(status, bit),
-                (Opcode::CloseLeft, _) => self.close_left(status, bit),
-                (_, Some(cmd)) => self.apply(cmd, bit),
-                (_, None) => unreachable!("every other opcode has a parsed payload"),
+        let result = parse_head(&mut self.reader, &self.ctx).and_then(|(op, status)| match op {
+            Opcode::New => self.new_cmd(status, bit),
+            Opcode::CloseRight => self.close_right(status, bit),
+            Opcode::CloseLeft => self.close_left(status, bit),
+            Opcode::Null => self.null(bit),
+            Opcode::Ref => match parse_payload(&mut self.reader, &self.ctx, op, status)? {
+                Command::Ref { offset, kill_right, kill_left, .. } => self.reference(offset, kill_right, kill_left, status, bit),
+                _ => unreachable!("a REF opcode parses to a REF"),
+            },
+            _ => {
+                let cmd = parse_payload(&mut self.reader, &self.ctx, op, status)?;
+                self.apply(cmd, bit)
             }
         });
         match result {
@@ -316,6 +317,23 @@ impl<'a> Decoder<'a> {
         Ok(self.face([a, b, w], status, Opcode::CloseLeft, bit))
     }
 
+    #[inline(always)]
+    fn null(&mut self, bit: u64) -> Result<Event, CommandErrorKind> {
+        self.current_edge(Opcode::Null)?;
+        self.frontier.null();
+        Ok(Event::NullEdge { command: self.command, bit })
+    }
+
+    #[inline(always)]
+    fn reference(&mut self, offset: i64, kill_right: bool, kill_left: bool, status: bool, bit: u64) -> Result<Event, CommandErrorKind> {
+        let (a, b) = self.current_edge(Opcode::Ref)?;
+        let len = self.frontier.len();
+        let k = offset_from_signed(offset, len).ok_or(CommandErrorKind::RefOutOfRange { offset, len: len as u32 })?;
+        self.check_growth()?;
+        let w = self.frontier.reference(k, kill_right, kill_left);
+        Ok(self.face([a, b, w], status, Opcode::Ref, bit))
+    }
+
     /// Applies a parsed command: the only state change.
     fn apply(&mut self, cmd: Command, bit: u64) -> Result<Event, CommandErrorKind> {
         let op = cmd.opcode();
@@ -357,11 +375,7 @@ impl<'a> Decoder<'a> {
                 self.old_seeds += corners.iter().all(|c| matches!(c, Corner::Old(_))) as u64;
                 Ok(self.face(v, status, op, bit))
             }
-            Command::Null => {
-                self.current_edge(op)?;
-                self.frontier.null();
-                Ok(Event::NullEdge { command: self.command, bit })
-            }
+            Command::Null => self.null(bit),
             Command::Old { vertex, .. } => {
                 let (a, b) = self.current_edge(op)?;
                 self.check_growth()?;
@@ -369,15 +383,7 @@ impl<'a> Decoder<'a> {
                 self.frontier.extend(w);
                 Ok(self.face([a, b, w], status, op, bit))
             }
-            Command::Ref { offset, kill_right, kill_left, .. } => {
-                let (a, b) = self.current_edge(op)?;
-                let len = self.frontier.len();
-                let k = offset_from_signed(offset, len)
-                    .ok_or(CommandErrorKind::RefOutOfRange { offset, len: len as u32 })?;
-                self.check_growth()?;
-                let w = self.frontier.reference(k, kill_right, kill_left);
-                Ok(self.face([a, b, w], status, op, bit))
-            }
+            Command::Ref { offset, kill_right, kill_left, .. } => self.reference(offset, kill_right, kill_left, status, bit),
             Command::CloseBoth { .. } => {
                 let (a, b) = self.current_edge(op)?;
                 let len = self.frontier.len();
