@@ -203,3 +203,34 @@ fn paper_method_matches_generic() {
         run(&format!("paper/{name}"), &mesh, 99, 80, opts).unwrap();
     }
 }
+
+#[test]
+fn batches_match_sequential_deletes() {
+    let mesh = generate::torus_with_holes(40, 20, 3, 2);
+    let enc = compress(&mesh, &EncodeOptions::default()).unwrap();
+    let mut rng = SplitMix64(5);
+    for size in [1usize, 2, 4, 8, 16, 32] {
+        let mut a = Session::open(&enc.bytes, EditOptions::default()).unwrap();
+        let mut b = a.clone();
+        let start = rng.below(700) as u32;
+        // A region: consecutive ids are introduced near each other.
+        let ops: Vec<EditOp> = (0..size as u32).map(|k| EditOp::DeleteVertex { v: start + 2 * k }).collect();
+        let ra = a.apply_batch(&ops);
+        let rb = b.apply_script(&ops);
+        assert_eq!(ra.is_ok(), rb.is_ok(), "size {size}: {ra:?} vs {rb:?}");
+        let ta = triangle_multiset(a.live_mesh().unwrap().triangles);
+        let tb = triangle_multiset(b.live_mesh().unwrap().triangles);
+        assert_eq!(ta, tb, "size {size}");
+        // Every op of the batch is one undo step.
+        for _ in 0..size {
+            assert!(a.undo().unwrap());
+        }
+        assert_eq!(triangle_multiset(a.live_mesh().unwrap().triangles), triangle_multiset(decode_all(&enc.bytes).unwrap().mesh.triangles));
+    }
+    // A failing op in a batch leaves the session untouched.
+    let mut s = Session::open(&enc.bytes, EditOptions::default()).unwrap();
+    let before = s.bytes().to_vec();
+    let err = s.apply_batch(&[EditOp::DeleteVertex { v: 3 }, EditOp::DeleteVertex { v: 3 }]).unwrap_err();
+    assert!(err.to_string().starts_with("op 1"), "{err}");
+    assert_eq!(s.bytes(), &before[..]);
+}

@@ -772,6 +772,32 @@ impl Session {
         Ok(())
     }
 
+    /// Deletes vertices one after another (each an undo step) after locating all of them in one shared
+    /// window. On error returns the index of the failing vertex; earlier ones stay applied (the batch
+    /// layer restores its snapshot).
+    pub fn delete_vertices(&mut self, vs: &[u32]) -> Result<(), (usize, EditError)> {
+        let mut ss = Vec::with_capacity(vs.len());
+        for (k, &v) in vs.iter().enumerate() {
+            ss.push(self.stream_id(v).map_err(|e| (k, e))?);
+        }
+        let mut targets = ss.clone();
+        targets.sort_unstable();
+        targets.dedup();
+        let met = self.faces_of_paper(&targets).map_err(|e| (0, e))?;
+        let mut taken = vec![false; met.len()];
+        for (k, &s) in ss.iter().enumerate() {
+            let mine: Vec<usize> = (0..met.len()).filter(|&i| !taken[i] && !met[i].deleted && met[i].v.contains(&s)).collect();
+            if mine.is_empty() {
+                return Err((k, EditError::NoLiveFace { v: vs[k] }));
+            }
+            for &i in &mine {
+                taken[i] = true;
+            }
+            self.delete_met(mine.into_iter().map(|i| met[i]).collect());
+        }
+        self.maybe_recompress().map_err(|e| (vs.len() - 1, e))
+    }
+
     pub fn delete_edge(&mut self, v0: u32, v1: u32) -> Result<(), EditError> {
         let (s0, s1) = (self.stream_id(v0)?, self.stream_id(v1)?);
         let met: Vec<Met> =

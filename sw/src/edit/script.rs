@@ -62,6 +62,37 @@ impl super::Session {
     }
 }
 
+impl super::Session {
+    /// Applies a batch of primitives in a region with shared incremental decompression (paper Fig. 6):
+    /// runs of delete-vertex ops locate all their vertices in one decoding window. Same semantics and
+    /// all-or-nothing behaviour as [`Self::apply_script`].
+    pub fn apply_batch(&mut self, ops: &[EditOp]) -> Result<(), ScriptError> {
+        let snapshot = self.clone();
+        let mut i = 0;
+        while i < ops.len() {
+            let run = ops[i..].iter().take_while(|o| matches!(o, EditOp::DeleteVertex { .. })).count();
+            let result = if run > 1 {
+                let vs: Vec<u32> = ops[i..i + run]
+                    .iter()
+                    .map(|o| match o {
+                        EditOp::DeleteVertex { v } => *v,
+                        _ => unreachable!("the run holds delete-vertex ops only"),
+                    })
+                    .collect();
+                self.delete_vertices(&vs).map_err(|(k, reason)| (i + k, reason))
+            } else {
+                self.apply(&ops[i]).map_err(|reason| (i, reason))
+            };
+            if let Err((index, reason)) = result {
+                *self = snapshot;
+                return Err(ScriptError::Op { index, op: ops[index], reason });
+            }
+            i += run.max(1);
+        }
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
