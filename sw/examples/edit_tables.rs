@@ -1,0 +1,465 @@
+//! The paper's Tables 2 and 3 and Figures 5 and 6, measured on this machine:
+//!
+//! `cargo run --release -p cde-sw --example edit_tables -- [--stride N] [--regions R] [--locate paper|default] [MESH...]`
+//!
+//! MESH is a path, or a name under the mesh set (`paper/horse.ply.gz`, or `paper/horse` for short).
+//! - Table 2: data bytes of the half-edge editor, the adjacency ("generic") editor and the CDE session,
+//!   counted from their structures at open (before any edit).
+//! - Table 3: average latency of delete-face / delete-vertex / delete-edge applied to each face, vertex and
+//!   edge (every N-th with `--stride N`), each undone before the next; only `apply` is timed.
+//! - Figure 5: CDE latency percentiles per primitive.
+//! - Figure 6: per-op latency of delete-vertex in batches of 1..32 vertices of one region (BFS over the
+//!   faces from a random vertex), R random regions per batch size.
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use sw::edit::generic::GenericEditor;
+use sw::edit::halfedge::HalfEdgeEditor;
+use sw::edit::{EditOp, EditOptions, Locate, Session};
+use sw::generate::SplitMix64;
+
+const DEFAULT_MESHES: [&str; 4] = ["paper/bun_zipper", "paper/horse", "paper/dragon_vrip", "awkward/turbineblade"];
+const BATCHES: [usize; 6] = [1, 2, 4, 8, 16, 32];
+
+fn resolve(name: &str) -> Result<PathBuf, String> {
+    let p = PathBuf::from(name);
+    if p.is_file() {
+        return Ok(p);
+    }
+    for ext in ["", ".ply.gz", ".ply", ".obj.gz", ".obj", ".off.gz", ".off"] {
+        if let Ok(p) = sw::corpus::mesh_path(&format!("{name}{ext}")) {
+            return Ok(p);
+        }
+    }
+    Err(format!("mesh {name} not found (as a path or under the mesh set)"))
+}
+
+fn cpu_model() -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| s.lines().find(|l| l.starts_with("model name")).map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string()))
+        .unwrap_or_else(|| "unknown".into())
+}
+
+fn uptime() -> String {
+    std::process::Command::new("uptime")
+        .output()
+        .ok()
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .unwrap_or_else(|| std::fs::read_to_string("/proc/loadavg").unwrap_or_default().trim().to_string())
+}
+
+fn kib(b: usize) -> String {
+    let k = (b as f64 / 1024.0).round() as u64;
+    let s = k.to_string();
+    let mut out = String::new();
+    for (i, c) in s.chars().enumerate() {
+        if i > 0 && (s.len() - i).is_multiple_of(3) {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
+}
+
+/// Latencies (µs) of successful ops, errors, and CDE commands decoded over the successful ops.
+#[derive(Default)]
+struct Run {
+    lat: Vec<f64>,
+    errors: usize,
+    commands: u64,
+}
+
+impl Run {
+    fn avg(&self) -> f64 {
+        self.lat.iter().sum::<f64>() / self.lat.len().max(1) as f64
+    }
+    fn q(&self, p: f64) -> f64 {
+        let mut l = self.lat.clone();
+        l.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        if l.is_empty() {
+            return f64::NAN;
+        }
+        l[(((l.len() - 1) as f64) * p).round() as usize]
+    }
+    fn max(&self) -> f64 {
+        self.lat.iter().copied().fold(f64::NAN, f64::max)
+    }
+    fn share_within(&self, us: f64) -> f64 {
+        100.0 * self.lat.iter().filter(|&&x| x <= us).count() as f64 / self.lat.len().max(1) as f64
+    }
+    fn per_op_commands(&self) -> f64 {
+        self.commands as f64 / self.lat.len().max(1) as f64
+    }
+}
+
+fn time_cde(s: &mut Session, ops: &[EditOp]) -> Run {
+    let mut r = Run::default();
+    for op in ops {
+        let c0 = s.stats.commands_decoded;
+        let t = Instant::now();
+        let res = s.apply(op);
+        let dt = t.elapsed().as_secs_f64() * 1e6;
+        match res {
+            Ok(()) => {
+                r.lat.push(dt);
+                r.commands += s.stats.commands_decoded - c0;
+                assert!(s.undo().expect("undo"));
+            }
+            Err(_) => r.errors += 1,
+        }
+    }
+    r
+}
+
+fn time_generic(g: &mut GenericEditor, ops: &[EditOp]) -> Run {
+    let mut r = Run::default();
+    for op in ops {
+        let t = Instant::now();
+        let res = g.apply(op);
+        let dt = t.elapsed().as_secs_f64() * 1e6;
+        match res {
+            Ok(()) => {
+                r.lat.push(dt);
+                assert!(g.undo());
+            }
+            Err(_) => r.errors += 1,
+        }
+    }
+    r
+}
+
+fn time_halfedge(h: &mut HalfEdgeEditor, ops: &[EditOp]) -> Run {
+    let mut r = Run::default();
+    for op in ops {
+        let t = Instant::now();
+        let res = h.apply(op);
+        let dt = t.elapsed().as_secs_f64() * 1e6;
+        match res {
+            Ok(()) => {
+                r.lat.push(dt);
+                assert!(h.undo());
+            }
+            Err(_) => r.errors += 1,
+        }
+    }
+    r
+}
+
+struct Mem {
+    he_aux: usize,
+    he_peak: usize,
+    adj_aux: usize,
+    adj_peak: usize,
+    cde_aux: usize,
+    cde_peak: usize,
+    stream: usize,
+    map_entries: usize,
+    multi_fan: usize,
+}
+
+struct Row {
+    name: String,
+    vertices: usize,
+    triangles: usize,
+    edges: usize,
+    mem: Mem,
+    /// [face, vertex, edge] for CDE, generic, half-edge.
+    cde: [Run; 3],
+    gen: [Run; 3],
+    he: [Run; 3],
+    /// Per batch size: (CDE µs per op, CDE commands per op, generic µs per op, failed ops share).
+    batch: Vec<(f64, f64, f64, f64)>,
+    seconds: f64,
+}
+
+/// `k` vertices of one region: breadth-first over the faces from `seed`, in visiting order.
+fn region(g: &GenericEditor, seed: u32, k: usize) -> Vec<u32> {
+    let mut out = vec![seed];
+    let mut seen = std::collections::HashSet::from([seed]);
+    let mut i = 0;
+    while i < out.len() && out.len() < k {
+        let v = out[i];
+        i += 1;
+        for &f in &g.adjacency[v as usize] {
+            for &u in &g.faces[f as usize] {
+                if out.len() < k && seen.insert(u) {
+                    out.push(u);
+                }
+            }
+        }
+    }
+    out
+}
+
+fn measure(name: &str, path: &Path, stride: usize, regions: usize, locate: Locate) -> Row {
+    let t0 = Instant::now();
+    let input = sw::io::read_mesh_file(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())).mesh;
+    let enc = sw::compress(&input, &Default::default()).expect("compress");
+    // The editors work on the decoded mesh, so that all three use the stream's vertex ids.
+    let mesh = sw::decode_all(&enc.bytes).expect("decode").mesh;
+    drop(input);
+    let opts = EditOptions { recompress_threshold: None, locate, ..Default::default() };
+    let mut s = Session::open(&enc.bytes, opts).expect("open");
+    let h = *s.header();
+    let span = h.step() * ((1u64 << h.quant_bits) - 1) as f64;
+    let bounds = (h.bbox_min, [0, 1, 2].map(|i| h.bbox_min[i] + span));
+    let mut g = GenericEditor::new(&mesh, bounds);
+    let mut he = HalfEdgeEditor::new(&mesh, bounds);
+
+    let adj_peak = g.data_bytes();
+    let adj_aux = adj_peak - g.positions.len() * 12 - g.faces.len() * 12 - g.alive.len();
+    let mem = Mem {
+        he_aux: he.auxiliary_bytes(),
+        he_peak: he.data_bytes(),
+        adj_aux,
+        adj_peak,
+        cde_aux: s.auxiliary_bytes(),
+        cde_peak: s.bytes().len() + s.auxiliary_bytes(),
+        stream: s.bytes().len(),
+        map_entries: s.location_map().len(),
+        multi_fan: he.multi_fan_vertices(),
+    };
+
+    let mut edges: Vec<(u32, u32)> = Vec::with_capacity(mesh.triangles.len() * 3);
+    for t in &mesh.triangles {
+        for i in 0..3 {
+            let (a, b) = (t[i], t[(i + 1) % 3]);
+            if a != b {
+                edges.push((a.min(b), a.max(b)));
+            }
+        }
+    }
+    edges.sort_unstable();
+    edges.dedup();
+    let face_ops: Vec<EditOp> =
+        mesh.triangles.iter().step_by(stride).map(|t| EditOp::DeleteFace { v0: t[0], v1: t[1], v2: t[2] }).collect();
+    let vertex_ops: Vec<EditOp> = (0..mesh.positions.len() as u32).step_by(stride).map(|v| EditOp::DeleteVertex { v }).collect();
+    let edge_ops: Vec<EditOp> = edges.iter().step_by(stride).map(|&(v0, v1)| EditOp::DeleteEdge { v0, v1 }).collect();
+    let sets = [&face_ops, &vertex_ops, &edge_ops];
+
+    let cde = sets.map(|ops| time_cde(&mut s, ops));
+    let gen = sets.map(|ops| time_generic(&mut g, ops));
+    let hed = sets.map(|ops| time_halfedge(&mut he, ops));
+
+    // Batching: R random regions per batch size, the same regions for CDE and generic.
+    let mut batch = Vec::new();
+    let nv = mesh.positions.len() as u64;
+    for &k in &BATCHES {
+        let mut rng = SplitMix64(0xba7c4 + k as u64);
+        let (mut cde_t, mut gen_t, mut cmds, mut ops, mut failed) = (0.0, 0.0, 0u64, 0usize, 0usize);
+        for _ in 0..regions {
+            let seed = rng.below(nv) as u32;
+            let vs: Vec<EditOp> = region(&g, seed, k).into_iter().map(|v| EditOp::DeleteVertex { v }).collect();
+            let c0 = s.stats.commands_decoded;
+            let t = Instant::now();
+            let res: Vec<bool> = vs.iter().map(|op| s.apply(op).is_ok()).collect();
+            cde_t += t.elapsed().as_secs_f64() * 1e6;
+            cmds += s.stats.commands_decoded - c0;
+            for _ in res.iter().filter(|&&ok| ok) {
+                assert!(s.undo().expect("undo"));
+            }
+            let t = Instant::now();
+            let gres: Vec<bool> = vs.iter().map(|op| g.apply(op).is_ok()).collect();
+            gen_t += t.elapsed().as_secs_f64() * 1e6;
+            for _ in gres.iter().filter(|&&ok| ok) {
+                assert!(g.undo());
+            }
+            assert_eq!(res, gres, "CDE and generic disagree on a batch");
+            ops += vs.len();
+            failed += res.iter().filter(|&&ok| !ok).count();
+        }
+        let n = ops.max(1) as f64;
+        batch.push((cde_t / n, cmds as f64 / n, gen_t / n, 100.0 * failed as f64 / n));
+    }
+
+    Row {
+        name: name.to_string(),
+        vertices: mesh.positions.len(),
+        triangles: mesh.triangles.len(),
+        edges: edges.len(),
+        mem,
+        cde,
+        gen,
+        he: hed,
+        batch,
+        seconds: t0.elapsed().as_secs_f64(),
+    }
+}
+
+fn main() {
+    let mut stride = 1usize;
+    let mut regions = 1000usize;
+    let mut locate = Locate::Paper;
+    let mut names: Vec<String> = Vec::new();
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        match a.as_str() {
+            "--stride" => stride = args.next().and_then(|s| s.parse().ok()).filter(|&n| n > 0).expect("--stride N (N >= 1)"),
+            "--regions" => regions = args.next().and_then(|s| s.parse().ok()).expect("--regions R"),
+            "--locate" => {
+                locate = match args.next().as_deref() {
+                    Some("paper") => Locate::Paper,
+                    Some("default") => EditOptions::default().locate,
+                    _ => panic!("--locate paper|default"),
+                }
+            }
+            _ => names.push(a),
+        }
+    }
+    if names.is_empty() {
+        names = DEFAULT_MESHES.iter().map(|s| s.to_string()).collect();
+    }
+    println!("## Compression-domain editing: Tables 2 and 3, Figures 5 and 6\n");
+    println!("- machine: {} ({} logical CPUs)", cpu_model(), std::thread::available_parallelism().map_or(0, |n| n.get()));
+    println!("- load at start: `{}`", uptime());
+    println!("- CDE: location map every {} commands, locate = {locate:?}, no recompression", EditOptions::default().map_interval);
+    println!("- stride {stride} (every {stride}-th face, vertex and edge), {regions} regions per batch size\n");
+
+    let mut rows = Vec::new();
+    for n in &names {
+        let path = match resolve(n) {
+            Ok(p) => p,
+            Err(e) => {
+                eprintln!("skipping: {e}");
+                continue;
+            }
+        };
+        let short = path.file_name().unwrap().to_string_lossy().split('.').next().unwrap_or("").to_string();
+        eprintln!("measuring {} ...", path.display());
+        let r = measure(&short, &path, stride, regions, locate);
+        eprintln!("  {:.1} s", r.seconds);
+        rows.push(r);
+    }
+
+    println!("### Meshes\n");
+    println!("| Dataset | Vertices | Triangles | Edges | multi-fan vertices (half-edge) | stream bytes (with status bits) | location-map entries | run time (s) |");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|");
+    for r in &rows {
+        println!(
+            "| {} | {} | {} | {} | {} | {} | {} | {:.1} |",
+            r.name, r.vertices, r.triangles, r.edges, r.mem.multi_fan, r.mem.stream, r.mem.map_entries, r.seconds
+        );
+    }
+
+    println!("\n### Table 2: auxiliary data structures and peak data (KiB, counted at open)\n");
+    println!("| Dataset | aux Half-edge | aux Adj. | aux CDE (% of Adj.) | peak Half-edge | peak Adj. | peak CDE (% of Adj.) |");
+    println!("|---|---:|---:|---:|---:|---:|---:|");
+    for r in &rows {
+        let m = &r.mem;
+        println!(
+            "| {} | {} | {} | {} ({:.1}%) | {} | {} | {} ({:.1}%) |",
+            r.name,
+            kib(m.he_aux),
+            kib(m.adj_aux),
+            kib(m.cde_aux),
+            100.0 * m.cde_aux as f64 / m.adj_aux as f64,
+            kib(m.he_peak),
+            kib(m.adj_peak),
+            kib(m.cde_peak),
+            100.0 * m.cde_peak as f64 / m.adj_peak as f64
+        );
+    }
+    println!();
+    println!("- Half-edge: 16 B per half-edge (origin, next, twin, face), 4 B per face (one half-edge), 1 B per face (live flag),");
+    println!("  4 B per vertex (one outgoing half-edge or a fan-list index), fallback fan lists for multi-fan vertices, 12 B per vertex (f32 positions).");
+    println!("  aux = everything but the positions, the origin fields (the indexed triangle list, 12 B per face) and the live flags.");
+    println!("- Adj.: 12 B per vertex (f32 positions), 12 B per triangle, 1 B per triangle (live flag), per vertex a Vec (24 B) of 4-B face ids;");
+    println!("  aux = the adjacency lists (Vec headers included).");
+    println!("- CDE: aux = location map + exit flags + vertex instance table + id maps (`Session::auxiliary_bytes`); peak = aux + the stream");
+    println!("  (header, vertex array of quantized records, commands with status bits, CRC).");
+
+    println!("\n### Table 3: average latency (µs) of an edit primitive (each applied, timed, then undone)\n");
+    println!("| Dataset | stride | Delete-face CDE | Delete-face GEN | Delete-vertex CDE | Delete-vertex GEN | Delete-edge CDE | Delete-edge GEN | CDE commands decoded per op (face / vertex / edge) |");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---|");
+    for r in &rows {
+        println!(
+            "| {} | {stride} | {:.1} | {:.2} | {:.1} | {:.2} | {:.1} | {:.2} | {:.0} / {:.0} / {:.0} |",
+            r.name,
+            r.cde[0].avg(),
+            r.gen[0].avg(),
+            r.cde[1].avg(),
+            r.gen[1].avg(),
+            r.cde[2].avg(),
+            r.gen[2].avg(),
+            r.cde[0].per_op_commands(),
+            r.cde[1].per_op_commands(),
+            r.cde[2].per_op_commands()
+        );
+    }
+    println!();
+    println!("Ops timed (successful; failed ones, e.g. delete-vertex of a faceless vertex, are not averaged), and the half-edge editor for comparison:\n");
+    println!("| Dataset | ops face / vertex / edge | failed face / vertex / edge | Half-edge µs face / vertex / edge |");
+    println!("|---|---|---|---|");
+    for r in &rows {
+        println!(
+            "| {} | {} / {} / {} | {} / {} / {} | {:.2} / {:.2} / {:.2} |",
+            r.name,
+            r.cde[0].lat.len(),
+            r.cde[1].lat.len(),
+            r.cde[2].lat.len(),
+            r.cde[0].errors,
+            r.cde[1].errors,
+            r.cde[2].errors,
+            r.he[0].avg(),
+            r.he[1].avg(),
+            r.he[2].avg()
+        );
+    }
+
+    println!("\n### Figure 5: CDE latency distribution (µs)\n");
+    println!("| Dataset | primitive | p50 | p99 | p99.9 | max | ops within 2 ms |");
+    println!("|---|---|---:|---:|---:|---:|---:|");
+    for r in &rows {
+        for (i, p) in ["delete-face", "delete-vertex", "delete-edge"].iter().enumerate() {
+            let x = &r.cde[i];
+            println!(
+                "| {} | {p} | {:.1} | {:.1} | {:.1} | {:.1} | {:.3}% |",
+                r.name,
+                x.q(0.5),
+                x.q(0.99),
+                x.q(0.999),
+                x.max(),
+                x.share_within(2000.0)
+            );
+        }
+    }
+
+    const EDGES: [f64; 8] = [25.0, 50.0, 100.0, 200.0, 500.0, 1000.0, 2000.0, f64::INFINITY];
+    println!("\nShare of the total CDE edit time spent in ops of each latency range (the paper's Fig. 5 y axis):\n");
+    println!("| Dataset | primitive | <25 µs | 25-50 | 50-100 | 100-200 | 200-500 | 500-1000 | 1-2 ms | >2 ms |");
+    println!("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for r in &rows {
+        for (i, p) in ["delete-face", "delete-vertex", "delete-edge"].iter().enumerate() {
+            let mut t = [0.0f64; 8];
+            for &x in &r.cde[i].lat {
+                t[EDGES.iter().position(|&e| x < e).unwrap_or(7)] += x;
+            }
+            let total: f64 = t.iter().sum::<f64>().max(1e-300);
+            let cells: Vec<String> = t.iter().map(|x| format!("{:.1}%", 100.0 * x / total)).collect();
+            println!("| {} | {p} | {} |", r.name, cells.join(" | "));
+        }
+    }
+
+    println!("\n### Figure 6: batching of delete-vertex (µs per op; {regions} regions per batch size)\n");
+    println!("`Session` has no batch apply: each batch is k sequential `apply` calls, timed together (batching is not yet implemented).\n");
+    print!("| Dataset |");
+    for k in BATCHES {
+        print!(" k={k} CDE |");
+    }
+    println!(" GEN (k=1 .. 32) | CDE commands per op (k=1 .. 32) | failed ops (k=32) |");
+    print!("|---|");
+    for _ in BATCHES {
+        print!("---:|");
+    }
+    println!("---|---|---:|");
+    for r in &rows {
+        print!("| {} |", r.name);
+        for b in &r.batch {
+            print!(" {:.1} |", b.0);
+        }
+        let gen: Vec<String> = r.batch.iter().map(|b| format!("{:.2}", b.2)).collect();
+        let cmd: Vec<String> = r.batch.iter().map(|b| format!("{:.0}", b.1)).collect();
+        println!(" {} | {} | {:.1}% |", gen.join(" / "), cmd.join(" / "), r.batch.last().map_or(0.0, |b| b.3));
+    }
+    println!("\n- load at end: `{}`", uptime());
+}
