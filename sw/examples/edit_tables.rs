@@ -249,24 +249,26 @@ fn measure(name: &str, path: &Path, stride: usize, regions: usize, locate: Locat
         let (mut cde_t, mut gen_t, mut cmds, mut ops, mut failed) = (0.0, 0.0, 0u64, 0usize, 0usize);
         for _ in 0..regions {
             let seed = rng.below(nv) as u32;
-            let vs: Vec<EditOp> = region(&g, seed, k).into_iter().map(|v| EditOp::DeleteVertex { v }).collect();
-            let c0 = s.stats.commands_decoded;
+            let all: Vec<EditOp> = region(&g, seed, k).into_iter().map(|v| EditOp::DeleteVertex { v }).collect();
+            // The generic editor applies them one by one; the batch keeps the ones that succeed there
+            // (a later vertex can lose all its faces to an earlier delete), so the batch applies whole.
             let t = Instant::now();
-            let res: Vec<bool> = vs.iter().map(|op| s.apply(op).is_ok()).collect();
-            cde_t += t.elapsed().as_secs_f64() * 1e6;
-            cmds += s.stats.commands_decoded - c0;
-            for _ in res.iter().filter(|&&ok| ok) {
-                assert!(s.undo().expect("undo"));
-            }
-            let t = Instant::now();
-            let gres: Vec<bool> = vs.iter().map(|op| g.apply(op).is_ok()).collect();
+            let gres: Vec<bool> = all.iter().map(|op| g.apply(op).is_ok()).collect();
             gen_t += t.elapsed().as_secs_f64() * 1e6;
             for _ in gres.iter().filter(|&&ok| ok) {
                 assert!(g.undo());
             }
-            assert_eq!(res, gres, "CDE and generic disagree on a batch");
+            let vs: Vec<EditOp> = all.iter().zip(&gres).filter(|(_, &ok)| ok).map(|(op, _)| *op).collect();
+            let c0 = s.stats.commands_decoded;
+            let t = Instant::now();
+            s.apply_batch(&vs).expect("the batch applies whole");
+            cde_t += t.elapsed().as_secs_f64() * 1e6;
+            cmds += s.stats.commands_decoded - c0;
+            for _ in &vs {
+                assert!(s.undo().expect("undo"));
+            }
             ops += vs.len();
-            failed += res.iter().filter(|&&ok| !ok).count();
+            failed += all.len() - vs.len();
         }
         let n = ops.max(1) as f64;
         batch.push((cde_t / n, cmds as f64 / n, gen_t / n, 100.0 * failed as f64 / n));
@@ -441,7 +443,7 @@ fn main() {
     }
 
     println!("\n### Figure 6: batching of delete-vertex (µs per op; {regions} regions per batch size)\n");
-    println!("`Session` has no batch apply: each batch is k sequential `apply` calls, timed together (batching is not yet implemented).\n");
+    println!("CDE: `Session::apply_batch` (one shared decoding window per run of delete-vertex); the ops that fail in the generic editor's sequential order are left out of the batch (failed column).\n");
     print!("| Dataset |");
     for k in BATCHES {
         print!(" k={k} CDE |");

@@ -342,6 +342,9 @@ impl Session {
     pub fn vertex_count(&self) -> u32 {
         self.header.vertex_count
     }
+    pub fn locate(&self) -> Locate {
+        self.opts.locate
+    }
     pub fn deleted_faces(&self) -> u64 {
         self.deleted_faces
     }
@@ -568,21 +571,25 @@ impl Session {
             }
         }
         sites.sort_unstable();
+        // Merge sites that lie close together into one window (a batch over a region shares one
+        // decompression). A window must get past every merged site: an instance's command, or the end
+        // of the substream holding a first appearance.
+        let end_of = |j: usize| self.map.get(j + 1).map_or(u64::MAX, |m| m.point.command);
+        let gap = 4 * self.opts.map_interval.max(1) as u64;
+        let mut windows: Vec<(usize, u64, bool)> = Vec::new();
+        for &(j, c) in &sites {
+            let (until, instance) = if c == 0 { (end_of(j), false) } else { (c, true) };
+            match windows.last_mut() {
+                Some(w) if self.map[j].point.command <= w.1.saturating_add(gap) => {
+                    w.1 = w.1.max(until);
+                    w.2 |= instance;
+                }
+                _ => windows.push((j, until, instance)),
+            }
+        }
         let mut out: Vec<Met> = Vec::new();
-        let mut decoded_to = 0u64; // windows that a previous one already covered are skipped
-        let mut i = 0;
-        while i < sites.len() {
-            let (j, mut until) = sites[i];
-            while i + 1 < sites.len() && sites[i + 1].0 == j {
-                i += 1;
-                until = until.max(sites[i].1);
-            }
-            i += 1;
-            if until > 0 && until < decoded_to {
-                continue;
-            }
-            let (met, stop) = self.window(j, targets, until)?;
-            decoded_to = decoded_to.max(stop);
+        for (j, until, instance) in windows {
+            let met = self.window(j, targets, until, instance)?;
             for m in met {
                 if !out.iter().any(|o| o.status_bit == m.status_bit) {
                     out.push(m);
@@ -594,7 +601,7 @@ impl Session {
 
     /// Decodes from entry `j`, past command `until`, until every target vertex that appeared has left
     /// the frontier again. Returns the faces using any target and the command index where it stopped.
-    fn window(&mut self, j: usize, targets: &[u32], until: u64) -> Result<(Vec<Met>, u64), EditError> {
+    fn window(&mut self, j: usize, targets: &[u32], until: u64, instance: bool) -> Result<Vec<Met>, EditError> {
         let buf = std::mem::take(&mut self.spare);
         let mut d = self.resume_at(j, buf)?;
         d.frontier_mut().set_watch(targets.to_vec());
@@ -608,7 +615,7 @@ impl Session {
                 Event::Triangle { v, deleted, op, bit, command } => {
                     if v.iter().any(|x| targets.contains(x)) {
                         appeared = true;
-                        met.push(Met { v, command, deleted, status_bit: bit + op.code_len() as u64, from_instance: until > 0 });
+                        met.push(Met { v, command, deleted, status_bit: bit + op.code_len() as u64, from_instance: instance });
                     }
                 }
                 Event::NullEdge { .. } => {}
@@ -622,11 +629,10 @@ impl Session {
                 break;
             }
         }
-        let stop = d.command_index();
         self.spare = d.into_frontier().into_buffer();
         self.stats.commands_decoded += decoded;
         self.stats.resumes += 1;
-        Ok((met, stop))
+        Ok(met)
     }
 
     /// Gives faces met in instance windows with corners on the dummy frontier their real vertices, by decoding from the

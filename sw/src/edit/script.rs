@@ -64,14 +64,18 @@ impl super::Session {
 
 impl super::Session {
     /// Applies a batch of primitives in a region with shared incremental decompression (paper Fig. 6):
-    /// runs of delete-vertex ops locate all their vertices in one decoding window. Same semantics and
+    /// with the paper's locate method, runs of delete-vertex ops locate all their vertices in one
+    /// decoding window; with jumps each op is located on its own. Same semantics and
     /// all-or-nothing behaviour as [`Self::apply_script`].
     pub fn apply_batch(&mut self, ops: &[EditOp]) -> Result<(), ScriptError> {
         let snapshot = self.clone();
         let mut i = 0;
         while i < ops.len() {
             let run = ops[i..].iter().take_while(|o| matches!(o, EditOp::DeleteVertex { .. })).count();
-            let result = if run > 1 {
+            // With jumps one delete-vertex already decodes about 200 commands; a shared window (the
+            // paper's method over all the run's vertices) only pays off for the paper's method.
+            let shared = run > 1 && self.locate() == super::Locate::Paper;
+            let result = if shared {
                 let vs: Vec<u32> = ops[i..i + run]
                     .iter()
                     .map(|o| match o {
@@ -87,7 +91,7 @@ impl super::Session {
                 *self = snapshot;
                 return Err(ScriptError::Op { index, op: ops[index], reason });
             }
-            i += run.max(1);
+            i += if shared { run } else { 1 };
         }
         Ok(())
     }
