@@ -42,6 +42,8 @@ pub struct Decoder<'a> {
     halted: bool,
     /// Resumed mid-stream: the whole-stream counts cannot be checked at END.
     partial: bool,
+    /// Largest frontier length reached.
+    max_frontier: u32,
 }
 
 /// Where a resumed decode starts: the decoder's state before a command, as a location map records it.
@@ -85,6 +87,7 @@ impl<'a> Decoder<'a> {
             failed: None,
             halted: false,
             partial: true,
+            max_frontier: 0,
         })
     }
 
@@ -148,6 +151,7 @@ impl<'a> Decoder<'a> {
             failed: None,
             halted: false,
             partial: false,
+            max_frontier: 0,
         })
     }
 
@@ -210,9 +214,6 @@ impl<'a> Decoder<'a> {
             self.in_component = false;
         }
         let bit = self.reader.pos();
-        if self.reader.left() == 0 {
-            return Err(self.fail(bit, CommandErrorKind::MissingEnd));
-        }
         // One dispatch on the opcode: the frequent payload-free commands go straight to their transition;
         // the others parse their payload (pure, on a copy of the reader) first.
         // Parsing advances the reader; after an error the decoder is failed for good, so where the
@@ -236,7 +237,15 @@ impl<'a> Decoder<'a> {
                 self.command += 1;
                 Ok(ev)
             }
-            Err(kind) => Err(self.fail(bit, kind)),
+            Err(kind) => {
+                // Nothing left where a command should start: the END is missing.
+                let kind = if matches!(kind, CommandErrorKind::Truncated { left: 0, .. }) && self.reader.pos() == bit {
+                    CommandErrorKind::MissingEnd
+                } else {
+                    kind
+                };
+                Err(self.fail(bit, kind))
+            }
         }
     }
 
@@ -261,12 +270,18 @@ impl<'a> Decoder<'a> {
     }
 
     #[inline(always)]
-    fn check_growth(&self) -> Result<(), CommandErrorKind> {
+    fn check_growth(&mut self) -> Result<(), CommandErrorKind> {
         let len = self.frontier.len() as u32 + 1;
         if len > self.header.max_frontier {
             return Err(CommandErrorKind::FrontierOverflow { len, max: self.header.max_frontier });
         }
+        self.max_frontier = self.max_frontier.max(len);
         Ok(())
+    }
+
+    /// Largest frontier length reached so far.
+    pub fn max_frontier(&self) -> u32 {
+        self.max_frontier
     }
 
     fn need(&self, op: &'static str, need: u32) -> Result<(), CommandErrorKind> {
@@ -370,6 +385,7 @@ impl<'a> Decoder<'a> {
                     return Err(CommandErrorKind::FrontierOverflow { len: 3, max: self.header.max_frontier });
                 }
                 self.frontier.seed(v);
+                self.max_frontier = self.max_frontier.max(3);
                 self.in_component = true;
                 self.components += 1;
                 self.old_seeds += corners.iter().all(|c| matches!(c, Corner::Old(_))) as u64;
@@ -529,7 +545,7 @@ pub fn decode_all(bytes: &[u8]) -> Result<Decoded, StreamError> {
     stats.components = d.components();
     stats.appended_components = d.old_seeded_components();
     stats.status_bits = if h.status_bits() { stats.triangles } else { 0 };
-    stats.max_frontier = d.frontier().max_len() as u64;
+    stats.max_frontier = d.max_frontier() as u64;
     for op in Opcode::ALL {
         if hist[op as usize] > 0 {
             stats.histogram.insert(op, hist[op as usize]);

@@ -177,6 +177,8 @@ impl Frontier {
     pub fn pops(&self) -> u64 {
         self.pops
     }
+    /// Largest length reached, tracked only while a hook (encoder tracking, pop log, watch) is set; the
+    /// golden decoder keeps its own maximum.
     pub fn max_len(&self) -> usize {
         self.max_len
     }
@@ -231,11 +233,10 @@ impl Frontier {
         let i = (self.pushes & self.mask) as usize;
         self.buf[i] = v | if dead { DEAD } else { 0 };
         self.live += !dead as usize;
+        self.pushes += 1;
         if self.hooked {
             self.track_push(v);
         }
-        self.pushes += 1;
-        self.max_len = self.max_len.max(self.len());
     }
 
     /// Pops the head; returns (vertex, dead).
@@ -309,18 +310,21 @@ impl Frontier {
 
     #[cold]
     fn track_push(&mut self, v: u32) {
+        // Called after the push: the entry's push number is pushes - 1.
+        let p = self.pushes - 1;
+        self.max_len = self.max_len.max(self.len());
         if let Some(w) = &mut self.watch {
             if let Ok(i) = w.ids.binary_search(&v) {
                 w.counts[i] += 1;
                 w.pushes[i] += 1;
-                w.entries[i].push(self.pushes);
-                w.log.push((self.pushes, false));
+                w.entries[i].push(p);
+                w.log.push((p, false));
             }
         }
         if let Some(t) = &mut self.track {
             if let Some(c) = t.count.get_mut(v as usize) {
                 *c += 1;
-                t.last_push[v as usize] = self.pushes;
+                t.last_push[v as usize] = p;
             }
         }
     }
