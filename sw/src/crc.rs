@@ -36,16 +36,39 @@ fn x2n_table() -> &'static [u32; 64] {
     })
 }
 
-/// x^(8n) modulo the polynomial.
-fn x8nmodp(mut n: u64) -> u32 {
-    let t = x2n_table();
-    let mut p = 1u32 << 31; // x^0
-    let mut k = 3; // 8n = n << 3
-    while n != 0 {
-        if n & 1 != 0 {
-            p = multmodp(t[k & 63], p);
+/// x^(8 d 256^k) modulo the polynomial for k = 0..6 and d = 0..256: x^(8n) is then a product of one
+/// entry per base-256 digit of n (6 multiplications instead of one per bit).
+fn digit_table() -> &'static [[u32; 256]; 6] {
+    static TABLE: std::sync::OnceLock<Box<[[u32; 256]; 6]>> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        let t2 = x2n_table();
+        let mut t = Box::new([[0u32; 256]; 6]);
+        for (k, row) in t.iter_mut().enumerate() {
+            // x^(8 * 256^k) = x^(2^(3 + 8k)).
+            let step = t2[3 + 8 * k];
+            let mut p = 1u32 << 31;
+            for slot in row.iter_mut() {
+                *slot = p;
+                p = multmodp(step, p);
+            }
         }
-        n >>= 1;
+        t
+    })
+}
+
+/// x^(8n) modulo the polynomial.
+fn x8nmodp(n: u64) -> u32 {
+    debug_assert!(n < 1 << 48);
+    let t = digit_table();
+    let mut p = 1u32 << 31; // x^0
+    let mut m = n;
+    let mut k = 0;
+    while m != 0 {
+        let d = (m & 255) as usize;
+        if d != 0 {
+            p = multmodp(t[k][d], p);
+        }
+        m >>= 8;
         k += 1;
     }
     p
@@ -96,6 +119,24 @@ mod tests {
             crc ^= delta(msg.len() as u64, at as u64, x);
             msg[at] ^= x;
             assert_eq!(crc, crc32fast::hash(&msg), "flip at {at}");
+        }
+    }
+
+    #[test]
+    fn shift_factors_agree_with_repeated_squaring() {
+        // x^(8n) by digits against x^(8n) by bits.
+        for n in [0u64, 1, 2, 255, 256, 257, 65_535, 65_536, 1 << 20, (1 << 33) + 12_345, (1 << 47) - 1] {
+            let t = x2n_table();
+            let mut p = 1u32 << 31;
+            let (mut m, mut k) = (n, 3);
+            while m != 0 {
+                if m & 1 != 0 {
+                    p = multmodp(t[k & 63], p);
+                }
+                m >>= 1;
+                k += 1;
+            }
+            assert_eq!(x8nmodp(n), p, "n = {n}");
         }
     }
 

@@ -102,7 +102,16 @@ impl Frontier {
 
     /// As [`Self::dummy_at`], from a packed bit array of dead flags (bit p of `dead` = entry with push
     /// number p, LSB first in each word), with the tail's flag given apart; reuses `buf`'s allocation.
-    pub fn dummy_from_bits(pops: u64, len: usize, dead: &[u64], tail_dead: bool, mut buf: Vec<u32>) -> Self {
+    pub fn dummy_from_bits(pops: u64, len: usize, dead: &[u64], tail_dead: bool, buf: Vec<u32>) -> Self {
+        Self::dummy_partial(pops, len, dead, tail_dead, len, buf)
+    }
+
+    /// As [`Self::dummy_from_bits`], writing only the first `filled` entries (and the tail) exactly; the
+    /// others hold unknown vertices flagged dead until [`Self::refill`] writes them. The live count is
+    /// exact from the start (a popcount), and a dead placeholder agrees with the exit-flag reading of
+    /// every later kill (only entries that leave dead are ever killed), so the placeholders are safe as
+    /// long as they are refilled before they reach the head.
+    pub fn dummy_partial(pops: u64, len: usize, dead: &[u64], tail_dead: bool, filled: usize, mut buf: Vec<u32>) -> Self {
         let cap = (len + 64).next_power_of_two().max(64);
         buf.clear();
         buf.resize(cap, UNKNOWN);
@@ -111,15 +120,28 @@ impl Frontier {
         let mut live = 0usize;
         let mut p = pops;
         let end = pops + len.saturating_sub(1) as u64; // the tail is set apart
-        while p < end {
+        let fill_end = end.min(pops + filled as u64);
+        // Exact live count over the whole dummy range.
+        let mut q = pops;
+        while q < end {
+            let run = (end - q).min(64 - q % 64);
+            let word = dead.get((q / 64) as usize).copied().unwrap_or(0) >> (q % 64);
+            let bits = if run == 64 { word } else { word & ((1u64 << run) - 1) };
+            live += run as usize - bits.count_ones() as usize;
+            q += run;
+        }
+        if fill_end < end {
+            for e in &mut buf[..] {
+                *e = UNKNOWN | DEAD;
+            }
+        }
+        while p < fill_end {
             let slot = (p & mask) as usize;
-            let run = (end - p).min(cap as u64 - slot as u64).min(64 - p % 64) as usize;
+            let run = (fill_end - p).min(cap as u64 - slot as u64).min(64 - p % 64) as usize;
             let word = dead.get((p / 64) as usize).copied().unwrap_or(0) >> (p % 64);
             for (i, e) in buf[slot..slot + run].iter_mut().enumerate() {
                 *e = UNKNOWN | (((word >> i) & 1) as u32) << 31;
             }
-            let bits = if run == 64 { word } else { word & ((1u64 << run) - 1) };
-            live += run - bits.count_ones() as usize;
             p += run as u64;
         }
         if len > 0 {
@@ -138,6 +160,16 @@ impl Frontier {
             pop_log_base: 0,
             watch: None,
             hooked: false,
+        }
+    }
+
+    /// Writes the exact dead flags of the entries with push numbers in `from..to` (keeping their
+    /// vertices), leaving the live count alone: see [`Self::dummy_partial`].
+    pub fn refill(&mut self, from: u64, to: u64, dead: &[u64]) {
+        for p in from.max(self.pops)..to.min(self.pushes) {
+            let d = dead.get((p / 64) as usize).is_some_and(|w| (w >> (p % 64)) & 1 != 0);
+            let i = (p & self.mask) as usize;
+            self.buf[i] = (self.buf[i] & !DEAD) | if d { DEAD } else { 0 };
         }
     }
 

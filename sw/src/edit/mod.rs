@@ -97,6 +97,14 @@ enum Undo {
     Moved { v: u32, record: ([u32; 3], u16) },
 }
 
+/// Entries a jump window's dummy frontier writes exactly at a time.
+const JUMP_FILL: u64 = 256;
+
+/// Entries with push numbers in `from..to` whose exit flag is live.
+fn live_between(dead: &[u64], from: u64, to: u64) -> u64 {
+    (from..to).filter(|&p| dead.get((p / 64) as usize).is_none_or(|w| (w >> (p % 64)) & 1 == 0)).count() as u64
+}
+
 /// Where a jump window may stop.
 #[derive(Clone, Copy, Debug)]
 enum JumpStop {
@@ -390,6 +398,14 @@ impl Session {
         Decoder::resume(&self.bytes, &p, f).map_err(|e| EditError::Stream(e.into()))
     }
 
+    /// As [`Self::resume_at`], writing only the first `filled` dummy entries exactly.
+    fn resume_partial(&self, j: usize, filled: usize, buf: Vec<u32>) -> Result<Decoder<'_>, EditError> {
+        let e = self.map[j];
+        let p = e.point;
+        let f = Frontier::dummy_partial(p.pops, p.frontier_len as usize, self.exit_dead.as_raw_slice(), e.tail_dead, filled, buf);
+        Decoder::resume(&self.bytes, &p, f).map_err(|e| EditError::Stream(e.into()))
+    }
+
     /// Location-map entry of the substream holding stream vertex `s`'s first appearance.
     fn entry_of_vertex(&self, s: u32) -> usize {
         self.map.partition_point(|e| e.point.next_vertex <= s).saturating_sub(1)
@@ -489,8 +505,12 @@ impl Session {
         out: &mut Vec<Met>,
     ) -> Result<(), EditError> {
         let buf = std::mem::take(&mut self.spare);
-        let mut d = self.resume_at(j, buf)?;
+        // Only the head region this window will pop is written exactly; it is extended as the window
+        // advances (see Frontier::dummy_partial).
+        let mut filled_to = self.map[j].point.pops + JUMP_FILL;
+        let mut d = self.resume_partial(j, JUMP_FILL as usize, buf)?;
         let p = self.map[j].point;
+        let dummy_end = p.pops + (p.frontier_len as u64).saturating_sub(1);
         let first_cmd = p.command;
         let start_pops = p.pops;
         let pushes0 = p.pops + p.frontier_len as u64;
@@ -505,6 +525,17 @@ impl Session {
         let mut decoded = 0u64;
         let mut logged = 0usize;
         loop {
+            if filled_to < dummy_end && d.frontier().pops() + JUMP_FILL / 2 > filled_to {
+                // Extend the exact region until it holds at least four entries that leave live: one
+                // step pops the dead run before a live head plus at most three entries.
+                let words = self.exit_dead.as_raw_slice();
+                let mut to = (filled_to + JUMP_FILL).min(dummy_end);
+                while to < dummy_end && live_between(words, d.frontier().pops(), to) < 4 {
+                    to = (to + JUMP_FILL).min(dummy_end);
+                }
+                d.frontier_mut().refill(filled_to, to, words);
+                filled_to = to;
+            }
             let cmd_before = d.command_index();
             let ev = d.step().map_err(|e| EditError::Stream(e.into()))?;
             decoded += 1;
@@ -782,16 +813,15 @@ impl Session {
     /// window. On error returns the index of the failing vertex; earlier ones stay applied (the batch
     /// layer restores its snapshot).
     pub fn delete_vertices(&mut self, vs: &[u32]) -> Result<(), (usize, EditError)> {
-        let mut ss = Vec::with_capacity(vs.len());
-        for (k, &v) in vs.iter().enumerate() {
-            ss.push(self.stream_id(v).map_err(|e| (k, e))?);
-        }
-        let mut targets = ss.clone();
+        // Ids are checked in order, as a script would meet them: an out-of-range id fails at its own op.
+        let ss: Vec<Result<u32, EditError>> = vs.iter().map(|&v| self.stream_id(v)).collect();
+        let mut targets: Vec<u32> = ss.iter().filter_map(|r| r.as_ref().ok().copied()).collect();
         targets.sort_unstable();
         targets.dedup();
-        let met = self.faces_of_paper(&targets).map_err(|e| (0, e))?;
+        let met = if targets.is_empty() { Vec::new() } else { self.faces_of_paper(&targets).map_err(|e| (0, e))? };
         let mut taken = vec![false; met.len()];
-        for (k, &s) in ss.iter().enumerate() {
+        for (k, r) in ss.into_iter().enumerate() {
+            let s = r.map_err(|e| (k, e))?;
             let mine: Vec<usize> = (0..met.len()).filter(|&i| !taken[i] && !met[i].deleted && met[i].v.contains(&s)).collect();
             if mine.is_empty() {
                 return Err((k, EditError::NoLiveFace { v: vs[k] }));
