@@ -102,6 +102,26 @@ pub fn shift(factor: u32, crc: u32) -> u32 {
     multmodp(factor, crc)
 }
 
+/// The change to the CRC-32 of a `len`-byte message when each (byte `at`, XOR `x`) pair is applied, for
+/// pairs sorted by position: Horner's rule carries the sum from one change to the next, so nearby
+/// changes cost a short shift each and only the last one pays the full distance to the end.
+pub fn delta_many(len: u64, changes: &[(u64, u8)]) -> u32 {
+    let mut acc = 0u32;
+    let mut last = None;
+    for &(at, x) in changes {
+        debug_assert!(at < len && last.is_none_or(|l| l <= at));
+        if let Some(l) = last {
+            acc = multmodp(x8nmodp(at - l), acc);
+        }
+        acc ^= byte_term(x);
+        last = Some(at);
+    }
+    match last {
+        Some(l) => multmodp(x8nmodp(len - l - 1), acc),
+        None => 0,
+    }
+}
+
 /// CRC-32 of A followed by B, from crc(A), crc(B) and B's length.
 pub fn combine(crc_a: u32, crc_b: u32, len_b: u64) -> u32 {
     multmodp(x8nmodp(len_b), crc_a) ^ crc_b
@@ -138,6 +158,18 @@ mod tests {
             }
             assert_eq!(x8nmodp(n), p, "n = {n}");
         }
+    }
+
+    #[test]
+    fn delta_many_matches_recomputation() {
+        let mut msg: Vec<u8> = (0..3000u32).map(|i| (i.wrapping_mul(40503) >> 7) as u8).collect();
+        let crc = crc32fast::hash(&msg);
+        let changes = [(3u64, 0x10u8), (3, 0x01), (700, 0x80), (701, 0xff), (2999, 0x02)];
+        for &(at, x) in &changes {
+            msg[at as usize] ^= x;
+        }
+        assert_eq!(crc ^ delta_many(3000, &changes), crc32fast::hash(&msg));
+        assert_eq!(delta_many(3000, &[]), 0);
     }
 
     #[test]

@@ -727,6 +727,34 @@ impl Session {
     // ---- in-place changes --------------------------------------------------------------------------
 
     /// Flips the status bit at absolute command-stream bit `bit`, updating the CRC.
+    /// Flips several status bits with one CRC update.
+    fn flip_status_many(&mut self, bits: &[u64]) {
+        let coff = self.header.command_offset();
+        let mut changes: Vec<(u64, u8)> = Vec::with_capacity(bits.len());
+        let mut tail_touched = false;
+        for &bit in bits {
+            let at = coff + (bit / 8) as usize;
+            let mask = 0x80u8 >> (bit % 8);
+            if self.bytes[at] & mask != 0 {
+                self.deleted_faces -= 1;
+            } else {
+                self.deleted_faces += 1;
+            }
+            self.bytes[at] ^= mask;
+            if at < self.prefix_len {
+                changes.push((at as u64, mask));
+            } else {
+                tail_touched = true;
+            }
+        }
+        changes.sort_unstable_by_key(|c| c.0);
+        self.prefix_crc ^= crate::crc::delta_many(self.prefix_len as u64, &changes);
+        if tail_touched {
+            self.retail();
+        }
+        self.write_crc();
+    }
+
     fn flip_status(&mut self, bit: u64) {
         let at = self.header.command_offset() + (bit / 8) as usize;
         let mask = 0x80u8 >> (bit % 8);
@@ -793,9 +821,7 @@ impl Session {
     fn delete_met(&mut self, met: Vec<Met>) {
         let bits: Vec<u64> = met.iter().map(|m| m.status_bit).collect();
         let faces = met.iter().map(|m| m.v.map(|x| self.session_id(x))).collect();
-        for &b in &bits {
-            self.flip_status(b);
-        }
+        self.flip_status_many(&bits);
         self.undo.push(Undo::Deleted { bits, faces, epoch: self.epoch });
     }
 
@@ -992,9 +1018,7 @@ impl Session {
         match u {
             Undo::Deleted { bits, faces, epoch } => {
                 if epoch == self.epoch {
-                    for b in bits {
-                        self.flip_status(b);
-                    }
+                    self.flip_status_many(&bits);
                 } else {
                     // The stream was recompressed since: put the faces back as appended components.
                     for f in faces {
