@@ -441,7 +441,19 @@ impl Frontier {
     pub fn settle(&mut self) {
         // A live edge means a non-empty frontier, so the head can be read without a length check.
         while self.live > 0 && self.is_dead(0) {
-            self.skip_dead_head();
+            if self.hooked {
+                self.skip_dead_head();
+                continue;
+            }
+            // Dead entries leave and arrive dead, so the live count does not change.
+            let head = self.buf[(self.pops & self.mask) as usize];
+            if !self.tail_dead() {
+                // Rotate: the same slot count, so no growth is needed (a full buffer writes the head's
+                // own slot with its own value).
+                self.buf[(self.pushes & self.mask) as usize] = head;
+                self.pushes += 1;
+            }
+            self.pops += 1;
         }
     }
 
