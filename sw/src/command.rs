@@ -203,13 +203,6 @@ pub fn write_command(w: &mut BitWriter, ctx: &CodeContext, cmd: &Command) {
     }
 }
 
-/// Bit length of a command's encoding.
-pub fn command_bits(ctx: &CodeContext, cmd: &Command) -> u64 {
-    let mut w = BitWriter::new();
-    write_command(&mut w, ctx, cmd);
-    w.bit_len()
-}
-
 fn trunc(e: OutOfBits) -> CommandErrorKind {
     CommandErrorKind::Truncated { needed: e.needed, left: e.left }
 }

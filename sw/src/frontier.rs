@@ -82,26 +82,10 @@ impl Frontier {
         f
     }
 
-    /// The paper's dummy frontier: `len` entries of unknown vertex, with the given dead flags.
-    pub fn dummy(dead: impl IntoIterator<Item = bool>) -> Self {
-        Self::dummy_at(0, dead)
-    }
-
-    /// A dummy frontier whose head is push number `pops` (so positions and push numbers line up with the
-    /// stream's): one entry of unknown vertex per flag.
-    pub fn dummy_at(pops: u64, dead: impl IntoIterator<Item = bool>) -> Self {
-        let mut f = Self::new();
-        f.pops = pops;
-        f.pushes = pops;
-        for d in dead {
-            f.push(UNKNOWN, d);
-        }
-        f.max_len = 0;
-        f
-    }
-
-    /// As [`Self::dummy_at`], from a packed bit array of dead flags (bit p of `dead` = entry with push
-    /// number p, LSB first in each word), with the tail's flag given apart; reuses `buf`'s allocation.
+    /// The paper's dummy frontier: `len` entries of unknown vertex whose head is push number `pops` (so
+    /// positions and push numbers line up with the stream's), dead flags from a packed bit array (bit p
+    /// of `dead` = entry with push number p, LSB first in each word), with the tail's flag given apart;
+    /// reuses `buf`'s allocation.
     pub fn dummy_from_bits(pops: u64, len: usize, dead: &[u64], tail_dead: bool, buf: Vec<u32>) -> Self {
         Self::dummy_partial(pops, len, dead, tail_dead, len, buf)
     }
