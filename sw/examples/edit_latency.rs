@@ -1,11 +1,13 @@
-//! Latency of delete-vertex applied to every vertex (each undone right after), paper's locate method.
+//! Latency of delete-vertex applied to every STRIDE-th vertex (each undone right after), default locate
+//! method (jumps): `edit_latency MESH [STRIDE] [K]` with K commands per location-map entry.
 use sw::edit::{EditOp, EditOptions, Session};
 fn main() {
     let path = std::env::args().nth(1).expect("mesh");
     let stride: usize = std::env::args().nth(2).map(|s| s.parse().unwrap()).unwrap_or(1);
+    let k: usize = std::env::args().nth(3).map(|s| s.parse().unwrap()).unwrap_or(EditOptions::default().map_interval);
     let m = sw::io::read_mesh_file(std::path::Path::new(&path)).unwrap().mesh;
     let enc = sw::compress(&m, &Default::default()).unwrap();
-    let mut s = Session::open(&enc.bytes, EditOptions { recompress_threshold: None, ..Default::default() }).unwrap();
+    let mut s = Session::open(&enc.bytes, EditOptions { recompress_threshold: None, map_interval: k, ..Default::default() }).unwrap();
     let n = s.vertex_count();
     let mut lat = Vec::new();
     let c0 = s.stats.commands_decoded;

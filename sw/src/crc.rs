@@ -5,19 +5,14 @@
 
 const POLY: u32 = 0xEDB8_8320;
 
-/// a * b modulo the CRC polynomial, in the reflected bit order the CRC uses.
+/// a * b modulo the CRC polynomial, in the reflected bit order the CRC uses. Branch-free (the bits of
+/// `a` are data, so branching on them mispredicts about half the time).
+#[inline]
 fn multmodp(a: u32, mut b: u32) -> u32 {
-    let mut m = 1u32 << 31;
     let mut p = 0u32;
-    loop {
-        if a & m != 0 {
-            p ^= b;
-            if a & (m - 1) == 0 {
-                break;
-            }
-        }
-        m >>= 1;
-        b = if b & 1 != 0 { (b >> 1) ^ POLY } else { b >> 1 };
+    for i in (0..32).rev() {
+        p ^= b & ((a >> i) & 1).wrapping_neg();
+        b = (b >> 1) ^ (POLY & (b & 1).wrapping_neg());
     }
     p
 }
@@ -60,25 +55,25 @@ fn digit_table() -> &'static [[u32; 256]; 6] {
 fn x8nmodp(n: u64) -> u32 {
     debug_assert!(n < 1 << 48);
     let t = digit_table();
-    let mut p = 1u32 << 31; // x^0
+    let mut p: Option<u32> = None; // x^0 until the first non-zero digit
     let mut m = n;
     let mut k = 0;
     while m != 0 {
         let d = (m & 255) as usize;
         if d != 0 {
-            p = multmodp(t[k][d], p);
+            p = Some(p.map_or(t[k][d], |p| multmodp(t[k][d], p)));
         }
         m >>= 8;
         k += 1;
     }
-    p
+    p.unwrap_or(1u32 << 31)
 }
 
 /// CRC register of the single byte `x` from a zero register (the table entry of the reflected CRC).
 fn byte_term(x: u8) -> u32 {
     let mut r = x as u32;
     for _ in 0..8 {
-        r = if r & 1 != 0 { (r >> 1) ^ POLY } else { r >> 1 };
+        r = (r >> 1) ^ (POLY & (r & 1).wrapping_neg());
     }
     r
 }
@@ -111,7 +106,9 @@ pub fn delta_many(len: u64, changes: &[(u64, u8)]) -> u32 {
     for &(at, x) in changes {
         debug_assert!(at < len && last.is_none_or(|l| l <= at));
         if let Some(l) = last {
-            acc = multmodp(x8nmodp(at - l), acc);
+            if at != l {
+                acc = multmodp(x8nmodp(at - l), acc);
+            }
         }
         acc ^= byte_term(x);
         last = Some(at);

@@ -33,6 +33,38 @@ pub struct Frontier {
     watch: Option<Watch>,
     /// Any of the hooks above is set: the hot path tests one flag.
     hooked: bool,
+    /// For a dummy frontier: which slots differ from the placeholder.
+    written: Option<Written>,
+}
+
+/// The slots of a dummy frontier's buffer that no longer hold the placeholder (unknown vertex, dead).
+#[derive(Clone, Debug)]
+struct Written {
+    /// Push numbers written exactly at creation and by refills.
+    exact: (u64, u64),
+    tail: u64,
+    /// Push number of the first push after creation (later pushes write from here on).
+    pushes: u64,
+    planted: Vec<usize>,
+    /// The buffer was reallocated: every slot may differ.
+    whole: bool,
+}
+
+/// A frontier buffer kept between dummy frontiers (an editor's resumes), every slot holding the
+/// placeholder (unknown vertex, dead flag) so a new dummy frontier writes only its exact region.
+#[derive(Clone, Debug, Default)]
+pub struct DummyBuffer {
+    buf: Vec<u32>,
+}
+
+impl DummyBuffer {
+    pub fn new() -> Self {
+        Self::default()
+    }
+    /// Bytes held.
+    pub fn bytes(&self) -> usize {
+        self.buf.len() * 4
+    }
 }
 
 /// Counts how many times each of a few watched vertices stands on the frontier (an editor waiting for a
@@ -58,6 +90,22 @@ impl Watch {
         let n = ids.len();
         Watch { ids, counts: vec![0; n], pushes: vec![0; n], entries: vec![Vec::new(); n], log: Vec::new() }
     }
+    /// Watches one vertex whose entries on the frontier are exactly `entries`, reusing the allocations.
+    pub fn reset_known(&mut self, v: u32, entries: &[u64]) {
+        self.ids.clear();
+        self.ids.push(v);
+        self.counts.clear();
+        self.counts.push(entries.len() as u32);
+        self.pushes.clear();
+        self.pushes.push(0);
+        self.entries.truncate(1);
+        if self.entries.is_empty() {
+            self.entries.push(Vec::new());
+        }
+        self.entries[0].clear();
+        self.entries[0].extend_from_slice(entries);
+        self.log.clear();
+    }
     pub fn count(&self, v: u32) -> Option<u32> {
         self.ids.binary_search(&v).ok().map(|i| self.counts[i])
     }
@@ -71,7 +119,20 @@ impl Default for Frontier {
 
 impl Frontier {
     pub fn new() -> Self {
-        Frontier { buf: vec![0; 64], mask: 63, live: 0, pushes: 0, pops: 0, max_len: 0, track: None, pop_log: None, pop_log_base: 0, watch: None, hooked: false }
+        Frontier {
+            buf: vec![0; 64],
+            mask: 63,
+            live: 0,
+            pushes: 0,
+            pops: 0,
+            max_len: 0,
+            track: None,
+            pop_log: None,
+            pop_log_base: 0,
+            watch: None,
+            hooked: false,
+            written: None,
+        }
     }
 
     /// A frontier that also tracks where each of `vertices` vertices stands (for the encoder).
@@ -86,7 +147,7 @@ impl Frontier {
     /// positions and push numbers line up with the stream's), dead flags from a packed bit array (bit p
     /// of `dead` = entry with push number p, LSB first in each word), with the tail's flag given apart;
     /// reuses `buf`'s allocation.
-    pub fn dummy_from_bits(pops: u64, len: usize, dead: &[u64], tail_dead: bool, buf: Vec<u32>) -> Self {
+    pub fn dummy_from_bits(pops: u64, len: usize, dead: &[u64], tail_dead: bool, buf: DummyBuffer) -> Self {
         Self::dummy_partial(pops, len, dead, tail_dead, len, buf)
     }
 
@@ -95,10 +156,17 @@ impl Frontier {
     /// exact from the start (a popcount), and a dead placeholder agrees with the exit-flag reading of
     /// every later kill (only entries that leave dead are ever killed), so the placeholders are safe as
     /// long as they are refilled before they reach the head.
-    pub fn dummy_partial(pops: u64, len: usize, dead: &[u64], tail_dead: bool, filled: usize, mut buf: Vec<u32>) -> Self {
-        let cap = (len + 64).next_power_of_two().max(64);
-        buf.clear();
-        buf.resize(cap, UNKNOWN);
+    ///
+    /// The cost is O(filled + len / 64), not O(len): `buf` already holds placeholders everywhere (see
+    /// [`DummyBuffer`]) and only the exact region is written.
+    pub fn dummy_partial(pops: u64, len: usize, dead: &[u64], tail_dead: bool, filled: usize, buf: DummyBuffer) -> Self {
+        let need = (len + 64).next_power_of_two().max(64);
+        let mut buf = buf.buf;
+        if buf.len() < need {
+            buf.clear();
+            buf.resize(need, UNKNOWN | DEAD);
+        }
+        let cap = buf.len();
         let mask = cap as u64 - 1;
         // The entries occupy at most two contiguous runs of the ring buffer; fill them word by word.
         let mut live = 0usize;
@@ -113,11 +181,6 @@ impl Frontier {
             let bits = if run == 64 { word } else { word & ((1u64 << run) - 1) };
             live += run as usize - bits.count_ones() as usize;
             q += run;
-        }
-        if fill_end < end {
-            for e in &mut buf[..] {
-                *e = UNKNOWN | DEAD;
-            }
         }
         while p < fill_end {
             let slot = (p & mask) as usize;
@@ -144,6 +207,7 @@ impl Frontier {
             pop_log_base: 0,
             watch: None,
             hooked: false,
+            written: Some(Written { exact: (pops, fill_end), tail: end, pushes: pops + len as u64, planted: Vec::new(), whole: false }),
         }
     }
 
@@ -155,11 +219,37 @@ impl Frontier {
             let i = (p & self.mask) as usize;
             self.buf[i] = (self.buf[i] & !DEAD) | if d { DEAD } else { 0 };
         }
+        if let Some(w) = &mut self.written {
+            w.exact.1 = w.exact.1.max(to);
+        }
     }
 
-    /// Gives back the buffer for reuse.
-    pub fn into_buffer(self) -> Vec<u32> {
-        self.buf
+    /// Gives back the buffer of a dummy frontier for reuse, its written slots reset to placeholders.
+    pub fn into_dummy_buffer(self) -> DummyBuffer {
+        let mut buf = self.buf;
+        let cap = buf.len() as u64;
+        let mask = self.mask;
+        let reset = |buf: &mut Vec<u32>, from: u64, to: u64| {
+            if to.saturating_sub(from) >= cap {
+                buf.fill(UNKNOWN | DEAD);
+            } else {
+                for p in from..to {
+                    buf[(p & mask) as usize] = UNKNOWN | DEAD;
+                }
+            }
+        };
+        match self.written {
+            Some(w) if !w.whole => {
+                reset(&mut buf, w.exact.0, w.exact.1);
+                reset(&mut buf, w.tail, w.tail + 1);
+                reset(&mut buf, w.pushes, self.pushes);
+                for slot in w.planted {
+                    buf[slot] = UNKNOWN | DEAD;
+                }
+            }
+            _ => buf.fill(UNKNOWN | DEAD),
+        }
+        DummyBuffer { buf }
     }
 
     /// Puts a known vertex id into the entry at offset `k`, keeping its dead flag (an editor that knows
@@ -167,6 +257,9 @@ impl Frontier {
     pub fn plant(&mut self, k: usize, v: u32) {
         let i = self.slot(k);
         self.buf[i] = (self.buf[i] & DEAD) | (v & !DEAD);
+        if let Some(w) = &mut self.written {
+            w.planted.push(i);
+        }
     }
 
     /// Push number of the entry at offset `k`.
@@ -288,6 +381,19 @@ impl Frontier {
         self.hooked = true;
     }
 
+    /// Starts a prepared watch (see [`Watch::reset_known`]).
+    pub fn install_watch(&mut self, w: Watch) {
+        self.watch = Some(w);
+        self.hooked = true;
+    }
+
+    /// Ends the watch, giving it back for reuse.
+    pub fn take_watch(&mut self) -> Option<Watch> {
+        let w = self.watch.take();
+        self.hooked = self.track.is_some() || self.pop_log.is_some();
+        w
+    }
+
     /// Starts counting the entries of the given vertices (those already on the frontier included).
     pub fn set_watch(&mut self, ids: Vec<u32>) {
         let mut w = Watch::new(ids);
@@ -374,6 +480,9 @@ impl Frontier {
         }
         self.buf = nb;
         self.mask = nmask;
+        if let Some(w) = &mut self.written {
+            w.whole = true;
+        }
     }
 
     /// Empties the frontier (a new component starts). Counts the dropped entries as pops.

@@ -15,7 +15,7 @@ use crate::command::{parse_command, write_command, CodeContext, Command, Corner,
 use crate::decode::{decode_all, Decoder, Event, ResumePoint};
 use crate::encode::EncodeOptions;
 use crate::format::{self, Header, StreamError, CRC_LEN, FLAG_STATUS_BITS};
-use crate::frontier::{Frontier, UNKNOWN};
+use crate::frontier::{DummyBuffer, Frontier, UNKNOWN};
 use crate::mesh::Mesh;
 use bitvec::vec::BitVec;
 pub use script::EditOp;
@@ -98,11 +98,71 @@ enum Undo {
 }
 
 /// Entries a jump window's dummy frontier writes exactly at a time.
-const JUMP_FILL: u64 = 256;
+const JUMP_FILL: u64 = 32;
+
+/// Bit `p` of the exit-flag words (set: the entry with push number p left the frontier dead).
+fn exit_dead_at(dead: &[u64], p: u64) -> bool {
+    dead.get((p / 64) as usize).is_some_and(|w| (w >> (p % 64)) & 1 != 0)
+}
 
 /// Entries with push numbers in `from..to` whose exit flag is live.
-fn live_between(dead: &[u64], from: u64, to: u64) -> u64 {
-    (from..to).filter(|&p| dead.get((p / 64) as usize).is_none_or(|w| (w >> (p % 64)) & 1 == 0)).count() as u64
+fn live_count(dead: &[u64], from: u64, to: u64) -> u64 {
+    let mut n = 0;
+    let mut q = from;
+    while q < to {
+        let run = (to - q).min(64 - q % 64);
+        let word = dead.get((q / 64) as usize).copied().unwrap_or(0) >> (q % 64);
+        let bits = if run == 64 { word } else { word & ((1u64 << run) - 1) };
+        n += run - bits.count_ones() as u64;
+        q += run;
+    }
+    n
+}
+
+/// The largest head push number h >= `from` for which `h..to` still holds four entries that leave live
+/// (`from` - 1 when none does, so the first check extends the region).
+fn fourth_last_live(dead: &[u64], from: u64, to: u64) -> u64 {
+    let mut seen = 0;
+    let mut p = to;
+    while p > from {
+        p -= 1;
+        if !exit_dead_at(dead, p) {
+            seen += 1;
+            if seen == 4 {
+                return p;
+            }
+        }
+    }
+    from.wrapping_sub(1)
+}
+
+/// Scratch of the jump method, kept between primitives so a delete allocates nothing in steady state.
+#[derive(Clone, Debug, Default)]
+struct JumpScratch {
+    /// Appearance windows: (location-map entry, command that introduces the vertex or 0).
+    starts: Vec<(usize, u64)>,
+    /// Push numbers of every entry of the vertex discovered so far, sorted.
+    known: Vec<u64>,
+    /// Entries whose turn at the head has been decoded.
+    pop_done: Vec<u64>,
+    /// (entry, first command, end command): intervals during which a window knew the entry.
+    spans: Vec<(u64, u64, u64)>,
+    /// REF commands already decoded.
+    ref_done: Vec<u64>,
+    planted: Vec<u64>,
+    /// (entry, command since which the current window knows it).
+    since: Vec<(u64, u64)>,
+    watch: crate::frontier::Watch,
+}
+
+impl JumpScratch {
+    fn clear(&mut self) {
+        self.starts.clear();
+        self.known.clear();
+        self.pop_done.clear();
+        self.spans.clear();
+        self.ref_done.clear();
+    }
 }
 
 /// Where a jump window may stop.
@@ -170,7 +230,8 @@ pub struct Session {
     epoch: u32,
     undo: Vec<Undo>,
     /// A frontier buffer kept between resumes.
-    spare: Vec<u32>,
+    spare: DummyBuffer,
+    jump: JumpScratch,
     pub stats: SessionStats,
 }
 
@@ -250,7 +311,8 @@ impl Session {
             appended: 0,
             epoch: 0,
             undo: Vec::new(),
-            spare: Vec::new(),
+            spare: DummyBuffer::new(),
+            jump: JumpScratch::default(),
             stats: SessionStats::default(),
         };
         s.index()?;
@@ -391,7 +453,7 @@ impl Session {
     // ---- incremental decompression ---------------------------------------------------------------
 
     /// A decoder resumed at location-map entry `j` on a dummy frontier with the right dead flags.
-    fn resume_at(&self, j: usize, buf: Vec<u32>) -> Result<Decoder<'_>, EditError> {
+    fn resume_at(&self, j: usize, buf: DummyBuffer) -> Result<Decoder<'_>, EditError> {
         let e = self.map[j];
         let p = e.point;
         let f = Frontier::dummy_from_bits(p.pops, p.frontier_len as usize, self.exit_dead.as_raw_slice(), e.tail_dead, buf);
@@ -399,7 +461,7 @@ impl Session {
     }
 
     /// As [`Self::resume_at`], writing only the first `filled` dummy entries exactly.
-    fn resume_partial(&self, j: usize, filled: usize, buf: Vec<u32>) -> Result<Decoder<'_>, EditError> {
+    fn resume_partial(&self, j: usize, filled: usize, buf: DummyBuffer) -> Result<Decoder<'_>, EditError> {
         let e = self.map[j];
         let p = e.point;
         let f = Frontier::dummy_partial(p.pops, p.frontier_len as usize, self.exit_dead.as_raw_slice(), e.tail_dead, filled, buf);
@@ -442,99 +504,101 @@ impl Session {
     /// entry just before each of those moments, with the known entries of `s` planted in the dummy
     /// frontier, and follows the entries those moments create.
     fn faces_of_jump(&mut self, s: u32) -> Result<Vec<Met>, EditError> {
-        use std::collections::{BTreeMap, BTreeSet};
+        let mut js = std::mem::take(&mut self.jump);
+        js.clear();
+        let r = self.faces_of_jump_in(s, &mut js);
+        self.jump = js;
+        r
+    }
+
+    fn faces_of_jump_in(&mut self, s: u32, js: &mut JumpScratch) -> Result<Vec<Met>, EditError> {
         let mut out: Vec<Met> = Vec::new();
-        // Known entries of s: push number -> popped yet (as far as the windows saw).
-        let mut alive: BTreeSet<u64> = BTreeSet::new();
-        let mut pop_done: BTreeSet<u64> = BTreeSet::new();
-        // Command intervals during which each entry was known to a window.
-        let mut known: BTreeMap<u64, Vec<(u64, u64)>> = BTreeMap::new();
-        let mut ref_done: BTreeSet<u64> = BTreeSet::new();
-        let mut starts: Vec<(usize, u64)> = Vec::new();
         if s < self.header.traversed_vertices() {
-            starts.push((self.entry_of_vertex(s), 0));
+            js.starts.push((self.entry_of_vertex(s), 0));
         }
         let lo = self.instances.partition_point(|&(v, _)| v < s);
         for &(_, c) in self.instances[lo..].iter().take_while(|&&(v, _)| v == s) {
-            starts.push((self.entry_of_command(c), c));
+            js.starts.push((self.entry_of_command(c), c));
         }
         // Appearance windows: until the command that introduces s has run.
-        for (j, until) in starts {
+        for i in 0..js.starts.len() {
+            let (j, until) = js.starts[i];
             let stop = if until == 0 { JumpStop::Appeared } else { JumpStop::Command(until) };
-            self.jump_window(s, j, stop, &mut alive, &mut pop_done, &mut known, &mut out)?;
+            self.jump_window(s, j, stop, js, &mut out)?;
         }
         loop {
             // Entries whose turn at the head has not been decoded, oldest first; then REFs naming known
             // entries outside the windows that knew them.
             // Every discovered entry needs its turn at the head decoded, even one that a later
             // window saw leave the frontier (that window may have begun after e-2 was at the head).
-            if let Some(e) = known.keys().copied().find(|e| !pop_done.contains(e)) {
+            if let Some(&e) = js.known.iter().find(|e| !js.pop_done.contains(e)) {
                 let j = self.map.partition_point(|m| m.point.pops + 2 <= e).saturating_sub(1);
-                self.jump_window(s, j, JumpStop::Popped(e), &mut alive, &mut pop_done, &mut known, &mut out)?;
-                pop_done.insert(e);
+                self.jump_window(s, j, JumpStop::Popped(e), js, &mut out)?;
+                js.pop_done.push(e);
                 continue;
             }
             let mut pending = None;
-            'find: for (&e, spans) in &known {
+            'find: for &e in &js.known {
                 let lo = self.refs.partition_point(|&(t, _)| t < e);
                 for &(_, c) in self.refs[lo..].iter().take_while(|&&(t, _)| t == e) {
-                    if !ref_done.contains(&c) && !spans.iter().any(|&(a, b)| a <= c && c < b) {
+                    if !js.ref_done.contains(&c) && !js.spans.iter().any(|&(x, a, b)| x == e && a <= c && c < b) {
                         pending = Some(c);
                         break 'find;
                     }
                 }
             }
             let Some(c) = pending else { break };
-            ref_done.insert(c);
+            js.ref_done.push(c);
             let j = self.entry_of_command(c);
-            self.jump_window(s, j, JumpStop::Command(c), &mut alive, &mut pop_done, &mut known, &mut out)?;
+            self.jump_window(s, j, JumpStop::Command(c), js, &mut out)?;
         }
         Ok(out)
     }
 
     /// One resumed window of the jump method; see [`Self::faces_of_jump`].
-    #[allow(clippy::too_many_arguments)]
-    fn jump_window(
-        &mut self,
-        s: u32,
-        j: usize,
-        stop: JumpStop,
-        alive: &mut std::collections::BTreeSet<u64>,
-        pop_done: &mut std::collections::BTreeSet<u64>,
-        known: &mut std::collections::BTreeMap<u64, Vec<(u64, u64)>>,
-        out: &mut Vec<Met>,
-    ) -> Result<(), EditError> {
+    fn jump_window(&mut self, s: u32, j: usize, stop: JumpStop, js: &mut JumpScratch, out: &mut Vec<Met>) -> Result<(), EditError> {
         let buf = std::mem::take(&mut self.spare);
-        // Only the head region this window will pop is written exactly; it is extended as the window
-        // advances (see Frontier::dummy_partial).
-        let mut filled_to = self.map[j].point.pops + JUMP_FILL;
-        let mut d = self.resume_partial(j, JUMP_FILL as usize, buf)?;
         let p = self.map[j].point;
         let dummy_end = p.pops + (p.frontier_len as u64).saturating_sub(1);
+        let words = self.exit_dead.as_raw_slice();
+        // Only the head region this window will pop is written exactly (see Frontier::dummy_partial),
+        // extended as the window advances so that it always holds at least four entries that leave
+        // live: settling pops the dead run before a live head, and a step pops at most three more.
+        let mut filled_to = (p.pops + JUMP_FILL).min(dummy_end);
+        while filled_to < dummy_end && live_count(words, p.pops, filled_to) < 4 {
+            filled_to = (filled_to + JUMP_FILL).min(dummy_end);
+        }
+        let mut guard = fourth_last_live(words, p.pops, filled_to);
+        let mut d = self.resume_partial(j, (filled_to - p.pops) as usize, buf)?;
         let first_cmd = p.command;
         let start_pops = p.pops;
         let pushes0 = p.pops + p.frontier_len as u64;
         // Plant the known entries of s that stand on the frontier here: entry e stands on it exactly
         // while pops <= e < pushes. `known` holds every entry ever discovered.
-        let planted: Vec<u64> = known.range(p.pops..pushes0).map(|(&e, _)| e).collect();
-        for &e in &planted {
+        js.planted.clear();
+        let lo = js.known.partition_point(|&e| e < p.pops);
+        js.planted.extend(js.known[lo..].iter().copied().take_while(|&e| e < pushes0));
+        for &e in &js.planted {
             d.frontier_mut().plant((e - p.pops) as usize, s);
         }
-        d.frontier_mut().set_watch_known(s, planted.clone());
-        let mut since: std::collections::BTreeMap<u64, u64> = planted.iter().map(|&e| (e, first_cmd)).collect();
+        let mut watch = std::mem::take(&mut js.watch);
+        watch.reset_known(s, &js.planted);
+        d.frontier_mut().install_watch(watch);
+        js.since.clear();
+        js.since.extend(js.planted.iter().map(|&e| (e, first_cmd)));
         let mut decoded = 0u64;
         let mut logged = 0usize;
         loop {
-            if filled_to < dummy_end && d.frontier().pops() + JUMP_FILL / 2 > filled_to {
-                // Extend the exact region until it holds at least four entries that leave live: one
-                // step pops the dead run before a live head plus at most three entries.
+            if filled_to < dummy_end && d.frontier().pops() > guard {
                 let words = self.exit_dead.as_raw_slice();
+                let pops = d.frontier().pops();
                 let mut to = (filled_to + JUMP_FILL).min(dummy_end);
-                while to < dummy_end && live_between(words, d.frontier().pops(), to) < 4 {
+                while to < dummy_end && live_count(words, pops, to) < 4 {
                     to = (to + JUMP_FILL).min(dummy_end);
                 }
                 d.frontier_mut().refill(filled_to, to, words);
                 filled_to = to;
+                guard = fourth_last_live(words, pops, filled_to);
             }
             let cmd_before = d.command_index();
             let ev = d.step().map_err(|e| EditError::Stream(e.into()))?;
@@ -548,18 +612,19 @@ impl Session {
             let w = f.watch().expect("watch set above");
             for &(e, popped) in &w.log[logged..] {
                 if popped {
-                    alive.remove(&e);
-                    if let Some(a) = since.remove(&e) {
-                        known.entry(e).or_default().push((a, cmd_before + 1));
+                    if let Some(i) = js.since.iter().position(|&(x, _)| x == e) {
+                        let (_, a) = js.since.swap_remove(i);
+                        js.spans.push((e, a, cmd_before + 1));
                     }
                     // Its turn at the head was decoded here if the window began early enough.
-                    if start_pops + 2 <= e {
-                        pop_done.insert(e);
+                    if start_pops + 2 <= e && !js.pop_done.contains(&e) {
+                        js.pop_done.push(e);
                     }
                 } else {
-                    alive.insert(e);
-                    known.entry(e).or_default();
-                    since.insert(e, cmd_before);
+                    if let Err(i) = js.known.binary_search(&e) {
+                        js.known.insert(i, e);
+                    }
+                    js.since.push((e, cmd_before));
                 }
             }
             logged = w.log.len();
@@ -578,10 +643,12 @@ impl Session {
             }
         }
         let end = d.command_index();
-        for (e, a) in since {
-            known.entry(e).or_default().push((a, end));
+        for &(e, a) in &js.since {
+            js.spans.push((e, a, end));
         }
-        self.spare = d.into_frontier().into_buffer();
+        let mut f = d.into_frontier();
+        js.watch = f.take_watch().unwrap_or_default();
+        self.spare = f.into_dummy_buffer();
         self.stats.commands_decoded += decoded;
         self.stats.resumes += 1;
         Ok(())
@@ -660,7 +727,7 @@ impl Session {
                 break;
             }
         }
-        self.spare = d.into_frontier().into_buffer();
+        self.spare = d.into_frontier().into_dummy_buffer();
         self.stats.commands_decoded += decoded;
         self.stats.resumes += 1;
         Ok(met)
@@ -671,7 +738,7 @@ impl Session {
     fn resolve(&mut self, met: &mut [Met]) -> Result<(), EditError> {
         for m in met.iter_mut().filter(|m| m.from_instance && m.v.contains(&UNKNOWN)) {
             let cs = self.map[self.entry_of_command(m.command)].component_start;
-            let mut d = self.resume_at(self.entry_of_command(cs), Vec::new())?;
+            let mut d = self.resume_at(self.entry_of_command(cs), DummyBuffer::new())?;
             let mut decoded = 0;
             loop {
                 let ev = d.step().map_err(|e| EditError::Stream(e.into()))?;
