@@ -80,7 +80,7 @@ fn options(o: [u8; 3]) -> EditOptions {
         1 => Some(0.5),
         _ => Some((o[2] >> 3) as f64 / 100.0),
     };
-    EditOptions { map_interval, locate, recompress_threshold, cross_check: true }
+    EditOptions { map_interval, jump_interval: 1 + (o[1] as usize % 40), locate, recompress_threshold, cross_check: true }
 }
 
 /// The quantization box of a stream: `bbox_min ..= bbox_min + (2^bits - 1) * step` per axis.

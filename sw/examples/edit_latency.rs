@@ -11,6 +11,7 @@ fn main() {
     let n = s.vertex_count();
     let mut lat = Vec::new();
     let c0 = s.stats.commands_decoded;
+    let r0 = s.stats.resumes;
     for v in (0..n).step_by(stride) {
         let t = std::time::Instant::now();
         let r = s.apply(&EditOp::DeleteVertex { v });
@@ -20,6 +21,6 @@ fn main() {
     lat.sort_by(|a, b| a.partial_cmp(b).unwrap());
     let q = |p: f64| lat[((lat.len() - 1) as f64 * p) as usize];
     let avg: f64 = lat.iter().sum::<f64>() / lat.len() as f64;
-    println!("{path}: {} ops, avg {avg:.1} us, p50 {:.1}, p99 {:.1}, p99.9 {:.1}, max {:.1}; commands decoded per op {:.0}; aux bytes {}",
-        lat.len(), q(0.5), q(0.99), q(0.999), lat[lat.len() - 1], (s.stats.commands_decoded - c0) as f64 / lat.len() as f64, s.auxiliary_bytes());
+    println!("{path}: {} ops, avg {avg:.1} us, p50 {:.1}, p99 {:.1}, p99.9 {:.1}, max {:.1}; commands decoded per op {:.0}, windows per op {:.2}; aux bytes {}",
+        lat.len(), q(0.5), q(0.99), q(0.999), lat[lat.len() - 1], (s.stats.commands_decoded - c0) as f64 / lat.len() as f64, (s.stats.resumes - r0) as f64 / lat.len() as f64, s.auxiliary_bytes());
 }

@@ -146,10 +146,11 @@ fn cde_matches_generic_on_generated_meshes() {
 proptest! {
     #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
     #[test]
-    fn cde_matches_generic_under_proptest(kind in 0usize..5, size in 2u32..10, seed in any::<u64>(), k in 1usize..40, recompress in any::<bool>()) {
+    fn cde_matches_generic_under_proptest(kind in 0usize..5, size in 2u32..10, seed in any::<u64>(), k in 1usize..40, fine in 1usize..5, recompress in any::<bool>()) {
         let name = generate::GENERATORS[kind];
         let mesh = generate::by_name(name, size, seed).unwrap();
-        let opts = EditOptions { map_interval: k, recompress_threshold: recompress.then_some(0.25), cross_check: true, ..Default::default() };
+        // Location-map entries every k * fine commands, fine resume points every k.
+        let opts = EditOptions { map_interval: k * fine, jump_interval: k, recompress_threshold: recompress.then_some(0.25), cross_check: true, ..Default::default() };
         run(name, &mesh, seed, 40, opts).map_err(TestCaseError::fail)?;
     }
 }

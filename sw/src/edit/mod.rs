@@ -37,6 +37,10 @@ pub enum Locate {
 pub struct EditOptions {
     /// Commands per location-map entry (the paper's 100).
     pub map_interval: usize,
+    /// Commands per fine resume point of the jump method, between two location-map entries (stored as
+    /// 8-byte deltas from the entry before; the paper's method does not use them). Must divide
+    /// `map_interval`; otherwise, or when 0, jumps resume at location-map entries only.
+    pub jump_interval: usize,
     pub locate: Locate,
     /// Recompress when deleted faces plus appended components exceed this share of all face commands.
     pub recompress_threshold: Option<f64>,
@@ -47,7 +51,7 @@ pub struct EditOptions {
 
 impl Default for EditOptions {
     fn default() -> Self {
-        EditOptions { map_interval: 100, locate: Locate::Jump, recompress_threshold: Some(0.5), cross_check: false }
+        EditOptions { map_interval: 100, jump_interval: 25, locate: Locate::Jump, recompress_threshold: Some(0.5), cross_check: false }
     }
 }
 
@@ -61,6 +65,52 @@ pub struct MapEntry {
     /// The tail entry's dead flag at that point (the only flag of a dummy frontier that is not the
     /// entry's flag when it reaches the head).
     pub tail_dead: bool,
+}
+
+/// A fine resume point of the jump method: the decoder's state before a command between two
+/// location-map entries, as deltas from the entry before it (8 bytes instead of a full entry, so a
+/// 4x finer grid costs less than half the location map).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct FineEntry {
+    bit: u16,
+    pops: u16,
+    frontier_len: i16,
+    vertices: u8,
+    /// FINE_* flags.
+    flags: u8,
+}
+
+const FINE_IN_COMPONENT: u8 = 1;
+const FINE_TAIL_DEAD: u8 = 2;
+/// The deltas did not fit: resume at an earlier point.
+const FINE_ABSENT: u8 = 0x80;
+
+impl FineEntry {
+    fn new(base: &ResumePoint, p: &ResumePoint, tail_dead: bool) -> FineEntry {
+        let fields = (
+            u16::try_from(p.bit - base.bit),
+            u16::try_from(p.pops - base.pops),
+            i16::try_from(p.frontier_len as i64 - base.frontier_len as i64),
+            u8::try_from(p.next_vertex - base.next_vertex),
+        );
+        match fields {
+            (Ok(bit), Ok(pops), Ok(frontier_len), Ok(vertices)) => FineEntry {
+                bit,
+                pops,
+                frontier_len,
+                vertices,
+                flags: if p.in_component { FINE_IN_COMPONENT } else { 0 } | if tail_dead { FINE_TAIL_DEAD } else { 0 },
+            },
+            _ => FineEntry { bit: 0, pops: 0, frontier_len: 0, vertices: 0, flags: FINE_ABSENT },
+        }
+    }
+}
+
+/// Where a window resumes: a location-map entry or a fine point.
+#[derive(Clone, Copy, Debug)]
+struct Checkpoint {
+    point: ResumePoint,
+    tail_dead: bool,
 }
 
 /// Errors of an edit primitive (the script layer adds the op's index).
@@ -140,7 +190,7 @@ fn fourth_last_live(dead: &[u64], from: u64, to: u64) -> u64 {
 #[derive(Clone, Debug, Default)]
 struct JumpScratch {
     /// Appearance windows: (location-map entry, command that introduces the vertex or 0).
-    starts: Vec<(usize, u64)>,
+    starts: Vec<(Checkpoint, u64)>,
     /// Push numbers of every entry of the vertex discovered so far, sorted.
     known: Vec<u64>,
     /// Entries whose turn at the head has been decoded.
@@ -205,6 +255,10 @@ pub struct Session {
     header: Header,
     opts: EditOptions,
     map: Vec<MapEntry>,
+    /// Fine resume points, `fine_per` between two location-map entries (see [`FineEntry`]).
+    fine: Vec<FineEntry>,
+    fine_interval: u64,
+    fine_per: usize,
     /// Bit p: dead flag of the frontier entry with push number p when it left the frontier.
     exit_dead: BitVec<u64>,
     /// Vertex instance table: (stream vertex id, command index) of every explicit instance beyond the
@@ -297,6 +351,9 @@ impl Session {
             header,
             opts,
             map: Vec::new(),
+            fine: Vec::new(),
+            fine_interval: 0,
+            fine_per: 0,
             exit_dead: BitVec::new(),
             instances: Vec::new(),
             refs: Vec::new(),
@@ -322,9 +379,12 @@ impl Session {
     /// The one pass that builds the location map, exit flags and instance table.
     fn index(&mut self) -> Result<(), StreamError> {
         let k = self.opts.map_interval.max(1) as u64;
+        let jf = self.opts.jump_interval as u64;
+        let fine_interval = if jf > 0 && jf < k && k % jf == 0 { jf } else { k };
         let mut d = Decoder::new(&self.bytes)?;
         d.frontier_mut().log_pops();
-        let mut map = Vec::new();
+        let mut map: Vec<MapEntry> = Vec::new();
+        let mut fine = Vec::new();
         let mut instances = Vec::new();
         let mut deleted = 0;
         let end_bit;
@@ -334,10 +394,15 @@ impl Session {
         loop {
             d.settle();
             let p = d.resume_point();
-            if p.command % k == 0 {
+            if p.command % fine_interval == 0 {
                 let f = d.frontier();
                 let tail_dead = !f.is_empty() && f.tail_dead();
-                map.push(MapEntry { point: p, component_start, tail_dead });
+                if p.command % k == 0 {
+                    map.push(MapEntry { point: p, component_start, tail_dead });
+                } else {
+                    let base = &map.last().expect("command 0 has an entry").point;
+                    fine.push(FineEntry::new(base, &p, tail_dead));
+                }
             }
             let ev = d.step()?;
             match ev {
@@ -385,6 +450,9 @@ impl Session {
         refs.sort_unstable();
         self.refs = refs;
         self.map = map;
+        self.fine = fine;
+        self.fine_interval = fine_interval;
+        self.fine_per = (k / fine_interval) as usize - 1;
         self.exit_dead = log;
         self.instances = instances;
         self.deleted_faces = deleted;
@@ -425,6 +493,8 @@ impl Session {
     /// Bytes of editor data beyond the stream: location map, exit flags, instance table, id maps.
     pub fn auxiliary_bytes(&self) -> usize {
         self.map.len() * std::mem::size_of::<MapEntry>()
+            + self.fine.len() * std::mem::size_of::<FineEntry>()
+            + self.spare.bytes()
             + self.exit_dead.as_raw_slice().len() * 8
             + self.instances.len() * std::mem::size_of::<(u32, u64)>()
             + self.refs.len() * std::mem::size_of::<(u64, u64)>()
@@ -460,12 +530,62 @@ impl Session {
         Decoder::resume(&self.bytes, &p, f).map_err(|e| EditError::Stream(e.into()))
     }
 
-    /// As [`Self::resume_at`], writing only the first `filled` dummy entries exactly.
-    fn resume_partial(&self, j: usize, filled: usize, buf: DummyBuffer) -> Result<Decoder<'_>, EditError> {
-        let e = self.map[j];
-        let p = e.point;
-        let f = Frontier::dummy_partial(p.pops, p.frontier_len as usize, self.exit_dead.as_raw_slice(), e.tail_dead, filled, buf);
+    /// As [`Self::resume_at`] at a checkpoint, writing only the first `filled` dummy entries exactly.
+    fn resume_partial(&self, cp: &Checkpoint, filled: usize, buf: DummyBuffer) -> Result<Decoder<'_>, EditError> {
+        let p = cp.point;
+        let f = Frontier::dummy_partial(p.pops, p.frontier_len as usize, self.exit_dead.as_raw_slice(), cp.tail_dead, filled, buf);
         Decoder::resume(&self.bytes, &p, f).map_err(|e| EditError::Stream(e.into()))
+    }
+
+    /// Fine point `i` (1-based) after location-map entry `j`, if stored.
+    fn fine_point(&self, j: usize, i: usize) -> Option<Checkpoint> {
+        let f = *self.fine.get(j * self.fine_per + i - 1)?;
+        if f.flags & FINE_ABSENT != 0 {
+            return None;
+        }
+        let b = self.map[j].point;
+        Some(Checkpoint {
+            point: ResumePoint {
+                bit: b.bit + f.bit as u64,
+                command: b.command + i as u64 * self.fine_interval,
+                frontier_len: (b.frontier_len as i64 + f.frontier_len as i64) as u32,
+                pops: b.pops + f.pops as u64,
+                next_vertex: b.next_vertex + f.vertices as u32,
+                in_component: f.flags & FINE_IN_COMPONENT != 0,
+            },
+            tail_dead: f.flags & FINE_TAIL_DEAD != 0,
+        })
+    }
+
+    /// The latest checkpoint at or after location-map entry `j` (and before entry `j + 1`) that `ok`
+    /// accepts, the entry itself when no fine point does.
+    fn latest_checkpoint(&self, j: usize, ok: impl Fn(&ResumePoint) -> bool) -> Checkpoint {
+        for i in (1..=self.fine_per).rev() {
+            if let Some(cp) = self.fine_point(j, i) {
+                if ok(&cp.point) {
+                    return cp;
+                }
+            }
+        }
+        let e = self.map[j];
+        Checkpoint { point: e.point, tail_dead: e.tail_dead }
+    }
+
+    /// The latest checkpoint before stream vertex `s` first appears.
+    fn checkpoint_of_vertex(&self, s: u32) -> Checkpoint {
+        self.latest_checkpoint(self.entry_of_vertex(s), |p| p.next_vertex <= s)
+    }
+
+    /// The latest checkpoint at or before command `c`.
+    fn checkpoint_of_command(&self, c: u64) -> Checkpoint {
+        self.latest_checkpoint(self.entry_of_command(c), |p| p.command <= c)
+    }
+
+    /// The latest checkpoint from which the entry with push number `e` and the two before it all reach
+    /// the head (pops + 2 <= e).
+    fn checkpoint_before_head(&self, e: u64) -> Checkpoint {
+        let j = self.map.partition_point(|m| m.point.pops + 2 <= e).saturating_sub(1);
+        self.latest_checkpoint(j, |p| p.pops + 2 <= e)
     }
 
     /// Location-map entry of the substream holding stream vertex `s`'s first appearance.
@@ -514,17 +634,17 @@ impl Session {
     fn faces_of_jump_in(&mut self, s: u32, js: &mut JumpScratch) -> Result<Vec<Met>, EditError> {
         let mut out: Vec<Met> = Vec::new();
         if s < self.header.traversed_vertices() {
-            js.starts.push((self.entry_of_vertex(s), 0));
+            js.starts.push((self.checkpoint_of_vertex(s), 0));
         }
         let lo = self.instances.partition_point(|&(v, _)| v < s);
         for &(_, c) in self.instances[lo..].iter().take_while(|&&(v, _)| v == s) {
-            js.starts.push((self.entry_of_command(c), c));
+            js.starts.push((self.checkpoint_of_command(c), c));
         }
         // Appearance windows: until the command that introduces s has run.
         for i in 0..js.starts.len() {
-            let (j, until) = js.starts[i];
+            let (cp, until) = js.starts[i];
             let stop = if until == 0 { JumpStop::Appeared } else { JumpStop::Command(until) };
-            self.jump_window(s, j, stop, js, &mut out)?;
+            self.jump_window(s, &cp, stop, js, &mut out)?;
         }
         loop {
             // Entries whose turn at the head has not been decoded, oldest first; then REFs naming known
@@ -532,8 +652,8 @@ impl Session {
             // Every discovered entry needs its turn at the head decoded, even one that a later
             // window saw leave the frontier (that window may have begun after e-2 was at the head).
             if let Some(&e) = js.known.iter().find(|e| !js.pop_done.contains(e)) {
-                let j = self.map.partition_point(|m| m.point.pops + 2 <= e).saturating_sub(1);
-                self.jump_window(s, j, JumpStop::Popped(e), js, &mut out)?;
+                let cp = self.checkpoint_before_head(e);
+                self.jump_window(s, &cp, JumpStop::Popped(e), js, &mut out)?;
                 js.pop_done.push(e);
                 continue;
             }
@@ -549,16 +669,16 @@ impl Session {
             }
             let Some(c) = pending else { break };
             js.ref_done.push(c);
-            let j = self.entry_of_command(c);
-            self.jump_window(s, j, JumpStop::Command(c), js, &mut out)?;
+            let cp = self.checkpoint_of_command(c);
+            self.jump_window(s, &cp, JumpStop::Command(c), js, &mut out)?;
         }
         Ok(out)
     }
 
     /// One resumed window of the jump method; see [`Self::faces_of_jump`].
-    fn jump_window(&mut self, s: u32, j: usize, stop: JumpStop, js: &mut JumpScratch, out: &mut Vec<Met>) -> Result<(), EditError> {
+    fn jump_window(&mut self, s: u32, cp: &Checkpoint, stop: JumpStop, js: &mut JumpScratch, out: &mut Vec<Met>) -> Result<(), EditError> {
         let buf = std::mem::take(&mut self.spare);
-        let p = self.map[j].point;
+        let p = cp.point;
         let dummy_end = p.pops + (p.frontier_len as u64).saturating_sub(1);
         let words = self.exit_dead.as_raw_slice();
         // Only the head region this window will pop is written exactly (see Frontier::dummy_partial),
@@ -569,7 +689,7 @@ impl Session {
             filled_to = (filled_to + JUMP_FILL).min(dummy_end);
         }
         let mut guard = fourth_last_live(words, p.pops, filled_to);
-        let mut d = self.resume_partial(j, (filled_to - p.pops) as usize, buf)?;
+        let mut d = self.resume_partial(cp, (filled_to - p.pops) as usize, buf)?;
         let first_cmd = p.command;
         let start_pops = p.pops;
         let pushes0 = p.pops + p.frontier_len as u64;
