@@ -7,6 +7,8 @@
 /// An entry whose vertex is unknown (the paper's dummy frontier, -1).
 pub const UNKNOWN: u32 = 0x7fff_ffff;
 const DEAD: u32 = 0x8000_0000;
+/// No entry holds this value as its vertex (vertices are entries without the dead flag).
+const NO_VERTEX: u32 = u32::MAX;
 
 /// Per-vertex occurrence tracking (encoder only): how many times a vertex stands on the frontier and the
 /// push number of its newest occurrence.
@@ -33,6 +35,10 @@ pub struct Frontier {
     watch: Option<Watch>,
     /// Any of the hooks above is set: the hot path tests one flag.
     hooked: bool,
+    /// Every push and pop goes through the hooks (tracking, pop log, a watch of several vertices);
+    /// otherwise only those of `watch_v`, the one watched vertex (the editor's windows).
+    hook_all: bool,
+    watch_v: u32,
     /// For a dummy frontier: which slots differ from the placeholder.
     written: Option<Written>,
 }
@@ -131,6 +137,8 @@ impl Frontier {
             pop_log_base: 0,
             watch: None,
             hooked: false,
+            hook_all: false,
+            watch_v: NO_VERTEX,
             written: None,
         }
     }
@@ -139,7 +147,7 @@ impl Frontier {
     pub fn with_tracking(vertices: usize) -> Self {
         let mut f = Self::new();
         f.track = Some(Occurrences { count: vec![0; vertices], last_push: vec![0; vertices] });
-        f.hooked = true;
+        f.rehook();
         f
     }
 
@@ -207,6 +215,8 @@ impl Frontier {
             pop_log_base: 0,
             watch: None,
             hooked: false,
+            hook_all: false,
+            watch_v: NO_VERTEX,
             written: Some(Written { exact: (pops, fill_end), tail: end, pushes: pops + len as u64, planted: Vec::new(), whole: false }),
         }
     }
@@ -343,7 +353,7 @@ impl Frontier {
         self.buf[i] = v | if dead { DEAD } else { 0 };
         self.live += !dead as usize;
         self.pushes += 1;
-        if self.hooked {
+        if self.hooked && (self.hook_all || v == self.watch_v) {
             self.track_push(v);
         }
     }
@@ -357,7 +367,7 @@ impl Frontier {
         let dead = e & DEAD != 0;
         self.live -= !dead as usize;
         let v = e & !DEAD;
-        if self.hooked {
+        if self.hooked && (self.hook_all || v == self.watch_v) {
             self.track_pop(v, dead);
         }
         (v, dead)
@@ -368,7 +378,7 @@ impl Frontier {
     pub fn log_pops(&mut self) {
         self.pop_log = Some(bitvec::vec::BitVec::new());
         self.pop_log_base = self.pops;
-        self.hooked = true;
+        self.rehook();
     }
 
     /// Starts watching one vertex whose entries on the frontier are exactly those with the given push
@@ -378,19 +388,26 @@ impl Frontier {
         w.counts[0] = entries.len() as u32;
         w.entries[0] = entries;
         self.watch = Some(w);
-        self.hooked = true;
+        self.rehook();
     }
 
     /// Starts a prepared watch (see [`Watch::reset_known`]).
     pub fn install_watch(&mut self, w: Watch) {
         self.watch = Some(w);
-        self.hooked = true;
+        self.rehook();
+    }
+
+    fn rehook(&mut self) {
+        let single = self.watch.as_ref().and_then(|w| (w.ids.len() == 1).then(|| w.ids[0]));
+        self.hook_all = self.track.is_some() || self.pop_log.is_some() || (self.watch.is_some() && single.is_none());
+        self.watch_v = single.unwrap_or(NO_VERTEX);
+        self.hooked = self.hook_all || self.watch.is_some();
     }
 
     /// Ends the watch, giving it back for reuse.
     pub fn take_watch(&mut self) -> Option<Watch> {
         let w = self.watch.take();
-        self.hooked = self.track.is_some() || self.pop_log.is_some();
+        self.rehook();
         w
     }
 
@@ -404,7 +421,7 @@ impl Frontier {
             }
         }
         self.watch = Some(w);
-        self.hooked = true;
+        self.rehook();
     }
 
     pub fn watch(&self) -> Option<&Watch> {
@@ -534,7 +551,7 @@ impl Frontier {
     pub fn settle(&mut self) {
         // A live edge means a non-empty frontier, so the head can be read without a length check.
         while self.live > 0 && self.is_dead(0) {
-            if self.hooked {
+            if self.hooked && (self.hook_all || self.vertex(0) == self.watch_v) {
                 self.skip_dead_head();
                 continue;
             }

@@ -144,7 +144,8 @@ fn cde_matches_generic_on_generated_meshes() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    // PROPTEST_CASES overrides the default count (for long runs).
+    #![proptest_config(ProptestConfig { cases: std::env::var("PROPTEST_CASES").ok().and_then(|s| s.parse().ok()).unwrap_or(48), ..ProptestConfig::default() })]
     #[test]
     fn cde_matches_generic_under_proptest(kind in 0usize..5, size in 2u32..10, seed in any::<u64>(), k in 1usize..40, fine in 1usize..5, recompress in any::<bool>()) {
         let name = generate::GENERATORS[kind];
