@@ -11,9 +11,11 @@ pub struct BitBuf {
 impl BitBuf {
     pub const CAP: u32 = 256;
 
+    #[inline]
     pub fn len(&self) -> u32 {
         self.n
     }
+    #[inline]
     pub fn is_empty(&self) -> bool {
         self.n == 0
     }

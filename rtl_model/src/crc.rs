@@ -176,6 +176,7 @@ impl Default for CrcUnit {
 
 impl CrcUnit {
     /// `Some(computed)` once every byte has been seen and combined.
+    #[inline]
     pub fn result(&self, m: &Model) -> Option<u32> {
         let h = m.hdr.checked()?;
         let c_total = h.len - 4 - h.cmd_off;
@@ -185,11 +186,13 @@ impl CrcUnit {
             None
         }
     }
+    #[inline]
     pub fn stored(&self) -> u32 {
         self.stored
     }
 
     /// The next state, or None when nothing changes this cycle.
+    #[inline]
     pub fn next(&self, m: &Model, w: &Wires) -> Option<CrcUnit> {
         let hdr = m.hdr.checked();
         let zero_work = self.v_complete && self.zeros_left > 0;

@@ -41,6 +41,7 @@ pub enum Decoded {
 
 /// Decodes the command at the top of `peek` (`buf_len` valid bits, `remaining` bits left in the command
 /// stream from there). Pure combinational logic.
+#[inline(always)]
 pub fn decode(peek: u128, buf_len: u32, remaining: u64, h: &Hdr, index: u64, bit: u64) -> Decoded {
     let avail = (buf_len as u64).min(remaining) as u32;
     let last = avail as u64 == remaining;
@@ -151,6 +152,7 @@ pub const REF_NEAR: [(i64, u8, u8); 8] =
     [(3, 0, 0), (4, 0, 0), (-3, 1, 0), (4, 0, 1), (5, 0, 1), (-3, 0, 0), (-2, 0, 0), (5, 0, 0)];
 
 impl Decoder {
+    #[inline]
     pub fn comb(&self, m: &Model) -> DecOut {
         let mut out = DecOut::default();
         let Some(h) = m.hdr.checked() else { return out };
@@ -177,6 +179,7 @@ impl Decoder {
         out
     }
 
+    #[inline]
     pub fn next(&self, m: &Model, w: &Wires) -> Decoder {
         let mut n = *self;
         let Some(h) = m.hdr.checked() else { return n };

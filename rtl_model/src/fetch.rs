@@ -38,6 +38,7 @@ pub fn wrap(i: usize, cap: usize) -> usize {
 }
 
 /// Reads `w` bytes at word address `addr` of the image, MSB-aligned.
+#[inline]
 pub fn read_word(image: &[u8], addr: u64, w: u32) -> u128 {
     let start = addr.saturating_mul(w as u64);
     if w == 8 && start.saturating_add(8) <= image.len() as u64 {
@@ -76,10 +77,12 @@ impl Memory {
     pub fn new(latency: u32) -> Memory {
         Memory { pipe: vec![None; latency.max(1) as usize], head: 0, in_flight: 0 }
     }
+    #[inline]
     pub fn in_flight(&self) -> u32 {
         self.in_flight
     }
     /// This cycle's response (the request issued `read_latency` cycles ago).
+    #[inline]
     pub fn comb(&self, m: &Model) -> Option<MemRsp> {
         self.pipe[self.head].map(|r| MemRsp {
             stream: r.stream,
@@ -87,10 +90,12 @@ impl Memory {
             data: read_word(&m.image, r.addr, m.cfg.mem.word_bytes),
         })
     }
+    #[inline]
     pub fn next(&self, w: &Wires) -> MemNext {
         let out = self.pipe[self.head].is_some() as u32;
         MemNext { slot: w.fetch, in_flight: self.in_flight + w.fetch.is_some() as u32 - out }
     }
+    #[inline]
     pub fn commit(&mut self, n: MemNext) {
         self.pipe[self.head] = n.slot;
         self.head += 1;
@@ -126,6 +131,7 @@ impl Fetch {
         Fetch { hdr_end: 96 / word_bytes as u64, rr_vtx: true, ..Default::default() }
     }
 
+    #[inline]
     pub fn comb(&self, m: &Model) -> Option<MemReq> {
         if m.ctl.halted() || self.in_flight >= m.cfg.mem.max_outstanding {
             return None;
@@ -151,6 +157,7 @@ impl Fetch {
         })
     }
 
+    #[inline]
     pub fn next(&self, m: &Model, w: &Wires) -> Fetch {
         let mut n = *self;
         if !self.started {
@@ -209,12 +216,15 @@ impl WordFifo {
     pub fn new(cap: u32, stream: StreamId) -> WordFifo {
         WordFifo { buf: vec![(0, 0); cap as usize], head: 0, len: 0, stream }
     }
+    #[inline]
     pub fn len(&self) -> u32 {
         self.len
     }
+    #[inline]
     pub fn is_empty(&self) -> bool {
         self.len == 0
     }
+    #[inline]
     pub fn front(&self) -> Option<(u64, u128)> {
         if self.len > 0 {
             Some(self.buf[self.head])
@@ -223,6 +233,7 @@ impl WordFifo {
         }
     }
     /// `pop`: the consumer takes the front word this cycle.
+    #[inline]
     pub fn next(&self, w: &Wires, pop: bool) -> FifoNext {
         let push = match w.mem {
             Some(r) if r.stream == self.stream => Some((r.addr, r.data)),
@@ -230,6 +241,7 @@ impl WordFifo {
         };
         FifoNext { push, pop: pop && self.len > 0 }
     }
+    #[inline]
     pub fn commit(&mut self, n: FifoNext) {
         let cap = self.buf.len();
         if n.pop {

@@ -30,12 +30,15 @@ pub struct CmdQueueNext {
 }
 
 impl CmdQueue {
+    #[inline]
     pub fn len(&self) -> u32 {
         self.len as u32
     }
+    #[inline]
     pub fn is_empty(&self) -> bool {
         self.len == 0
     }
+    #[inline]
     pub fn get(&self, i: u32) -> Option<&Cmd> {
         if i < self.len as u32 {
             Some(&self.q[((self.head as u32 + i) & 7) as usize])
@@ -43,9 +46,11 @@ impl CmdQueue {
             None
         }
     }
+    #[inline]
     pub fn next(&self, w: &Wires) -> CmdQueueNext {
         CmdQueueNext { push: w.dec.push, pop: w.fc.pop_cmd }
     }
+    #[inline]
     pub fn commit(&mut self, n: CmdQueueNext) {
         if n.pop && self.len > 0 {
             self.head = (self.head + 1) & 7;
@@ -104,6 +109,7 @@ impl FrontierRam {
     pub fn addr(&self, pos: u64) -> usize {
         ((pos & self.mask) >> 1) as usize
     }
+    #[inline]
     pub fn commit(&mut self, p: &RamPorts) {
         for b in 0..2 {
             match p.rd[b] {
@@ -211,6 +217,27 @@ pub struct FcPlan {
     pub ref_wait: bool,
     /// Frontier length after the retired command, before implicit steps (for max_frontier).
     pub len_after_cmd: u64,
+}
+
+impl FcPlan {
+    /// The plan of a cycle in which nothing happens: the registers hold.
+    #[inline]
+    pub fn hold(r: &FcRegs) -> FcPlan {
+        FcPlan {
+            regs: *r,
+            ports: RamPorts::default(),
+            pop_cmd: false,
+            retired: None,
+            tri: None,
+            stall: Stall::Other,
+            error: None,
+            rotations: 0,
+            compactions: 0,
+            ref_ram: false,
+            ref_wait: false,
+            len_after_cmd: 0,
+        }
+    }
 }
 
 /// The entries the execute stage sees: window, landing reads, tail buffer, REF read registers.
@@ -615,27 +642,22 @@ impl FrontierCtl {
         Ok(o)
     }
 
+    #[inline]
     pub fn comb(&self, m: &Model) -> FcPlan {
+        let mut plan = FcPlan::hold(&self.regs);
+        self.comb_into(m, &mut plan);
+        plan
+    }
+
+    /// Phase A, computed into `plan`, which must hold [`FcPlan::hold`] of the current registers (the
+    /// model builds the wires in place: no copy of the plan).
+    pub fn comb_into(&self, m: &Model, plan: &mut FcPlan) {
         let r = &self.regs;
-        let mut plan = FcPlan {
-            regs: *r,
-            ports: RamPorts::default(),
-            pop_cmd: false,
-            retired: None,
-            tri: None,
-            stall: Stall::Other,
-            error: None,
-            rotations: 0,
-            compactions: 0,
-            ref_ram: false,
-            ref_wait: false,
-            len_after_cmd: 0,
-        };
         let Some(h) = m.hdr.checked() else {
-            return plan;
+            return;
         };
         if m.ctl.halted() || r.ended {
-            return plan;
+            return;
         }
         let cfg = &m.cfg.frontier;
         let v = View { r, q: &m.fram.q };
@@ -662,7 +684,7 @@ impl FrontierCtl {
                     Err(Halt::Fault(code, d)) => {
                         plan.error = Some((code, c.index, c.bit, d));
                         plan.stall = Stall::Other;
-                        return plan;
+                        return;
                     }
                     Ok(o) => {
                         retired = true;
@@ -696,7 +718,6 @@ impl FrontierCtl {
         apply(r, &m.fram.q, &ex, cfg, &mut plan.regs, &mut plan.ports);
         let next_cmd = m.cmdq.get(if retired { 1 } else { 0 });
         reads(&mut plan.regs, &mut plan.ports, next_cmd, cfg.head_window);
-        plan
     }
 
     /// F[i] as the execute stage sees it this cycle (window, landing RAM read, tail buffer, REF read
@@ -714,9 +735,11 @@ impl FrontierCtl {
     }
 
     /// Phase B: the next registers were computed with the plan; committing copies them.
+    #[inline]
     pub fn next<'w>(&self, w: &'w Wires) -> &'w FcRegs {
         &w.fc.regs
     }
+    #[inline]
     pub fn commit(&mut self, n: &FcRegs) {
         self.regs = *n;
     }

@@ -40,9 +40,11 @@ pub struct Hdr {
 }
 
 impl Hdr {
+    #[inline]
     pub fn status_bits(&self) -> bool {
         self.flags & FLAG_STATUS_BITS != 0
     }
+    #[inline]
     pub fn colours(&self) -> bool {
         self.flags & FLAG_COLOURS != 0
     }
@@ -195,6 +197,7 @@ pub fn check_header(
 }
 
 impl HeaderUnit {
+    #[inline]
     pub fn checked(&self) -> Option<&Hdr> {
         match &self.state {
             HdrState::Ok(h) => Some(h),
@@ -203,6 +206,7 @@ impl HeaderUnit {
     }
 
     /// The next state, or None when it does not change (the common case, saving a copy).
+    #[inline]
     pub fn next(&self, m: &Model, w: &Wires) -> Option<HeaderUnit> {
         match self.state {
             HdrState::Collect | HdrState::Check => {}

@@ -28,6 +28,23 @@ pub struct Wires {
     pub vtx: VtxOut,
 }
 
+impl Wires {
+    /// The wires before phase A: no transfers, the frontier controller's plan holding its registers.
+    #[inline]
+    fn hold(inp: Inputs, m: &Model) -> Wires {
+        Wires {
+            inp,
+            fetch: None,
+            mem: None,
+            dec: DecOut::default(),
+            fc: FcPlan::hold(&m.fc.regs),
+            asm: AsmOut::default(),
+            out: OutPort::default(),
+            vtx: VtxOut::default(),
+        }
+    }
+}
+
 /// Error register, done flag, counters and watchdog.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Control {
@@ -249,22 +266,23 @@ impl Model {
     }
 
     pub(crate) fn comb_for_probe(&self, inp: Inputs) -> Wires {
-        self.comb(inp)
+        let mut w = Wires::hold(inp, self);
+        self.comb(&mut w);
+        w
     }
 
-    /// Phase A, fixed order.
+    /// Phase A, fixed order, into `w` (built by [`Wires::hold`]): every stage writes its outputs in
+    /// place.
     #[inline]
-    fn comb(&self, inp: Inputs) -> Wires {
-        Wires {
-            inp,
-            fetch: self.fetch.comb(self),
-            mem: self.mem.comb(self),
-            dec: self.dec.comb(self),
-            fc: self.fc.comb(self),
-            asm: self.asm.comb(self),
-            out: self.ofifo.comb(self, &inp),
-            vtx: self.vtx.comb(self, &inp),
-        }
+    fn comb(&self, w: &mut Wires) {
+        let inp = w.inp;
+        w.fetch = self.fetch.comb(self);
+        w.mem = self.mem.comb(self);
+        w.dec = self.dec.comb(self);
+        self.fc.comb_into(self, &mut w.fc);
+        w.asm = self.asm.comb(self);
+        w.out = self.ofifo.comb(self, &inp);
+        w.vtx = self.vtx.comb(self, &inp);
     }
 
     /// Phases B and C.
@@ -323,7 +341,8 @@ impl Model {
             self.reset();
             return Outputs::default();
         }
-        let w = self.comb(inp);
+        let mut w = Wires::hold(inp, self);
+        self.comb(&mut w);
         self.update(&w);
         self.outputs(&w)
     }
@@ -335,7 +354,7 @@ impl Model {
             self.reset();
             return Outputs::default();
         }
-        let w = self.comb(inp);
+        let w = self.comb_for_probe(inp);
         let mut vals = Vec::with_capacity(crate::probe::signals().len());
         crate::probe::sample(self, &w, &mut vals);
         sink(self.cycle, &vals);

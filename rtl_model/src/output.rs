@@ -22,6 +22,7 @@ pub struct AsmOut {
 
 impl Assembly {
     /// The slot empties this cycle (registered state only, so the execute stage may use it).
+    #[inline]
     fn moves(&self, m: &Model) -> bool {
         match self.slot {
             Some(t) => t.deleted || m.ofifo.len() < m.cfg.out_fifo,
@@ -29,9 +30,11 @@ impl Assembly {
         }
     }
     /// `asm.ready` towards the execute stage.
+    #[inline]
     pub fn ready(&self, m: &Model) -> bool {
         self.slot.is_none() || self.moves(m)
     }
+    #[inline]
     pub fn comb(&self, m: &Model) -> AsmOut {
         let mut o = AsmOut::default();
         if self.moves(m) {
@@ -44,6 +47,7 @@ impl Assembly {
         }
         o
     }
+    #[inline]
     pub fn next(&self, m: &Model, w: &Wires) -> Assembly {
         let moved = self.moves(m);
         match w.fc.tri {
@@ -81,12 +85,15 @@ impl TriFifo {
     pub fn new(cap: u32) -> TriFifo {
         TriFifo { buf: vec![Triangle::default(); cap as usize], head: 0, len: 0 }
     }
+    #[inline]
     pub fn len(&self) -> u32 {
         self.len
     }
+    #[inline]
     pub fn is_empty(&self) -> bool {
         self.len == 0
     }
+    #[inline]
     pub fn front(&self) -> Option<Triangle> {
         if self.len > 0 {
             Some(self.buf[self.head])
@@ -94,6 +101,7 @@ impl TriFifo {
             None
         }
     }
+    #[inline]
     pub fn comb(&self, m: &Model, inp: &Inputs) -> OutPort {
         let mut o = OutPort::default();
         if m.ctl.halted() {
@@ -112,9 +120,11 @@ impl TriFifo {
         }
         o
     }
+    #[inline]
     pub fn next(&self, w: &Wires) -> TriFifoNext {
         TriFifoNext { push: w.asm.emit, pop: w.out.fire.is_some() }
     }
+    #[inline]
     pub fn commit(&mut self, n: TriFifoNext) {
         let cap = self.buf.len();
         if n.pop && self.len > 0 {
@@ -175,9 +185,11 @@ impl VertexChannel {
             len: 0,
         }
     }
+    #[inline]
     pub fn fifo_len(&self) -> u32 {
         self.len
     }
+    #[inline]
     pub fn comb(&self, m: &Model, inp: &Inputs) -> VtxOut {
         let mut o = VtxOut::default();
         let Some(h) = m.hdr.checked() else { return o };
@@ -207,6 +219,7 @@ impl VertexChannel {
     }
     /// The next state, or None when nothing changes this cycle (the channel idles once the vertex
     /// array has been delivered).
+    #[inline]
     pub fn next(&self, m: &Model, w: &Wires) -> Option<VtxNext> {
         if w.vtx.record.is_none() && !w.vtx.take && w.vtx.fire.is_none() {
             return None;
@@ -239,6 +252,7 @@ impl VertexChannel {
             pop: w.vtx.fire.is_some(),
         })
     }
+    #[inline]
     pub fn commit(&mut self, n: Option<VtxNext>) {
         let Some(n) = n else { return };
         self.buf = n.buf;
