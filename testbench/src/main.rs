@@ -7,6 +7,8 @@ mod edit_cmd;
 mod output;
 mod progress;
 mod report;
+mod verify_cmd;
+mod wave;
 
 use anyhow::{anyhow, Context as _, Result};
 use clap::{Parser, Subcommand};
@@ -78,6 +80,67 @@ enum Cmd {
         /// Print one JSON object instead of a table.
         #[arg(long)]
         json: bool,
+        /// Write the run's waveform (VCD, for GTKWave).
+        #[arg(long, value_name = "OUT.vcd")]
+        vcd: Option<PathBuf>,
+        /// Write a GTKWave save file for the VCD (signals grouped per stage, opcode names).
+        #[arg(long, value_name = "OUT.gtkw", requires = "vcd")]
+        gtkw: Option<PathBuf>,
+        /// First cycle the VCD holds.
+        #[arg(long, value_name = "A", requires = "vcd")]
+        from_cycle: Option<u64>,
+        /// Last cycle the VCD holds.
+        #[arg(long, value_name = "B", requires = "vcd")]
+        to_cycle: Option<u64>,
+    },
+    /// Run the cycle model on a stream against the golden decoder, event by event (exit 1 with the
+    /// first mismatch).
+    Verify {
+        /// Input stream (.bft).
+        input: PathBuf,
+        /// Hardware parameters (RON); the built-in defaults otherwise.
+        #[arg(long, value_name = "HW.ron")]
+        config: Option<PathBuf>,
+        /// Seed of the random back-pressure (printed on failure; the same seed replays the run).
+        /// Without it the downstream is always ready.
+        #[arg(long, value_name = "S")]
+        seed: Option<u64>,
+        /// Print the functional coverage table.
+        #[arg(long)]
+        coverage: bool,
+        /// On a mismatch, write DIR/NAME.vcd and .gtkw around it.
+        #[arg(long, value_name = "DIR")]
+        vcd_on_fail: Option<PathBuf>,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Replay the golden regression cases (traces/cases/*.ron) and report every difference.
+    Regress {
+        /// Directory of cases.
+        #[arg(default_value = "traces/cases")]
+        dir: PathBuf,
+        /// Rewrite the cases' expectations from this run (on purpose: review the diff).
+        #[arg(long)]
+        bless: bool,
+        /// Print the suite's functional coverage table.
+        #[arg(long)]
+        coverage: bool,
+    },
+    /// Random meshes x random edit scripts x random configs x random back-pressure, for a time.
+    Soak {
+        /// How long to run.
+        #[arg(long, value_name = "N")]
+        seconds: u64,
+        /// Base seed (run i uses seed + i); random otherwise. Printed first.
+        #[arg(long, value_name = "S")]
+        seed: Option<u64>,
+        /// Stop after this many runs.
+        #[arg(long, value_name = "N")]
+        runs: Option<u64>,
+        /// On a mismatch, write DIR/soak-SEED.vcd and .gtkw around it.
+        #[arg(long, value_name = "DIR")]
+        vcd_on_fail: Option<PathBuf>,
     },
     /// Apply a RON edit script to a stream in the compressed domain (whole or not at all). The output
     /// keeps status bits: it is what the hardware decodes.
@@ -129,7 +192,15 @@ fn main() -> ExitCode {
         Cmd::Demo { mesh, out } => cmd_demo(mesh.as_deref(), out.as_deref()),
         Cmd::Edit { input, script, output } => edit_cmd::cmd_edit(&input, &script, &output),
         Cmd::Finalize { input, output, index_map } => edit_cmd::cmd_finalize(&input, &output, index_map.as_deref()),
-        Cmd::Sim { input, config, json } => cmd_sim(&input, config.as_deref(), json),
+        Cmd::Sim { input, config, json, vcd, gtkw, from_cycle, to_cycle } => {
+            let wave = vcd.map(|v| WaveArgs { vcd: v, gtkw, from: from_cycle, to: to_cycle });
+            cmd_sim(&input, config.as_deref(), json, wave)
+        }
+        Cmd::Verify { input, config, seed, coverage, vcd_on_fail, json } => {
+            verify_cmd::cmd_verify(&input, config.as_deref(), seed, coverage, vcd_on_fail.as_deref(), json)
+        }
+        Cmd::Regress { dir, bless, coverage } => verify_cmd::cmd_regress(&dir, bless, coverage),
+        Cmd::Soak { seconds, seed, runs, vcd_on_fail } => verify_cmd::cmd_soak(seconds, seed, runs, vcd_on_fail.as_deref()),
     };
     match result {
         Ok(code) => code,
@@ -361,17 +432,38 @@ struct SimError {
     detail: u64,
 }
 
-fn cmd_sim(input: &Path, config: Option<&Path>, json: bool) -> Result<ExitCode> {
-    let cfg = match config {
-        Some(p) => {
-            let text = std::fs::read_to_string(p).map_err(|e| cannot("read", p, e))?;
-            rtl_model::Config::from_ron(&text).map_err(|e| cannot("read", p, e))?
-        }
-        None => rtl_model::Config::default(),
-    };
+/// `cde sim --vcd`: where the waveform goes and which cycles it holds.
+struct WaveArgs {
+    vcd: PathBuf,
+    gtkw: Option<PathBuf>,
+    from: Option<u64>,
+    to: Option<u64>,
+}
+
+fn cmd_sim(input: &Path, config: Option<&Path>, json: bool, wave: Option<WaveArgs>) -> Result<ExitCode> {
+    let cfg = verify_cmd::load_config(config)?;
     let bytes = progress::read_file(input).map_err(|e| cannot("read", input, e))?;
-    let run = with_spinner(format!("simulating {}", input.display()), || rtl_model::simulate(&cfg, &bytes, false))
-        .map_err(|e| cannot("read", config.unwrap_or(input), e))?;
+    let run = match &wave {
+        None => with_spinner(format!("simulating {}", input.display()), || rtl_model::simulate(&cfg, &bytes, false))
+            .map_err(|e| cannot("read", config.unwrap_or(input), e))?,
+        Some(w) => {
+            let window = match (w.from, w.to) {
+                (None, None) => None,
+                (a, b) => {
+                    let (a, b) = (a.unwrap_or(0), b.unwrap_or(u64::MAX));
+                    if a > b {
+                        anyhow::bail!("--from-cycle {a} is after --to-cycle {b}");
+                    }
+                    Some((a, b))
+                }
+            };
+            let stim = testbench::scoreboard::Stimulus::ALWAYS_READY;
+            let r = with_spinner(format!("simulating {} into {}", input.display(), w.vcd.display()), || {
+                wave::write_vcd_files(&cfg, &bytes, &stim, window, &w.vcd, w.gtkw.as_deref())
+            })?;
+            r.result
+        }
+    };
     let p = &run.perf;
     let stalls: std::collections::BTreeMap<&'static str, u64> = [
         ("input_starvation", p.stall_input_starvation),

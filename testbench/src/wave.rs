@@ -1,0 +1,47 @@
+//! Writing a run's waveform (VCD) and its GTKWave save file from the command line, atomically.
+
+use anyhow::Result;
+use std::path::Path;
+use testbench::scoreboard::Stimulus;
+
+use crate::cannot;
+use crate::output::{write_atomic, write_bytes_atomic};
+
+/// Runs the model on `bytes` under `stim`, writing the cycles of `window` (all when None) to `vcd`,
+/// and a GTKWave save file to `gtkw` when given. Returns the run.
+pub fn write_vcd_files(
+    cfg: &rtl_model::Config,
+    bytes: &[u8],
+    stim: &Stimulus,
+    window: Option<(u64, u64)>,
+    vcd: &Path,
+    gtkw: Option<&Path>,
+) -> Result<testbench::vcd_out::VcdRun> {
+    let mut pat = stim.pattern();
+    let mut run = None;
+    let mut failure = None;
+    write_atomic(vcd, |w| {
+        match testbench::vcd_out::write_run_vcd(cfg, bytes, |_| pat.next(), window, w) {
+            Ok(r) => run = Some(r),
+            Err(e) => {
+                let msg = e.to_string();
+                failure = Some(e);
+                return Err(std::io::Error::other(msg));
+            }
+        }
+        Ok(())
+    })
+    .map_err(|e| cannot("write", vcd, failure.map_or(e, |f| f)))?;
+    let run = run.expect("set when the write succeeded");
+    if let Some(g) = gtkw {
+        // Absolute paths in the save file, so GTKWave finds the VCD and filters from any directory.
+        let abs = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+        let vcd_opts = testbench::vcd_out::VcdOptions { window, ..Default::default() };
+        let files = testbench::gtkw::gtkw_files(&abs(vcd), &abs(g), rtl_model::signals(), &vcd_opts);
+        for (path, text) in &files.filters {
+            write_bytes_atomic(path, text.as_bytes()).map_err(|e| cannot("write", path, e))?;
+        }
+        write_bytes_atomic(g, files.gtkw.as_bytes()).map_err(|e| cannot("write", g, e))?;
+    }
+    Ok(run)
+}
