@@ -38,7 +38,7 @@ pub fn build_run(seed: u64) -> Result<SoakRun, String> {
         let n = s.vertex_count();
         let h = *s.header();
         let faces: Vec<[u32; 3]> = sw::decode_all(&stream).map_err(|e| e.to_string())?.faces.iter().map(|f| f.0).collect();
-        let ops = r.below(24);
+        let ops = if faces.is_empty() { 0 } else { r.below(24) };
         for _ in 0..ops {
             let v = r.below(n as u64) as u32;
             let f = faces[r.below(faces.len() as u64) as usize];

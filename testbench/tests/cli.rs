@@ -378,3 +378,95 @@ fn demo_on_a_bad_mesh_fails() {
     fs::write(&bad, b"OFF\n3 1 0\n0 0 0\n1 0 0\n").unwrap();
     assert_file_error(&cde(&[&"demo", &"--mesh", &bad]), &bad);
 }
+
+/// `cde verify` passes on plain and edited streams, with and without back-pressure; `--json` has the
+/// documented keys; `--coverage` prints the table; bad inputs are one-line errors.
+#[test]
+fn verify_passes_and_reports() {
+    let dir = TempDir::new("verify");
+    let mesh = sw::generate::torus_with_holes(24, 12, 3, 2);
+    let obj = write_obj(&dir, "t.obj", &mesh);
+    let bft = dir.path("t.bft");
+    assert_ok(&cde(&[&"compress", &obj, &"-o", &bft, &"--status-bits"]));
+    let script = dir.path("e.ron");
+    fs::write(&script, "[ DeleteVertex(v: 10), DeleteVertex(v: 11), AddFace(v0: 1, v1: 50, v2: 90) ]").unwrap();
+    let edited = dir.path("e.bft");
+    assert_ok(&cde(&[&"edit", &bft, &"--script", &script, &"-o", &edited]));
+    for input in [&bft, &edited] {
+        let o = cde(&[&"verify", input]);
+        assert_ok(&o);
+        assert!(stdout(&o).contains("PASS"), "{}", stdout(&o));
+        let o = cde(&[&"verify", input, &"--seed", &"12", &"--json"]);
+        assert_ok(&o);
+        let v: Value = serde_json::from_str(&stdout(&o)).unwrap();
+        assert_eq!(v["pass"], Value::Bool(true));
+        assert_eq!(u(&v, "seed"), 12);
+        for k in ["cycles", "triangles", "suppressed", "checksum"] {
+            u(&v, k);
+        }
+        assert!(v["replay"].as_str().unwrap().contains("--seed 12"));
+    }
+    let o = cde(&[&"verify", &edited, &"--coverage"]);
+    assert_ok(&o);
+    assert!(stdout(&o).contains("cmd.NEW.status1") && stdout(&o).contains("bins hit"), "{}", stdout(&o));
+    let missing = dir.path("nope.bft");
+    assert_file_error(&cde(&[&"verify", &missing]), &missing);
+    let bad_cfg = dir.path("hw.ron");
+    fs::write(&bad_cfg, "(colour: 1)").unwrap();
+    assert_file_error(&cde(&[&"verify", &bft, &"--config", &bad_cfg]), &bad_cfg);
+}
+
+/// `cde regress` replays the committed cases; `--bless` on a copy writes expectations that then pass;
+/// a changed expectation fails with the field named.
+#[test]
+fn regress_replays_and_blesses() {
+    let traces = Path::new(env!("CARGO_MANIFEST_DIR")).join("../traces");
+    let o = cde(&[&"regress", &traces.join("cases")]);
+    assert_ok(&o);
+    assert!(stdout(&o).contains("cases passed"), "{}", stdout(&o));
+    let dir = TempDir::new("regress");
+    let cases = dir.path("cases");
+    fs::create_dir_all(&cases).unwrap();
+    std::os::unix::fs::symlink(traces.join("configs"), dir.path("configs")).unwrap();
+    let src = fs::read_to_string(traces.join("cases/torus_holes_plain.ron")).unwrap();
+    let case = cases.join("c.ron");
+    fs::write(&case, src.replace("expect: Some(", "expect: None, _was: Some(").split(", _was:").next().unwrap().to_string() + ",\n)\n").unwrap();
+    let o = cde(&[&"regress", &cases]);
+    assert_eq!(o.status.code(), Some(1), "an unblessed case fails: {}", stdout(&o));
+    assert_ok(&cde(&[&"regress", &cases, &"--bless"]));
+    let blessed = fs::read_to_string(&case).unwrap();
+    assert_ok(&cde(&[&"regress", &cases]));
+    let cycles_line = blessed.lines().find(|l| l.trim_start().starts_with("cycles:")).unwrap().to_string();
+    fs::write(&case, blessed.replacen(&cycles_line, "        cycles: 1,", 1)).unwrap();
+    let o = cde(&[&"regress", &cases]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stdout(&o).contains("cycles: expected 1, got"), "{}", stdout(&o));
+}
+
+#[test]
+fn soak_runs_for_its_time_and_summarises() {
+    let o = cde(&[&"soak", &"--seconds", &"2", &"--seed", &"5"]);
+    assert_ok(&o);
+    let out = stdout(&o);
+    assert!(out.contains("base seed 5") && out.contains("0 failed"), "{out}");
+}
+
+/// `cde sim --vcd --gtkw` writes a checked VCD of the window and a save file naming it.
+#[test]
+fn sim_writes_a_vcd_window_and_a_save_file() {
+    let dir = TempDir::new("simvcd");
+    let obj = write_obj(&dir, "t.obj", &sw::generate::torus_with_holes(24, 12, 3, 2));
+    let bft = dir.path("t.bft");
+    assert_ok(&cde(&[&"compress", &obj, &"-o", &bft]));
+    let vcd = dir.path("t.vcd");
+    let gtkw = dir.path("t.gtkw");
+    assert_ok(&cde(&[&"sim", &bft, &"--vcd", &vcd, &"--gtkw", &gtkw, &"--from-cycle", &"100", &"--to-cycle", &"140"]));
+    let text = fs::read_to_string(&vcd).unwrap();
+    testbench::vcd_check::check_bytes(text.as_bytes()).unwrap_or_else(|e| panic!("{e}"));
+    assert!(fs::read_to_string(&gtkw).unwrap().contains("t.vcd"));
+    let whole = dir.path("all.vcd");
+    assert_ok(&cde(&[&"sim", &bft, &"--vcd", &whole]));
+    assert!(fs::metadata(&whole).unwrap().len() > 2 * text.len() as u64, "the window is smaller than the whole run");
+    let o = cde(&[&"sim", &bft, &"--vcd", &whole, &"--from-cycle", &"9", &"--to-cycle", &"3"]);
+    assert_eq!(o.status.code(), Some(1));
+}

@@ -51,3 +51,73 @@ fn unknown_fields_in_a_case_are_errors() {
     let e = Case::parse(Path::new("bad.ron"), bad).unwrap_err().to_string();
     assert!(e.starts_with("bad.ron: ") && e.contains("colour"), "{e}");
 }
+
+#[test]
+fn soak_runs_pass_the_scoreboard() {
+    let mut edits = 0;
+    let mut limited = 0;
+    for seed in 0..300u64 {
+        let (run, v) = testbench::soak::soak_one(seed).unwrap();
+        assert!(v.passed(), "seed {seed}: {}", v.mismatch.unwrap());
+        edits += run.edits.len();
+        limited += (run.stimulus.tri_ready < 256) as usize;
+    }
+    assert!(edits > 500 && limited > 100, "{edits} edits, {limited} back-pressured runs");
+}
+
+/// The scoreboard is not a rubber stamp: a golden record with one triangle changed, one deleted face
+/// missing or one vertex record off is reported at that event, with its cycle, command and bit.
+#[test]
+fn the_scoreboard_reports_the_first_difference() {
+    use testbench::scoreboard::{verify, Channel, Golden, Stimulus};
+    use testbench::regress::{Damage, Source};
+    // A stream with every fifth face deleted, so the suppressed channel is exercised.
+    let case = Case {
+        about: String::new(),
+        source: Source::Mesh { generator: "torus_holes".into(), size: 10, seed: 2, status_bits: true, max_frontier: None },
+        edits: vec![],
+        damage: vec![Damage::SetStatusBits { every: 5, offset: 0 }],
+        config: "default".into(),
+        stimulus: Stimulus::ALWAYS_READY,
+        hardware_limit: false,
+        expect: None,
+    };
+    let bytes = case.stream().unwrap();
+    let cfg = rtl_model::Config::default();
+    let g = Golden::decode(&bytes);
+    assert!(!g.suppressed.is_empty());
+    let stim = Stimulus::random(9);
+    assert!(verify(&cfg, &bytes, &g, &stim, false).unwrap().passed());
+
+    let mut bad = g.clone();
+    bad.live[37].v.swap(0, 1);
+    let m = verify(&cfg, &bytes, &bad, &stim, false).unwrap().mismatch.expect("a changed triangle is caught");
+    assert_eq!((m.channel, m.index, m.command), (Channel::Triangle, 37, Some(g.live[37].command)));
+    assert_eq!(m.bit, Some(g.commands[g.live[37].command as usize].bit));
+    assert!(m.cycle > 0);
+
+    let mut bad = g.clone();
+    bad.suppressed.remove(2);
+    let m = verify(&cfg, &bytes, &bad, &stim, false).unwrap().mismatch.expect("a missing deleted face is caught");
+    assert_eq!((m.channel, m.index), (Channel::Suppressed, 2));
+
+    let mut bad = g.clone();
+    bad.vertices[11].q[2] ^= 1;
+    let m = verify(&cfg, &bytes, &bad, &stim, false).unwrap().mismatch.expect("a vertex record is caught");
+    assert_eq!((m.channel, m.index), (Channel::Vertex, 11));
+
+    let mut bad = g.clone();
+    bad.live.pop();
+    let m = verify(&cfg, &bytes, &bad, &stim, false).unwrap().mismatch.expect("an extra triangle is caught");
+    assert_eq!(m.channel, Channel::Triangle);
+    assert_eq!(m.expected, "no more triangles");
+}
+
+#[test]
+fn the_same_seed_gives_the_same_run() {
+    let (a, va) = testbench::soak::soak_one(77).unwrap();
+    let (b, vb) = testbench::soak::soak_one(77).unwrap();
+    assert_eq!(a.stream, b.stream);
+    assert_eq!(va.perf, vb.perf);
+    assert_eq!(va.checksum, vb.checksum);
+}
