@@ -32,20 +32,15 @@ pub enum Op {
 }
 
 impl Op {
+    /// The opcode of a unary code of rank `r` (a leading-ones count; 8 and above: END).
+    #[inline]
     pub fn from_rank(r: u32) -> Op {
-        match r {
-            0 => Op::New,
-            1 => Op::CloseRight,
-            2 => Op::CloseLeft,
-            3 => Op::Ref,
-            4 => Op::Null,
-            5 => Op::Old,
-            6 => Op::CloseBoth,
-            7 => Op::Start,
-            _ => Op::End,
-        }
+        const BY_RANK: [Op; 9] =
+            [Op::New, Op::CloseRight, Op::CloseLeft, Op::Ref, Op::Null, Op::Old, Op::CloseBoth, Op::Start, Op::End];
+        BY_RANK[r.min(8) as usize]
     }
     /// Face-enumerating commands carry a status bit (with STATUS_BITS) and produce a triangle.
+    #[inline]
     pub fn is_face(self) -> bool {
         !matches!(self, Op::Null | Op::End | Op::Fault)
     }
@@ -97,6 +92,7 @@ pub struct Cmd {
 }
 
 impl Cmd {
+    #[inline]
     pub fn status(&self) -> bool {
         self.flags & cmdflag::STATUS != 0
     }
