@@ -376,10 +376,8 @@ pub fn check(r: impl BufRead) -> Result<VcdSummary, CheckError> {
                             ));
                         }
                     }
-                    "real" => {
-                        if value.parse::<f64>().is_err() {
-                            return Err(err(vline, CheckErrorKind::BadValue { name: info.name.clone(), value }));
-                        }
+                    "real" if value.parse::<f64>().is_err() => {
+                        return Err(err(vline, CheckErrorKind::BadValue { name: info.name.clone(), value }));
                     }
                     _ => {}
                 }

@@ -94,7 +94,7 @@ impl VcdOptions {
         if !matches!(self.timescale, 1 | 10 | 100) {
             return bad(format!("timescale {} (must be 1, 10 or 100)", self.timescale));
         }
-        if self.period < 2 || self.period % 2 != 0 {
+        if self.period < 2 || !self.period.is_multiple_of(2) {
             return bad(format!("period {} (must be even and at least 2)", self.period));
         }
         if !valid_component(&self.top) {
@@ -459,9 +459,8 @@ impl<W: Write> VcdWriter<W> {
         let mut root = Node::default();
         for (i, c) in cols.iter().enumerate() {
             let parts: Vec<&str> = c.name.split('.').collect();
-            let (leaf, scopes) = parts.split_last().expect("split yields at least one part");
-            let _ = leaf;
-            root.insert(scopes, i);
+            // Every part but the last is a scope (split yields at least one part).
+            root.insert(&parts[..parts.len() - 1], i);
         }
         let mut w = vcd::Writer::new(BufWriter::with_capacity(1 << 16, out));
         let window = match opts.window {
@@ -528,6 +527,22 @@ impl<W: Write> VcdWriter<W> {
             });
         }
         v
+    }
+
+    /// Notes that cycle `cycle`, outside the window, ran without being sampled (so that cycle order is
+    /// still checked and a file whose window the run never reached can say where the run ended).
+    /// A cycle inside the window must be [`VcdWriter::sample`]d instead.
+    pub fn skip(&mut self, cycle: u64) -> Result<(), VcdError> {
+        if let Some(prev) = self.last_seen {
+            if cycle <= prev {
+                return Err(VcdError::CycleOrder { prev, got: cycle });
+            }
+        }
+        if self.opts.in_window(cycle) {
+            return Err(VcdError::Options(format!("cycle {cycle} is in the window: sample it")));
+        }
+        self.last_seen = Some(cycle);
+        Ok(())
     }
 
     /// Writes cycle `cycle` with the model's sample `values` (in the order of the signal list), if it
@@ -841,6 +856,7 @@ pub fn run_with_vcd<W: Write>(
             status?;
             o
         } else {
+            w.skip(c)?;
             m.clock(inp)
         };
         if opts.collect {

@@ -663,8 +663,7 @@ fn writer_rejects_bad_input() {
     assert!(matches!(w.sample(4, &[7]), Err(VcdError::CycleOrder { prev: 4, got: 4 })));
     assert!(matches!(w.sample(u64::MAX, &[7]), Err(VcdError::TimeOverflow(_))));
     // A bad configuration is a typed error too, and an io::Error of kind InvalidInput through write_run_vcd.
-    let mut cfg = Config::default();
-    cfg.cmd_queue = 99;
+    let cfg = Config { cmd_queue: 99, ..Config::default() };
     let e = write_run_vcd(&cfg, &tetra(), always, None, &mut Vec::new()).unwrap_err();
     assert_eq!(e.kind(), std::io::ErrorKind::InvalidInput);
     let e = run_with_vcd(
