@@ -5,8 +5,10 @@
 //! * [`vcd_check`]: an independent VCD checker (declarations, widths, time order, `$dumpvars`).
 //! * [`scoreboard`], [`coverage`], [`regress`], [`soak`]: the model against the golden decoder event by
 //!   event, functional coverage, golden-trace regression cases, soak runs.
+//! * [`demo`]: the demo's built-in edit script.
 
 pub mod coverage;
+pub mod demo;
 pub mod gtkw;
 pub mod regress;
 pub mod scoreboard;

@@ -29,6 +29,14 @@ pub fn spinner(msg: impl Into<String>) -> ProgressBar {
     pb
 }
 
+/// A bar of `len` steps labelled `msg` (finish it with `finish_and_clear`).
+pub fn bar(len: u64, msg: impl Into<String>) -> ProgressBar {
+    let pb = ProgressBar::with_draw_target(Some(len), target());
+    pb.set_style(ProgressStyle::with_template("{msg} {wide_bar} {pos}/{len} [{elapsed}]").unwrap());
+    pb.set_message(msg.into());
+    pb
+}
+
 /// Runs `f` under a spinner labelled `msg`, clearing the spinner afterwards.
 pub fn with_spinner<T>(msg: impl Into<String>, f: impl FnOnce() -> T) -> T {
     let pb = spinner(msg);
