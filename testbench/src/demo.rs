@@ -52,7 +52,7 @@ pub fn builtin_script(mesh: &Mesh, bounds: ([f64; 3], [f64; 3])) -> ScriptPlan {
     let region: Vec<u32> = order[..k].to_vec();
     let in_region: HashMap<u32, ()> = region.iter().map(|&v| (v, ())).collect();
     let mut oracle = GenericEditor::new(mesh, bounds);
-    let mut push = |op: EditOp, oracle: &mut GenericEditor, plan: &mut ScriptPlan| -> bool {
+    let push = |op: EditOp, oracle: &mut GenericEditor, plan: &mut ScriptPlan| -> bool {
         if oracle.apply(&op).is_ok() {
             plan.ops.push(op);
             true
