@@ -34,17 +34,38 @@ fn by_distance(mesh: &Mesh, center: usize) -> Vec<u32> {
     v
 }
 
+/// The region's centre: the used vertex farthest along `toward` (the one nearest a viewer looking
+/// back along it, so a render shows the cut), or a third of the way into the vertex array.
+fn centre(mesh: &Mesh, toward: Option<[f64; 3]>) -> usize {
+    let Some(t) = toward else { return mesh.positions.len() / 3 };
+    let mut used = vec![false; mesh.positions.len()];
+    for tri in &mesh.triangles {
+        for &v in tri {
+            if let Some(u) = used.get_mut(v as usize) {
+                *u = true;
+            }
+        }
+    }
+    let dot = |p: [f64; 3]| p[0] * t[0] + p[1] * t[1] + p[2] * t[2];
+    (0..mesh.positions.len())
+        .filter(|&i| used[i] && mesh.positions[i].iter().all(|c| c.is_finite()))
+        .max_by(|&a, &b| dot(mesh.positions[a]).total_cmp(&dot(mesh.positions[b])).then(b.cmp(&a)))
+        .unwrap_or(mesh.positions.len() / 3)
+}
+
 /// The built-in script for `mesh` (the decoded stream, whose vertex ids are the session's) in the
-/// quantization box `bounds`: delete the vertices of a region around a third of the way into the
-/// vertex array (about 1.5% of them, 8 to 2,000), re-add up to 12 of the region's faces as appended
-/// one-face components, and move the 16 vertices next outside the region outward by 2% of the box
-/// diagonal (clamped into the box). Empty for a mesh without faces.
-pub fn builtin_script(mesh: &Mesh, bounds: ([f64; 3], [f64; 3])) -> ScriptPlan {
+/// quantization box `bounds`: delete the vertices of a region (about 1.5% of them, 8 to 2,000) around
+/// the vertex farthest along `toward` (a viewer's direction; without it, a third of the way into the
+/// vertex array), re-add up to 12 of the region's faces as appended one-face components, and move the
+/// 16 vertices next outside the region outward by 2% of the box diagonal (clamped into the box).
+/// Empty for a mesh without faces.
+pub fn builtin_script(mesh: &Mesh, bounds: ([f64; 3], [f64; 3]), toward: Option<[f64; 3]>) -> ScriptPlan {
     let mut plan = ScriptPlan::default();
     if mesh.triangles.is_empty() || mesh.positions.is_empty() {
         return plan;
     }
-    let order = by_distance(mesh, mesh.positions.len() / 3);
+    let c0 = centre(mesh, toward);
+    let order = by_distance(mesh, c0);
     if order.is_empty() {
         return plan;
     }
@@ -79,7 +100,7 @@ pub fn builtin_script(mesh: &Mesh, bounds: ([f64; 3], [f64; 3])) -> ScriptPlan {
     }
     let (lo, hi) = bounds;
     let diag = (0..3).map(|i| (hi[i] - lo[i]) * (hi[i] - lo[i])).sum::<f64>().sqrt();
-    let c = mesh.positions[mesh.positions.len() / 3];
+    let c = mesh.positions[c0];
     for &v in order[k..].iter().take(16) {
         let p = mesh.positions[v as usize];
         let d = [p[0] - c[0], p[1] - c[1], p[2] - c[2]];
@@ -102,7 +123,7 @@ mod tests {
         let enc = sw::compress(&m, &Default::default()).unwrap();
         let d = sw::decode_all(&enc.bytes).unwrap();
         let h = sw::Header::parse(&enc.bytes).unwrap();
-        let plan = builtin_script(&d.mesh, (h.bbox_min, h.bbox_max));
+        let plan = builtin_script(&d.mesh, (h.bbox_min, h.bbox_max), Some([0.5, 0.3, 0.8]));
         assert!(plan.deleted_vertices >= 8, "{plan:?}");
         assert!(plan.added_faces > 0 && plan.moved_vertices == 16, "{plan:?}");
         assert_eq!(plan.ops.len(), plan.deleted_vertices + plan.added_faces + plan.moved_vertices);

@@ -5,13 +5,15 @@
 //! * [`vcd_check`]: an independent VCD checker (declarations, widths, time order, `$dumpvars`).
 //! * [`scoreboard`], [`coverage`], [`regress`], [`soak`]: the model against the golden decoder event by
 //!   event, functional coverage, golden-trace regression cases, soak runs.
-//! * [`demo`]: the demo's built-in edit script.
+//! * [`demo`]: the demo's built-in edit script. [`measure`]: the paper's editing tables, measured.
 
 pub mod coverage;
 pub mod demo;
 pub mod gtkw;
+pub mod measure;
 pub mod regress;
 pub mod scoreboard;
 pub mod soak;
 pub mod vcd_check;
 pub mod vcd_out;
+pub mod render;

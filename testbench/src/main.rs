@@ -3,10 +3,14 @@
 //! Errors are one line on stderr (`cde: cannot read FILE: reason`) with exit code 1; usage errors
 //! are clap's, with exit code 2. Every output file is written atomically (see [`output`]).
 
+mod bench_editor;
+mod demo_cmd;
 mod edit_cmd;
 mod output;
 mod progress;
+mod render_cmd;
 mod report;
+mod report_cmd;
 mod verify_cmd;
 mod wave;
 
@@ -19,9 +23,9 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use sw::io::{LoadedMesh, MeshFormat, MeshIoError};
-use sw::{EncodeOptions, Encoded, Header, Mesh};
+use sw::{EncodeOptions, Header, Mesh};
 
-use output::{write_bytes_atomic, Staged};
+use output::Staged;
 use progress::with_spinner;
 use report::StreamReport;
 
@@ -165,14 +169,77 @@ enum Cmd {
         #[arg(long, value_name = "MAP.txt")]
         index_map: Option<PathBuf>,
     },
-    /// Compress, decode and check a mesh end to end (a generated torus with holes by default).
+    /// The product end to end on one mesh (a generated torus with holes by default): compress, edit in
+    /// the compressed domain, run the cycle model against the golden decoder, and write the streams, a
+    /// VCD with its GTKWave save file, renders before and after, and a summary to DIR.
     Demo {
         /// Use this mesh instead of the built-in one.
         #[arg(long, value_name = "PATH")]
         mesh: Option<PathBuf>,
-        /// Also write DIR/plain.bft and DIR/decoded.ply.
+        /// Where the outputs go.
+        #[arg(long, value_name = "DIR", default_value = "cde-demo")]
+        out: PathBuf,
+    },
+    /// Draw the triangles a stream decodes to (deleted faces absent), from the golden decoder or from
+    /// the cycle model, with a small software rasterizer.
+    Render {
+        /// Input stream (.bft).
+        input: PathBuf,
+        /// Output image (.png).
+        #[arg(short = 'o', long = "output", value_name = "OUT.png")]
+        output: PathBuf,
+        /// Which decoder's triangles to draw.
+        #[arg(long, value_enum, default_value = "golden")]
+        from: render_cmd::From,
+        /// Camera and shading, e.g. `az=30,el=20,zoom=1.2,size=800x600,shade=lambert`.
+        #[arg(long, value_name = "VIEW")]
+        view: Option<String>,
+        /// Hardware parameters for `--from model` (RON).
+        #[arg(long, value_name = "HW.ron")]
+        config: Option<PathBuf>,
+    },
+    /// Measure everything docs/results.md shows and regenerate it, with its plots, from this run.
+    Report {
+        /// The mesh set (../shared/meshes or $CDE_MESHES by default).
         #[arg(long, value_name = "DIR")]
-        out: Option<PathBuf>,
+        meshes: Option<PathBuf>,
+        /// Output file; plots go to its directory's img/.
+        #[arg(short = 'o', long = "output", value_name = "results.md", default_value = "docs/results.md")]
+        output: PathBuf,
+        /// Table 3 applies each primitive to every N-th face, vertex and edge (jumps).
+        #[arg(long, value_name = "N", default_value_t = 1)]
+        stride: usize,
+        /// The same for the paper's locate method.
+        #[arg(long, value_name = "N", default_value_t = 7)]
+        paper_stride: usize,
+        /// Regions per batch size for Figure 6.
+        #[arg(long, value_name = "R", default_value_t = 300)]
+        regions: usize,
+        /// Subdivision levels of dragon_vrip for Figure 7 (3: up to 64x, ~56 M triangles; 0: skip).
+        #[arg(long, value_name = "L", default_value_t = 3)]
+        levels: u32,
+        /// Memory cap of each editor process in Figure 7 (GiB).
+        #[arg(long, value_name = "GiB", default_value_t = 3)]
+        cap_gib: u64,
+    },
+    /// One editor in its own process, for `cde report`'s Figure 7 (prints JSON).
+    #[command(hide = true)]
+    BenchEditor {
+        /// cde (INPUT is a stream), adjacency or halfedge (INPUT is a mesh).
+        #[arg(long, default_value = "cde")]
+        editor: String,
+        #[arg(long)]
+        input: PathBuf,
+        /// Midpoint subdivision levels applied to a mesh INPUT.
+        #[arg(long, default_value_t = 0)]
+        subdivide: u32,
+        #[arg(long, default_value_t = 2000)]
+        ops: usize,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Instead: write INPUT subdivided and compressed to this stream.
+        #[arg(long, value_name = "OUT.bft")]
+        prepare: Option<PathBuf>,
     },
 }
 
@@ -189,7 +256,15 @@ fn main() -> ExitCode {
         }
         Cmd::Decompress { input, output } => cmd_decompress(&input, &output),
         Cmd::Stats { input, json } => cmd_stats(&input, json),
-        Cmd::Demo { mesh, out } => cmd_demo(mesh.as_deref(), out.as_deref()),
+        Cmd::Demo { mesh, out } => demo_cmd::cmd_demo(mesh.as_deref(), &out),
+        Cmd::Render { input, output, from, view, config } => render_cmd::cmd_render(&input, &output, from, view.as_deref(), config.as_deref()),
+        Cmd::Report { meshes, output, stride, paper_stride, regions, levels, cap_gib } => {
+            report_cmd::cmd_report(&report_cmd::ReportArgs { meshes, out: output, stride, paper_stride, regions, levels, cap_gib })
+        }
+        Cmd::BenchEditor { editor, input, subdivide, ops, seed, prepare } => match prepare {
+            Some(out) => bench_editor::cmd_prepare(&input, subdivide, &out),
+            None => bench_editor::cmd_bench_editor(&editor, &input, subdivide, ops, seed),
+        },
         Cmd::Edit { input, script, output } => edit_cmd::cmd_edit(&input, &script, &output),
         Cmd::Finalize { input, output, index_map } => edit_cmd::cmd_finalize(&input, &output, index_map.as_deref()),
         Cmd::Sim { input, config, json, vcd, gtkw, from_cycle, to_cycle } => {
@@ -235,7 +310,7 @@ fn mesh_reason(path: &Path, e: &MeshIoError) -> String {
     }
 }
 
-fn load_mesh(path: &Path) -> Result<LoadedMesh> {
+pub(crate) fn load_mesh(path: &Path) -> Result<LoadedMesh> {
     let bytes = progress::read_file(path).map_err(|e| cannot("read", path, e))?;
     let name = path.to_string_lossy();
     with_spinner(format!("parsing {}", path.display()), || sw::io::read_mesh_bytes(&name, &bytes))
@@ -530,84 +605,9 @@ fn ms(d: Duration) -> String {
 }
 
 /// The built-in demo mesh: a genus-1 torus with square holes (boundary loops), about 245k triangles.
-fn demo_mesh() -> (String, Mesh) {
+pub(crate) fn demo_mesh() -> (String, Mesh) {
     let (n, m, holes, size) = (384, 320, 48, 4);
     let name = format!("generated torus_with_holes({n}, {m}, {holes}, {size})");
     (name, sw::generate::torus_with_holes(n, m, holes, size))
 }
 
-fn cmd_demo(mesh_path: Option<&Path>, out: Option<&Path>) -> Result<ExitCode> {
-    let total = Instant::now();
-    let (name, mesh) = match mesh_path {
-        Some(p) => (p.display().to_string(), load_mesh(p)?.mesh),
-        None => with_spinner("generating the demo mesh", demo_mesh),
-    };
-    let opts = EncodeOptions::default();
-    let t = Instant::now();
-    let enc: Encoded = with_spinner("compressing", || sw::compress(&mesh, &opts))
-        .map_err(|e| anyhow!("cannot compress {name}: {e}"))?;
-    let encode_time = t.elapsed();
-    let t = Instant::now();
-    let dec = with_spinner("decoding", || sw::decode_all(&enc.bytes))
-        .map_err(|e| anyhow!("cannot decode the stream compressed from {name}: {e}"))?;
-    let decode_time = t.elapsed();
-    let check = with_spinner("checking the round trip", || {
-        sw::verify::check_round_trip(&mesh, &enc, &dec, opts.quant_bits)
-    });
-
-    let header = Header::parse(&enc.bytes).map_err(|e| anyhow!("cannot read the stream compressed from {name}: {e}"))?;
-    let r = StreamReport::new(enc.bytes.len() as u64, &header, &dec.stats);
-    let s = &enc.stats;
-    // Reference size: the mesh as a bare binary indexed mesh (float32 xyz, three u32 per triangle).
-    let raw = 12 * s.vertices as u64 + 12 * s.triangles as u64;
-    let mtri = |d: Duration| s.triangles as f64 / d.as_secs_f64().max(1e-9) / 1e6;
-    say!("demo: {name}");
-    say!("  input          {} vertices, {} triangles", s.input_vertices, s.input_triangles);
-    say!(
-        "  dropped        {} degenerate faces, {} unreferenced vertices",
-        s.degenerate_dropped,
-        s.unreferenced_dropped
-    );
-    say!(
-        "  stream         {} vertices, {} triangles, {}",
-        r.vertices,
-        r.triangles,
-        plural(r.components, "component")
-    );
-    say!(
-        "  size           {} bytes (header+crc {}, vertex array {}, commands {}); raw indexed mesh {} bytes ({:.1}x)",
-        r.bytes,
-        r.bytes - r.vertex_array_bytes - r.command_bytes,
-        r.vertex_array_bytes,
-        r.command_bytes,
-        raw,
-        raw as f64 / r.bytes.max(1) as f64
-    );
-    say!("  connectivity   {} bits = {:.3} bits/triangle", r.connectivity_bits, r.bits_per_triangle);
-    say!("  max frontier   {}", r.max_frontier);
-    say!("  encode time    {} ({:.1} Mtri/s)", ms(encode_time), mtri(encode_time));
-    say!("  decode time    {} ({:.1} Mtri/s)", ms(decode_time), mtri(decode_time));
-
-    // The outputs are written even when the check fails: they are complete files, and what a
-    // failure needs to be looked at.
-    if let Some(dir) = out {
-        std::fs::create_dir_all(dir).map_err(|e| cannot("create", dir, e))?;
-        let bft = dir.join("plain.bft");
-        write_bytes_atomic(&bft, &enc.bytes).map_err(|e| cannot("write", &bft, e))?;
-        let ply = dir.join("decoded.ply");
-        with_spinner("writing decoded.ply", || sw::io::write_mesh_file(&dec.mesh, &ply))
-            .map_err(|e| cannot("write", &ply, mesh_reason(&ply, &e)))?;
-        say!("  wrote          {} and {}", bft.display(), ply.display());
-    }
-    match check {
-        Ok(()) => {
-            say!("round trip: PASS ({} total)", ms(total.elapsed()));
-            Ok(ExitCode::SUCCESS)
-        }
-        Err(why) => {
-            say!("round trip: FAIL: {why}");
-            eprintln!("cde: demo: round trip failed for {name}: {}", why.replace(['\n', '\r'], " "));
-            Ok(ExitCode::FAILURE)
-        }
-    }
-}

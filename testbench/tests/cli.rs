@@ -352,23 +352,48 @@ fn demo_on_a_small_mesh() {
     let o = cde(&[&"demo", &"--mesh", &input, &"--out", &out]);
     assert_ok(&o);
     let text = stdout(&o);
-    assert!(text.contains("round trip: PASS"), "{text}");
-    assert!(text.contains("bits/triangle"), "{text}");
-    let bft = out.join("plain.bft");
-    let ply = out.join("decoded.ply");
-    let s = stats_json(&bft);
+    for want in ["round trip: PASS", "bits/triangle", "editor check   PASS", "cycle model", "demo: PASS", "gtkwave "] {
+        assert!(text.contains(want), "no {want:?} in\n{text}");
+    }
+    // The streams: plain without status bits, edited with them, both decodable.
+    let plain = out.join("plain.bft");
+    let s = stats_json(&plain);
     assert_eq!(u(&s, "triangles"), non_degenerate(&mesh).len() as u64);
     assert_eq!(s["status_bits"], Value::Bool(false));
-    let back = sw::io::read_mesh_file(&ply).unwrap().mesh;
-    assert_eq!(back.triangles.len(), mesh.triangles.len());
+    let e = stats_json(&out.join("edited.bft"));
+    assert_eq!(e["status_bits"], Value::Bool(true));
+    assert!(u(&e, "deleted_triangles") > 0 && u(&e, "appended_components") > 0, "{e}");
+    // The waveform passes the project's checker; the save file names it.
+    let vcd = fs::read(out.join("edited.vcd")).unwrap();
+    testbench::vcd_check::check_bytes(&vcd).unwrap_or_else(|e| panic!("edited.vcd: {e}"));
+    assert!(fs::read_to_string(out.join("edited.gtkw")).unwrap().contains("edited.vcd"));
+    // The renders are PNGs of the default size, and the edit shows.
+    let decode = |name: &str| {
+        let d = png::Decoder::new(std::io::BufReader::new(fs::File::open(out.join(name)).unwrap()));
+        let mut r = d.read_info().unwrap();
+        let mut buf = vec![0; r.output_buffer_size().unwrap()];
+        let info = r.next_frame(&mut buf).unwrap();
+        (info.width, info.height, buf)
+    };
+    let (w, h, before) = decode("before.png");
+    let (w2, h2, after) = decode("after.png");
+    assert_eq!((w, h), (w2, h2));
+    assert!(before != after, "the edit changes the picture");
+    let summary = fs::read_to_string(out.join("summary.txt")).unwrap();
+    assert!(summary.contains("demo: PASS") && summary.contains("edit latency"), "{summary}");
 }
 
 #[test]
 fn demo_default_mesh_passes() {
-    let o = cde(&[&"demo"]);
+    // As the README runs it: no arguments, outputs in ./cde-demo.
+    let dir = TempDir::new("demodefault");
+    let o = Command::new(CDE).arg("demo").current_dir(&dir.0).output().unwrap();
     assert_ok(&o);
     let text = stdout(&o);
-    assert!(text.contains("round trip: PASS"), "{text}");
+    assert!(text.contains("round trip: PASS") && text.contains("demo: PASS"), "{text}");
+    for f in ["plain.bft", "edited.bft", "edited.vcd", "edited.gtkw", "before.png", "after.png", "summary.txt"] {
+        assert!(dir.path("cde-demo").join(f).is_file(), "cde-demo/{f} missing");
+    }
 }
 
 #[test]

@@ -1,8 +1,4 @@
-//! The paper's Tables 2 and 3 and Figures 5 and 6, measured on this machine:
-//!
-//! `cargo run --release -p cde-sw --example edit_tables -- [--stride N] [--regions R] [--locate paper|default] [MESH...]`
-//!
-//! MESH is a path, or a name under the mesh set (`paper/horse.ply.gz`, or `paper/horse` for short).
+//! The paper's Tables 2 and 3 and Figures 5 and 6, measured on this machine (for `cde report`):
 //! - Table 2: data bytes of the half-edge editor, the adjacency ("generic") editor and the CDE session,
 //!   counted from their structures at open (before any edit).
 //! - Table 3: average latency of delete-face / delete-vertex / delete-edge applied to each face, vertex and
@@ -10,6 +6,7 @@
 //! - Figure 5: CDE latency percentiles per primitive.
 //! - Figure 6: per-op latency of delete-vertex in batches of 1..32 vertices of one region (BFS over the
 //!   faces from a random vertex), R random regions per batch size.
+use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use sw::edit::generic::GenericEditor;
@@ -17,10 +14,10 @@ use sw::edit::halfedge::HalfEdgeEditor;
 use sw::edit::{EditOp, EditOptions, Locate, Session};
 use sw::generate::SplitMix64;
 
-const DEFAULT_MESHES: [&str; 4] = ["paper/bun_zipper", "paper/horse", "paper/dragon_vrip", "awkward/turbineblade"];
-const BATCHES: [usize; 6] = [1, 2, 4, 8, 16, 32];
+pub const DEFAULT_MESHES: [&str; 4] = ["paper/bun_zipper", "paper/horse", "paper/dragon_vrip", "awkward/turbineblade"];
+pub const BATCHES: [usize; 6] = [1, 2, 4, 8, 16, 32];
 
-fn resolve(name: &str) -> Result<PathBuf, String> {
+pub fn resolve(name: &str) -> Result<PathBuf, String> {
     let p = PathBuf::from(name);
     if p.is_file() {
         return Ok(p);
@@ -33,14 +30,14 @@ fn resolve(name: &str) -> Result<PathBuf, String> {
     Err(format!("mesh {name} not found (as a path or under the mesh set)"))
 }
 
-fn cpu_model() -> String {
+pub fn cpu_model() -> String {
     std::fs::read_to_string("/proc/cpuinfo")
         .ok()
         .and_then(|s| s.lines().find(|l| l.starts_with("model name")).map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string()))
         .unwrap_or_else(|| "unknown".into())
 }
 
-fn uptime() -> String {
+pub fn uptime() -> String {
     std::process::Command::new("uptime")
         .output()
         .ok()
@@ -48,7 +45,7 @@ fn uptime() -> String {
         .unwrap_or_else(|| std::fs::read_to_string("/proc/loadavg").unwrap_or_default().trim().to_string())
 }
 
-fn kib(b: usize) -> String {
+pub fn kib(b: usize) -> String {
     let k = (b as f64 / 1024.0).round() as u64;
     let s = k.to_string();
     let mut out = String::new();
@@ -63,17 +60,17 @@ fn kib(b: usize) -> String {
 
 /// Latencies (µs) of successful ops, errors, and CDE commands decoded over the successful ops.
 #[derive(Default)]
-struct Run {
-    lat: Vec<f64>,
-    errors: usize,
-    commands: u64,
+pub struct Run {
+    pub lat: Vec<f64>,
+    pub errors: usize,
+    pub commands: u64,
 }
 
 impl Run {
-    fn avg(&self) -> f64 {
+    pub fn avg(&self) -> f64 {
         self.lat.iter().sum::<f64>() / self.lat.len().max(1) as f64
     }
-    fn q(&self, p: f64) -> f64 {
+    pub fn q(&self, p: f64) -> f64 {
         let mut l = self.lat.clone();
         l.sort_by(|a, b| a.partial_cmp(b).unwrap());
         if l.is_empty() {
@@ -81,13 +78,13 @@ impl Run {
         }
         l[(((l.len() - 1) as f64) * p).round() as usize]
     }
-    fn max(&self) -> f64 {
+    pub fn max(&self) -> f64 {
         self.lat.iter().copied().fold(f64::NAN, f64::max)
     }
-    fn share_within(&self, us: f64) -> f64 {
+    pub fn share_within(&self, us: f64) -> f64 {
         100.0 * self.lat.iter().filter(|&&x| x <= us).count() as f64 / self.lat.len().max(1) as f64
     }
-    fn per_op_commands(&self) -> f64 {
+    pub fn per_op_commands(&self) -> f64 {
         self.commands as f64 / self.lat.len().max(1) as f64
     }
 }
@@ -145,31 +142,31 @@ fn time_halfedge(h: &mut HalfEdgeEditor, ops: &[EditOp]) -> Run {
     r
 }
 
-struct Mem {
-    he_aux: usize,
-    he_peak: usize,
-    adj_aux: usize,
-    adj_peak: usize,
-    cde_aux: usize,
-    cde_peak: usize,
-    stream: usize,
-    map_entries: usize,
-    multi_fan: usize,
+pub struct Mem {
+    pub he_aux: usize,
+    pub he_peak: usize,
+    pub adj_aux: usize,
+    pub adj_peak: usize,
+    pub cde_aux: usize,
+    pub cde_peak: usize,
+    pub stream: usize,
+    pub map_entries: usize,
+    pub multi_fan: usize,
 }
 
-struct Row {
-    name: String,
-    vertices: usize,
-    triangles: usize,
-    edges: usize,
-    mem: Mem,
+pub struct Row {
+    pub name: String,
+    pub vertices: usize,
+    pub triangles: usize,
+    pub edges: usize,
+    pub mem: Mem,
     /// [face, vertex, edge] for CDE, generic, half-edge.
-    cde: [Run; 3],
-    gen: [Run; 3],
-    he: [Run; 3],
+    pub cde: [Run; 3],
+    pub gen: [Run; 3],
+    pub he: [Run; 3],
     /// Per batch size: (CDE µs per op, CDE commands per op, generic µs per op, failed ops share).
-    batch: Vec<(f64, f64, f64, f64)>,
-    seconds: f64,
+    pub batch: Vec<(f64, f64, f64, f64)>,
+    pub seconds: f64,
 }
 
 /// `k` vertices of one region: breadth-first over the faces from `seed`, in visiting order.
@@ -191,7 +188,10 @@ fn region(g: &GenericEditor, seed: u32, k: usize) -> Vec<u32> {
     out
 }
 
-fn measure(name: &str, path: &Path, stride: usize, regions: usize, locate: Locate) -> Row {
+/// Measures one mesh: memory at open, every `stride`-th face, vertex and edge deleted, timed and
+/// undone, on the CDE session (with `locate`), the adjacency editor and the half-edge editor; and
+/// `regions` batches of each size.
+pub fn measure(name: &str, path: &Path, stride: usize, regions: usize, locate: Locate) -> Row {
     let t0 = Instant::now();
     let input = sw::io::read_mesh_file(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())).mesh;
     let enc = sw::compress(&input, &Default::default()).expect("compress");
@@ -288,67 +288,41 @@ fn measure(name: &str, path: &Path, stride: usize, regions: usize, locate: Locat
     }
 }
 
-fn main() {
-    let mut stride = 1usize;
-    let mut regions = 1000usize;
-    let mut locate = Locate::Paper;
-    let mut names: Vec<String> = Vec::new();
-    let mut args = std::env::args().skip(1);
-    while let Some(a) = args.next() {
-        match a.as_str() {
-            "--stride" => stride = args.next().and_then(|s| s.parse().ok()).filter(|&n| n > 0).expect("--stride N (N >= 1)"),
-            "--regions" => regions = args.next().and_then(|s| s.parse().ok()).expect("--regions R"),
-            "--locate" => {
-                locate = match args.next().as_deref() {
-                    Some("paper") => Locate::Paper,
-                    Some("default") => EditOptions::default().locate,
-                    _ => panic!("--locate paper|default"),
-                }
-            }
-            _ => names.push(a),
-        }
+/// The markdown of Tables 2 and 3 and Figures 5 and 6 for measured rows.
+pub fn markdown(rows: &[Row], stride: usize, regions: usize, locate: Locate) -> String {
+    let mut s = String::new();
+    macro_rules! pl {
+        ($s:ident, $($t:tt)*) => {{
+            let _ = writeln!($s, $($t)*);
+        }};
     }
-    if names.is_empty() {
-        names = DEFAULT_MESHES.iter().map(|s| s.to_string()).collect();
+    macro_rules! p {
+        ($s:ident, $($t:tt)*) => {{
+            let _ = write!($s, $($t)*);
+        }};
     }
-    println!("## Compression-domain editing: Tables 2 and 3, Figures 5 and 6\n");
-    println!("- machine: {} ({} logical CPUs)", cpu_model(), std::thread::available_parallelism().map_or(0, |n| n.get()));
-    println!("- load at start: `{}`", uptime());
-    println!("- CDE: location map every {} commands, locate = {locate:?}, no recompression", EditOptions::default().map_interval);
-    println!("- stride {stride} (every {stride}-th face, vertex and edge), {regions} regions per batch size\n");
+    pl!(s, "## Compression-domain editing: Tables 2 and 3, Figures 5 and 6\n");
+    pl!(s, "- machine: {} ({} logical CPUs)", cpu_model(), std::thread::available_parallelism().map_or(0, |n| n.get()));
+    pl!(s, "- load at start: `{}`", uptime());
+    pl!(s, "- CDE: location map every {} commands, locate = {locate:?}, no recompression", EditOptions::default().map_interval);
+    pl!(s, "- stride {stride} (every {stride}-th face, vertex and edge), {regions} regions per batch size\n");
 
-    let mut rows = Vec::new();
-    for n in &names {
-        let path = match resolve(n) {
-            Ok(p) => p,
-            Err(e) => {
-                eprintln!("skipping: {e}");
-                continue;
-            }
-        };
-        let short = path.file_name().unwrap().to_string_lossy().split('.').next().unwrap_or("").to_string();
-        eprintln!("measuring {} ...", path.display());
-        let r = measure(&short, &path, stride, regions, locate);
-        eprintln!("  {:.1} s", r.seconds);
-        rows.push(r);
-    }
-
-    println!("### Meshes\n");
-    println!("| Dataset | Vertices | Triangles | Edges | multi-fan vertices (half-edge) | stream bytes (with status bits) | location-map entries | run time (s) |");
-    println!("|---|---:|---:|---:|---:|---:|---:|---:|");
-    for r in &rows {
-        println!(
+    pl!(s, "### Meshes\n");
+    pl!(s, "| Dataset | Vertices | Triangles | Edges | multi-fan vertices (half-edge) | stream bytes (with status bits) | location-map entries | run time (s) |");
+    pl!(s, "|---|---:|---:|---:|---:|---:|---:|---:|");
+    for r in rows {
+        pl!(s, 
             "| {} | {} | {} | {} | {} | {} | {} | {:.1} |",
             r.name, r.vertices, r.triangles, r.edges, r.mem.multi_fan, r.mem.stream, r.mem.map_entries, r.seconds
         );
     }
 
-    println!("\n### Table 2: auxiliary data structures and peak data (KiB, counted at open)\n");
-    println!("| Dataset | aux Half-edge | aux Adj. | aux CDE (% of Adj.) | peak Half-edge | peak Adj. | peak CDE (% of Adj.) |");
-    println!("|---|---:|---:|---:|---:|---:|---:|");
-    for r in &rows {
+    pl!(s, "\n### Table 2: auxiliary data structures and peak data (KiB, counted at open)\n");
+    pl!(s, "| Dataset | aux Half-edge | aux Adj. | aux CDE (% of Adj.) | peak Half-edge | peak Adj. | peak CDE (% of Adj.) |");
+    pl!(s, "|---|---:|---:|---:|---:|---:|---:|");
+    for r in rows {
         let m = &r.mem;
-        println!(
+        pl!(s, 
             "| {} | {} | {} | {} ({:.1}%) | {} | {} | {} ({:.1}%) |",
             r.name,
             kib(m.he_aux),
@@ -361,20 +335,20 @@ fn main() {
             100.0 * m.cde_peak as f64 / m.adj_peak as f64
         );
     }
-    println!();
-    println!("- Half-edge: 16 B per half-edge (origin, next, twin, face), 4 B per face (one half-edge), 1 B per face (live flag),");
-    println!("  4 B per vertex (one outgoing half-edge or a fan-list index), fallback fan lists for multi-fan vertices, 12 B per vertex (f32 positions).");
-    println!("  aux = everything but the positions, the origin fields (the indexed triangle list, 12 B per face) and the live flags.");
-    println!("- Adj.: 12 B per vertex (f32 positions), 12 B per triangle, 1 B per triangle (live flag), per vertex a Vec (24 B) of 4-B face ids;");
-    println!("  aux = the adjacency lists (Vec headers included).");
-    println!("- CDE: aux = location map + exit flags + vertex instance table + id maps (`Session::auxiliary_bytes`); peak = aux + the stream");
-    println!("  (header, vertex array of quantized records, commands with status bits, CRC).");
+    pl!(s, "");
+    pl!(s, "- Half-edge: 16 B per half-edge (origin, next, twin, face), 4 B per face (one half-edge), 1 B per face (live flag),");
+    pl!(s, "  4 B per vertex (one outgoing half-edge or a fan-list index), fallback fan lists for multi-fan vertices, 12 B per vertex (f32 positions).");
+    pl!(s, "  aux = everything but the positions, the origin fields (the indexed triangle list, 12 B per face) and the live flags.");
+    pl!(s, "- Adj.: 12 B per vertex (f32 positions), 12 B per triangle, 1 B per triangle (live flag), per vertex a Vec (24 B) of 4-B face ids;");
+    pl!(s, "  aux = the adjacency lists (Vec headers included).");
+    pl!(s, "- CDE: aux = location map + exit flags + vertex instance table + id maps (`Session::auxiliary_bytes`); peak = aux + the stream");
+    pl!(s, "  (header, vertex array of quantized records, commands with status bits, CRC).");
 
-    println!("\n### Table 3: average latency (µs) of an edit primitive (each applied, timed, then undone)\n");
-    println!("| Dataset | stride | Delete-face CDE | Delete-face GEN | Delete-vertex CDE | Delete-vertex GEN | Delete-edge CDE | Delete-edge GEN | CDE commands decoded per op (face / vertex / edge) |");
-    println!("|---|---:|---:|---:|---:|---:|---:|---:|---|");
-    for r in &rows {
-        println!(
+    pl!(s, "\n### Table 3: average latency (µs) of an edit primitive (each applied, timed, then undone)\n");
+    pl!(s, "| Dataset | stride | Delete-face CDE | Delete-face GEN | Delete-vertex CDE | Delete-vertex GEN | Delete-edge CDE | Delete-edge GEN | CDE commands decoded per op (face / vertex / edge) |");
+    pl!(s, "|---|---:|---:|---:|---:|---:|---:|---:|---|");
+    for r in rows {
+        pl!(s, 
             "| {} | {stride} | {:.1} | {:.2} | {:.1} | {:.2} | {:.1} | {:.2} | {:.0} / {:.0} / {:.0} |",
             r.name,
             r.cde[0].avg(),
@@ -388,12 +362,12 @@ fn main() {
             r.cde[2].per_op_commands()
         );
     }
-    println!();
-    println!("Ops timed (successful; failed ones, e.g. delete-vertex of a faceless vertex, are not averaged), and the half-edge editor for comparison:\n");
-    println!("| Dataset | ops face / vertex / edge | failed face / vertex / edge | Half-edge µs face / vertex / edge |");
-    println!("|---|---|---|---|");
-    for r in &rows {
-        println!(
+    pl!(s, "");
+    pl!(s, "Ops timed (successful; failed ones, e.g. delete-vertex of a faceless vertex, are not averaged), and the half-edge editor for comparison:\n");
+    pl!(s, "| Dataset | ops face / vertex / edge | failed face / vertex / edge | Half-edge µs face / vertex / edge |");
+    pl!(s, "|---|---|---|---|");
+    for r in rows {
+        pl!(s, 
             "| {} | {} / {} / {} | {} / {} / {} | {:.2} / {:.2} / {:.2} |",
             r.name,
             r.cde[0].lat.len(),
@@ -408,13 +382,13 @@ fn main() {
         );
     }
 
-    println!("\n### Figure 5: CDE latency distribution (µs)\n");
-    println!("| Dataset | primitive | p50 | p99 | p99.9 | max | ops within 2 ms |");
-    println!("|---|---|---:|---:|---:|---:|---:|");
-    for r in &rows {
+    pl!(s, "\n### Figure 5: CDE latency distribution (µs)\n");
+    pl!(s, "| Dataset | primitive | p50 | p99 | p99.9 | max | ops within 2 ms |");
+    pl!(s, "|---|---|---:|---:|---:|---:|---:|");
+    for r in rows {
         for (i, p) in ["delete-face", "delete-vertex", "delete-edge"].iter().enumerate() {
             let x = &r.cde[i];
-            println!(
+            pl!(s, 
                 "| {} | {p} | {:.1} | {:.1} | {:.1} | {:.1} | {:.3}% |",
                 r.name,
                 x.q(0.5),
@@ -427,10 +401,10 @@ fn main() {
     }
 
     const EDGES: [f64; 8] = [25.0, 50.0, 100.0, 200.0, 500.0, 1000.0, 2000.0, f64::INFINITY];
-    println!("\nShare of the total CDE edit time spent in ops of each latency range (the paper's Fig. 5 y axis):\n");
-    println!("| Dataset | primitive | <25 µs | 25-50 | 50-100 | 100-200 | 200-500 | 500-1000 | 1-2 ms | >2 ms |");
-    println!("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|");
-    for r in &rows {
+    pl!(s, "\nShare of the total CDE edit time spent in ops of each latency range (the paper's Fig. 5 y axis):\n");
+    pl!(s, "| Dataset | primitive | <25 µs | 25-50 | 50-100 | 100-200 | 200-500 | 500-1000 | 1-2 ms | >2 ms |");
+    pl!(s, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for r in rows {
         for (i, p) in ["delete-face", "delete-vertex", "delete-edge"].iter().enumerate() {
             let mut t = [0.0f64; 8];
             for &x in &r.cde[i].lat {
@@ -438,30 +412,31 @@ fn main() {
             }
             let total: f64 = t.iter().sum::<f64>().max(1e-300);
             let cells: Vec<String> = t.iter().map(|x| format!("{:.1}%", 100.0 * x / total)).collect();
-            println!("| {} | {p} | {} |", r.name, cells.join(" | "));
+            pl!(s, "| {} | {p} | {} |", r.name, cells.join(" | "));
         }
     }
 
-    println!("\n### Figure 6: batching of delete-vertex (µs per op; {regions} regions per batch size)\n");
-    println!("CDE: `Session::apply_batch` (one shared decoding window per run of delete-vertex); the ops that fail in the generic editor's sequential order are left out of the batch (failed column).\n");
-    print!("| Dataset |");
+    pl!(s, "\n### Figure 6: batching of delete-vertex (µs per op; {regions} regions per batch size)\n");
+    pl!(s, "CDE: `Session::apply_batch` (one shared decoding window per run of delete-vertex); the ops that fail in the generic editor's sequential order are left out of the batch (failed column).\n");
+    p!(s, "| Dataset |");
     for k in BATCHES {
-        print!(" k={k} CDE |");
+        p!(s, " k={k} CDE |");
     }
-    println!(" GEN (k=1 .. 32) | CDE commands per op (k=1 .. 32) | failed ops (k=32) |");
-    print!("|---|");
+    pl!(s, " GEN (k=1 .. 32) | CDE commands per op (k=1 .. 32) | failed ops (k=32) |");
+    p!(s, "|---|");
     for _ in BATCHES {
-        print!("---:|");
+        p!(s, "---:|");
     }
-    println!("---|---|---:|");
-    for r in &rows {
-        print!("| {} |", r.name);
+    pl!(s, "---|---|---:|");
+    for r in rows {
+        p!(s, "| {} |", r.name);
         for b in &r.batch {
-            print!(" {:.1} |", b.0);
+            p!(s, " {:.1} |", b.0);
         }
         let gen: Vec<String> = r.batch.iter().map(|b| format!("{:.2}", b.2)).collect();
         let cmd: Vec<String> = r.batch.iter().map(|b| format!("{:.0}", b.1)).collect();
-        println!(" {} | {} | {:.1}% |", gen.join(" / "), cmd.join(" / "), r.batch.last().map_or(0.0, |b| b.3));
+        pl!(s, " {} | {} | {:.1}% |", gen.join(" / "), cmd.join(" / "), r.batch.last().map_or(0.0, |b| b.3));
     }
-    println!("\n- load at end: `{}`", uptime());
+    pl!(s, "\n- load at end: `{}`", uptime());
+    s
 }
