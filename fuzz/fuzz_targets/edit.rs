@@ -70,17 +70,20 @@ impl<'a> Bytes<'a> {
     }
 }
 
-/// Editor options from three bytes: map interval 1..=200, locate method, recompression threshold
-/// (None, 0.5, or 0.00..=0.31); always cross-checking the two locate methods.
+/// Editor options from three bytes: fine resume points every 1..=50 commands, 1..=4 of them per
+/// location-map entry (map interval 1..=200), locate method, recompression threshold (None, 0.5, or
+/// 0.00..=0.31); always cross-checking the two locate methods.
 fn options(o: [u8; 3]) -> EditOptions {
-    let map_interval = 1 + (u16::from_le_bytes([o[0], o[1]]) % 200) as usize;
+    let per = 1 + (o[1] >> 6) as usize;
+    let jump_interval = 1 + (u16::from_le_bytes([o[0], o[1] & 63]) % 50) as usize;
+    let map_interval = per * jump_interval;
     let locate = if o[2] & 1 != 0 { Locate::Paper } else { Locate::Jump };
     let recompress_threshold = match (o[2] >> 1) & 3 {
         0 => None,
         1 => Some(0.5),
         _ => Some((o[2] >> 3) as f64 / 100.0),
     };
-    EditOptions { map_interval, jump_interval: 1 + (o[1] as usize % 40), locate, recompress_threshold, cross_check: true }
+    EditOptions { map_interval, jump_interval, locate, recompress_threshold, cross_check: true }
 }
 
 /// The quantization box of a stream: `bbox_min ..= bbox_min + (2^bits - 1) * step` per axis.
