@@ -2,9 +2,10 @@
 //! the cycle model emits, so an edit can be seen, and seen to be decoded the same way by the hardware.
 //! Pure: no file or terminal I/O.
 //!
-//! * Projection: **orthographic**. The camera turns about the world's +Y axis (`azimuth`, degrees;
-//!   0 looks along -Z, with +X to the right and +Y up) and then tilts (`elevation`, degrees; positive
-//!   looks down from above). The default framing fits the projection of the bounding box of *all*
+//! * Projection: **orthographic**. The camera turns about the world's up axis, +Y by default
+//!   (`azimuth`, degrees; 0 looks along -Z, with +X to the right and +Y up) and then tilts
+//!   (`elevation`, degrees; positive looks down from above). With [`Up::Z`] (scanned meshes are often
+//!   Z-up) +Z is up and azimuth 0 looks along +Y, +X still to the right. The default framing fits the projection of the bounding box of *all*
 //!   positions (so deleting faces does not move the camera) into [`FILL`] of the image at `zoom` 1,
 //!   centred; `zoom` 2 shows half the width.
 //! * Coverage: vertices snap to 1/256 pixel ([`SUBPIXEL_BITS`]); integer edge functions are evaluated
@@ -47,10 +48,18 @@ const DIFFUSE: f64 = 0.78;
 const LIGHT: [f64; 3] = [-0.45, 0.6, 1.0];
 
 /// The `--view` syntax, for the CLI's help.
-pub const VIEW_SYNTAX: &str = "comma-separated KEY=VALUE: az=DEG (azimuth about +Y, default 30), el=DEG \
-(elevation, default 20), zoom=F (default 1: the bounding box fills 90%), size=WxH (default 800x600, at most \
+pub const VIEW_SYNTAX: &str = "comma-separated KEY=VALUE: az=DEG (azimuth about the up axis, default 30), el=DEG \
+(elevation, default 20), up=y|z (the world's up axis, default y), zoom=F (default 1: the bounding box fills 90%), size=WxH (default 800x600, at most \
 8192 a side and 4096x4096 pixels), shade=flat|lambert (default lambert), bg=RRGGBB (hex, default 262a34); \
 orthographic; e.g. az=0,el=0,zoom=1.2,size=1024x768,shade=flat";
+
+/// Which world axis points up on screen.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Up {
+    #[default]
+    Y,
+    Z,
+}
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Shading {
@@ -64,10 +73,11 @@ pub enum Shading {
 /// The camera and the picture.
 #[derive(Clone, Debug, PartialEq)]
 pub struct View {
-    /// Degrees about the world's +Y axis; 0 looks along -Z (+X right), 90 looks along -X.
+    /// Degrees about the up axis; with +Y up, 0 looks along -Z (+X right) and 90 along -X.
     pub azimuth: f64,
     /// Degrees of tilt; positive looks down on the mesh from above.
     pub elevation: f64,
+    pub up: Up,
     /// Magnification over the default framing (> 0).
     pub zoom: f64,
     pub width: u32,
@@ -81,6 +91,7 @@ impl Default for View {
         View {
             azimuth: 30.0,
             elevation: 20.0,
+            up: Up::Y,
             zoom: 1.0,
             width: 800,
             height: 600,
@@ -92,7 +103,7 @@ impl Default for View {
 
 /// A `--view` string that cannot be used.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("bad view `{item}`: {reason} (syntax: {VIEW_SYNTAX})")]
+#[error("bad view item `{item}`: {reason}")]
 pub struct ViewError {
     pub item: String,
     pub reason: String,
@@ -117,6 +128,13 @@ impl View {
             match key {
                 "az" => v.azimuth = parse_finite(value).ok_or_else(|| err("expected degrees"))?,
                 "el" => v.elevation = parse_finite(value).ok_or_else(|| err("expected degrees"))?,
+                "up" => {
+                    v.up = match value {
+                        "y" | "Y" => Up::Y,
+                        "z" | "Z" => Up::Z,
+                        _ => return Err(err("expected y or z")),
+                    }
+                }
                 "zoom" => {
                     v.zoom = parse_finite(value)
                         .filter(|z| *z > 0.0 && *z <= 1000.0)
@@ -140,7 +158,7 @@ impl View {
                     }
                 }
                 "bg" => v.background = parse_rgb(value).ok_or_else(|| err("expected RRGGBB in hex"))?,
-                _ => return Err(err("unknown key (keys: az, el, zoom, size, shade, bg)")),
+                _ => return Err(err("unknown key (keys: az, el, up, zoom, size, shade, bg)")),
             }
             seen.push(key);
         }
@@ -168,9 +186,13 @@ impl fmt::Display for View {
             Shading::Flat => "flat",
             Shading::Lambert => "lambert",
         };
+        let up = match self.up {
+            Up::Y => "y",
+            Up::Z => "z",
+        };
         write!(
             f,
-            "az={},el={},zoom={},size={}x{},shade={shade},bg={r:02x}{g:02x}{b:02x}",
+            "az={},el={},up={up},zoom={},size={}x{},shade={shade},bg={r:02x}{g:02x}{b:02x}",
             self.azimuth, self.elevation, self.zoom, self.width, self.height
         )
     }
@@ -224,6 +246,14 @@ impl Camera {
         let right = [az.cos(), 0.0, -az.sin()];
         let toward = [az.sin() * el.cos(), el.sin(), az.cos() * el.cos()];
         let up = cross(toward, right);
+        // Z up: the Y-up frame turned a quarter about +X (frame (x, y, z) is world (x, -z, y)).
+        let (right, up, toward) = match view.up {
+            Up::Y => (right, up, toward),
+            Up::Z => {
+                let turn = |v: [f64; 3]| [v[0], -v[2], v[1]];
+                (turn(right), turn(up), turn(toward))
+            }
+        };
         let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
         for p in positions.iter().filter(|p| p.iter().all(|c| c.is_finite())) {
             for k in 0..3 {
@@ -308,10 +338,12 @@ pub fn rasterize(positions: &[[f64; 3]], triangles: &[[u32; 3]], view: &View, mu
     let half = one / 2;
     let (w, h) = (cam.width as i64, cam.height as i64);
     for (ti, t) in triangles.iter().enumerate() {
-        let Some(p) = t.iter().map(|&v| projected.get(v as usize).copied()).collect::<Option<Vec<_>>>() else {
+        let at = |v: u32| projected.get(v as usize).copied();
+        let (Some(p0), Some(p1), Some(p2)) = (at(t[0]), at(t[1]), at(t[2])) else {
             stats.bad_index += 1;
             continue;
         };
+        let p = [p0, p1, p2];
         let ok = |c: f64, extent: i64| c.is_finite() && c >= -GUARD_BAND && c <= extent as f64 + GUARD_BAND;
         if !p.iter().all(|q| ok(q[0], w) && ok(q[1], h) && q[2].is_finite()) {
             stats.outside += 1;

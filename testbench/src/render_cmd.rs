@@ -31,7 +31,7 @@ impl std::fmt::Display for From {
 /// with `view` (see [`render::VIEW_SYNTAX`]) and writes `output` atomically.
 pub fn cmd_render(input: &Path, output: &Path, from: From, view: Option<&str>, config: Option<&Path>) -> Result<ExitCode> {
     let view = match view {
-        Some(s) => View::parse(s).map_err(|e| anyhow::anyhow!("--view: {e}"))?,
+        Some(s) => View::parse(s).map_err(|e| anyhow::anyhow!("--view: {e} (see cde render --help)"))?,
         None => View::default(),
     };
     let bytes = crate::progress::read_file(input).map_err(|e| cannot("read", input, e))?;

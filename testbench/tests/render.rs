@@ -57,6 +57,10 @@ fn framing_is_the_documented_one() {
     let fill = ((x1 - x0) / v.width as f64).max((y1 - y0) / v.height as f64);
     assert!((fill - render::FILL).abs() < 1e-9, "{fill}");
     assert!(((x0 + x1) / 2.0 - 400.0).abs() < 1e-9 && ((y0 + y1) / 2.0 - 300.0).abs() < 1e-9);
+    // Z up: +Z is up on screen, azimuth 0 looks along +Y with +X to the right.
+    let cam = Camera::new(&View { up: render::Up::Z, ..front_view(100, 100) }, &cube);
+    assert_eq!((cam.right, cam.up), ([1.0, 0.0, 0.0], [0.0, 0.0, 1.0]));
+    assert!(cam.toward[1] < -0.999, "{:?}", cam.toward);
 }
 
 #[test]
@@ -326,7 +330,8 @@ fn golden_and_model_renders_are_identical() {
 
 #[test]
 fn view_strings() {
-    let v: View = "az=30,el=-20,zoom=1.5,size=640x480,shade=flat,bg=#ffffff".parse().unwrap();
+    let v: View = "az=30,el=-20,up=z,zoom=1.5,size=640x480,shade=flat,bg=#ffffff".parse().unwrap();
+    assert_eq!(v.up, render::Up::Z);
     assert_eq!((v.azimuth, v.elevation, v.zoom, v.width, v.height), (30.0, -20.0, 1.5, 640, 480));
     assert_eq!((v.shading, v.background), (Shading::Flat, [255, 255, 255]));
     assert_eq!(View::parse(&v.to_string()).unwrap(), v);
@@ -345,12 +350,13 @@ fn view_strings() {
         "size=5000x5000",
         "size=640",
         "shade=phong",
+        "up=x",
         "bg=12345",
         "bg=zzzzzz",
         "az=1,",
     ] {
         let e = View::parse(bad).unwrap_err();
-        assert!(e.to_string().contains("syntax"), "{bad}: {e}");
+        assert!(e.to_string().starts_with("bad view item"), "{bad}: {e}");
     }
     assert!(View::parse("el=1,colour=red").unwrap_err().to_string().contains("unknown key"));
 }
@@ -390,4 +396,43 @@ fn render_file_from_env() {
     let (img, s) = render_with_stats(&scene.positions, &scene.triangles, &view);
     eprintln!("{s:?} in {:?}", t.elapsed());
     std::fs::write(&output, encode_png(&img)).unwrap();
+}
+
+#[test]
+fn cde_render_end_to_end() {
+    let dir = std::env::temp_dir().join(format!("cde-render-cli-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let (_, edited, _) = edited_grid();
+    let input = dir.join("edited.bft");
+    std::fs::write(&input, &edited).unwrap();
+    let cde = |args: &[&str]| std::process::Command::new(env!("CARGO_BIN_EXE_cde")).arg("render").args(args).output().unwrap();
+    let arg = |p: &std::path::Path| p.to_str().unwrap().to_string();
+    let (g, m) = (dir.join("g.png"), dir.join("m.png"));
+    let view = "az=0,el=0,size=200x150,shade=flat";
+    let out = cde(&[&arg(&input), "-o", &arg(&g), "--view", view]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let line = String::from_utf8(out.stdout).unwrap();
+    assert!(line.contains("golden decoder") && line.contains("1 deleted faces left out") && line.lines().count() == 1, "{line}");
+    let out = cde(&[&arg(&input), "-o", &arg(&m), "--from", "model", "--view", view]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let (gb, mb) = (std::fs::read(&g).unwrap(), std::fs::read(&m).unwrap());
+    assert!(gb == mb, "golden and model PNGs differ");
+    let scene = golden_scene(&edited).unwrap();
+    assert!(gb == encode_png(&render(&scene.positions, &scene.triangles, &View::parse(view).unwrap())));
+    // Errors: one line naming the problem, exit 1, nothing written.
+    let bad = dir.join("bad.png");
+    for (args, needle) in [
+        (vec![arg(&input), "-o".into(), arg(&bad), "--view".into(), "az=1,tilt=2".into()], "unknown key"),
+        (vec![arg(&dir.join("missing.bft")), "-o".into(), arg(&bad)], "cannot read"),
+        (vec![arg(&input), "-o".into(), arg(&bad), "--from".into(), "model".into(), "--config".into(), arg(&input)], "cannot read"),
+    ] {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let out = cde(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.starts_with("cde: ") && err.contains(needle) && err.trim_end().lines().count() == 1, "{args:?}: {err}");
+        assert!(!bad.exists());
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
 }
