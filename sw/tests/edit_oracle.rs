@@ -229,10 +229,25 @@ fn batches_match_sequential_deletes() {
         }
         assert_eq!(triangle_multiset(a.live_mesh().unwrap().triangles), triangle_multiset(decode_all(&enc.bytes).unwrap().mesh.triangles));
     }
-    // A failing op in a batch leaves the session untouched.
-    let mut s = Session::open(&enc.bytes, EditOptions::default()).unwrap();
-    let before = s.bytes().to_vec();
-    let err = s.apply_batch(&[EditOp::DeleteVertex { v: 3 }, EditOp::DeleteVertex { v: 3 }]).unwrap_err();
-    assert!(err.to_string().starts_with("op 1"), "{err}");
-    assert_eq!(s.bytes(), &before[..]);
+    // A failing op in a batch leaves the session untouched, byte for byte and with no undo step left,
+    // whether the batch rolls back by undoing (deletes and moves) or from a copy (add-face), with
+    // either locate method.
+    let h = sw::Header::parse(&enc.bytes).unwrap();
+    let to = (h.bbox_min[0], h.bbox_min[1], h.bbox_min[2]);
+    let batches: Vec<Vec<EditOp>> = vec![
+        vec![EditOp::DeleteVertex { v: 3 }, EditOp::DeleteVertex { v: 3 }],
+        vec![EditOp::DeleteVertex { v: 3 }, EditOp::MoveVertex { v: 9, to }, EditOp::DeleteFace { v0: 0, v1: 0, v2: 1 }],
+        vec![EditOp::MoveVertex { v: 9, to }, EditOp::DeleteVertex { v: 5 }, EditOp::DeleteVertex { v: 6 }, EditOp::DeleteVertex { v: u32::MAX }],
+        vec![EditOp::DeleteVertex { v: 3 }, EditOp::AddFace { v0: 1, v1: 2, v2: 300 }, EditOp::DeleteVertex { v: 3 }],
+    ];
+    for locate in [sw::edit::Locate::Jump, sw::edit::Locate::Paper] {
+        for ops in &batches {
+            let mut s = Session::open(&enc.bytes, EditOptions { locate, ..Default::default() }).unwrap();
+            let before = s.bytes().to_vec();
+            let err = s.apply_batch(ops).unwrap_err();
+            assert!(err.to_string().starts_with(&format!("op {}", ops.len() - 1)), "{locate:?} {ops:?}: {err}");
+            assert_eq!(s.bytes(), &before[..], "{locate:?} {ops:?}");
+            assert!(!s.can_undo(), "{locate:?} {ops:?}");
+        }
+    }
 }

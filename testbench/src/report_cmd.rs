@@ -268,6 +268,7 @@ pub fn cmd_report(a: &ReportArgs) -> Result<ExitCode> {
         Some(d) => d.clone(),
         None => sw::corpus::meshes_dir().map_err(|e| anyhow!("no mesh directory ({e}): pass --meshes DIR or set CDE_MESHES"))?,
     };
+    let meshes = meshes.canonicalize().map_err(|e| cannot("read", &meshes, e))?;
     let docs = a.out.parent().map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("."));
     let img = docs.join("img");
     std::fs::create_dir_all(&img).map_err(|e| cannot("create", &img, e))?;
@@ -318,7 +319,12 @@ pub fn cmd_report(a: &ReportArgs) -> Result<ExitCode> {
         let mo = meshopt::encode_index_buffer(&idx, used).map_err(|e| anyhow!("meshopt: {e:?}"))?;
         let (tm, back) = best_of(5, || meshopt::decode_index_buffer::<u32>(&mo, idx.len()));
         let back = back.map_err(|e| anyhow!("meshopt: {e:?}"))?;
-        if back != idx {
+        // The codec may rotate a triangle's corners (orientation is kept).
+        let rot = |t: &[u32]| {
+            let i = (0..3).min_by_key(|&i| t[i]).unwrap_or(0);
+            [t[i], t[(i + 1) % 3], t[(i + 2) % 3]]
+        };
+        if back.len() != idx.len() || back.chunks(3).zip(idx.chunks(3)).any(|(a, b)| rot(a) != rot(b)) {
             anyhow::bail!("meshopt round trip differs on {name}");
         }
         let tris = enc.stats.triangles as f64;

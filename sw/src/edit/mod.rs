@@ -995,13 +995,28 @@ impl Session {
 
     /// Applies one primitive; on error nothing has changed.
     pub fn apply(&mut self, op: &EditOp) -> Result<(), EditError> {
+        self.apply_in_place(op)?;
+        self.maybe_recompress()
+    }
+
+    /// [`Self::apply`] without the automatic recompression.
+    pub(crate) fn apply_in_place(&mut self, op: &EditOp) -> Result<(), EditError> {
         match *op {
             EditOp::MoveVertex { v, to } => self.move_vertex(v, [to.0, to.1, to.2]),
             EditOp::DeleteVertex { v } => self.delete_vertex(v),
             EditOp::DeleteEdge { v0, v1 } => self.delete_edge(v0, v1),
             EditOp::DeleteFace { v0, v1, v2 } => self.delete_face(v0, v1, v2),
             EditOp::AddFace { v0, v1, v2 } => self.add_face(v0, v1, v2),
-        }?;
+        }
+    }
+
+    /// Undo steps recorded so far.
+    pub(crate) fn undo_depth(&self) -> usize {
+        self.undo.len()
+    }
+
+    /// Recompresses if the overhead passed the threshold.
+    pub(crate) fn recompress_if_due(&mut self) -> Result<(), EditError> {
         self.maybe_recompress()
     }
 
@@ -1023,8 +1038,8 @@ impl Session {
     }
 
     /// Deletes vertices one after another (each an undo step) after locating all of them in one shared
-    /// window. On error returns the index of the failing vertex; earlier ones stay applied (the batch
-    /// layer restores its snapshot).
+    /// window, without the automatic recompression. On error returns the index of the failing vertex;
+    /// earlier ones stay applied (the batch layer undoes them).
     pub fn delete_vertices(&mut self, vs: &[u32]) -> Result<(), (usize, EditError)> {
         // Ids are checked in order, as a script would meet them: an out-of-range id fails at its own op.
         let ss: Vec<Result<u32, EditError>> = vs.iter().map(|&v| self.stream_id(v)).collect();
@@ -1044,7 +1059,7 @@ impl Session {
             }
             self.delete_met(mine.into_iter().map(|i| met[i]).collect());
         }
-        self.maybe_recompress().map_err(|e| (vs.len() - 1, e))
+        Ok(())
     }
 
     pub fn delete_edge(&mut self, v0: u32, v1: u32) -> Result<(), EditError> {

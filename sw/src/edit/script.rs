@@ -68,12 +68,17 @@ impl super::Session {
     /// decoding window; with jumps each op is located on its own. Same semantics and
     /// all-or-nothing behaviour as [`Self::apply_script`].
     pub fn apply_batch(&mut self, ops: &[EditOp]) -> Result<(), ScriptError> {
-        let snapshot = self.clone();
+        // Deletes and moves undo byte for byte (status bits flip back, a vertex record is rewritten) as
+        // long as no recompression runs in between, so such a batch rolls back by undoing, without a
+        // copy of the session; a batch that appends faces keeps a copy to restore.
+        let snapshot = ops.iter().any(|o| matches!(o, EditOp::AddFace { .. })).then(|| self.clone());
+        let depth = self.undo_depth();
         let mut i = 0;
+        let mut failure = None;
         while i < ops.len() {
             let run = ops[i..].iter().take_while(|o| matches!(o, EditOp::DeleteVertex { .. })).count();
-            // With jumps one delete-vertex already decodes about 200 commands; a shared window (the
-            // paper's method over all the run's vertices) only pays off for the paper's method.
+            // With jumps one delete-vertex decodes about 60 commands; a shared window (the paper's
+            // method over all the run's vertices) only pays off for the paper's method.
             let shared = run > 1 && self.locate() == super::Locate::Paper;
             let result = if shared {
                 let vs: Vec<u32> = ops[i..i + run]
@@ -85,15 +90,31 @@ impl super::Session {
                     .collect();
                 self.delete_vertices(&vs).map_err(|(k, reason)| (i + k, reason))
             } else {
-                self.apply(&ops[i]).map_err(|reason| (i, reason))
+                self.apply_in_place(&ops[i]).map_err(|reason| (i, reason))
             };
-            if let Err((index, reason)) = result {
-                *self = snapshot;
-                return Err(ScriptError::Op { index, op: ops[index], reason });
+            if let Err(e) = result {
+                failure = Some(e);
+                break;
             }
             i += if shared { run } else { 1 };
         }
-        Ok(())
+        if failure.is_none() {
+            if let Err(reason) = self.recompress_if_due() {
+                failure = Some((ops.len().saturating_sub(1), reason));
+            }
+        }
+        let Some((index, reason)) = failure else { return Ok(()) };
+        match snapshot {
+            Some(s) => *self = s,
+            None => {
+                while self.undo_depth() > depth {
+                    if self.undo().is_err() {
+                        break;
+                    }
+                }
+            }
+        }
+        Err(ScriptError::Op { index, op: ops[index], reason })
     }
 }
 
