@@ -192,7 +192,7 @@ enum Cmd {
         #[arg(long, value_enum, default_value = "golden")]
         from: render_cmd::From,
         /// Camera and shading, e.g. `az=30,el=20,zoom=1.2,size=800x600,shade=lambert`.
-        #[arg(long, value_name = "VIEW")]
+        #[arg(long, value_name = "VIEW", long_help = testbench::render::VIEW_SYNTAX)]
         view: Option<String>,
         /// Hardware parameters for `--from model` (RON).
         #[arg(long, value_name = "HW.ron")]
