@@ -75,71 +75,74 @@ pub fn decode(peek: u128, buf_len: u32, remaining: u64, h: &Hdr, index: u64, bit
         p += 1;
     }
     let bit_at = |p: u32| ((x << p) >> 127) as u32;
-    match op {
-        Op::Ref => {
-            need!(p + 1);
-            if bit_at(p) == 0 {
-                need!(p + 2);
-                let (d, kr, kl) = REF_SHORT[bit_at(p + 1) as usize];
-                c.d = d;
-                c.flags |= (kr * cmdflag::KILL_RIGHT) | (kl * cmdflag::KILL_LEFT);
-                p += 2;
-            } else {
-                need!(p + 2);
-                if bit_at(p + 1) == 0 {
-                    need!(p + 5);
-                    let i = top(x << (p + 2), 3) as usize;
-                    let (d, kr, kl) = REF_NEAR[i];
+    // Most commands have no payload: one well-predicted test instead of a jump on every opcode.
+    if op.has_payload() {
+        match op {
+            Op::Ref => {
+                need!(p + 1);
+                if bit_at(p) == 0 {
+                    need!(p + 2);
+                    let (d, kr, kl) = REF_SHORT[bit_at(p + 1) as usize];
                     c.d = d;
                     c.flags |= (kr * cmdflag::KILL_RIGHT) | (kl * cmdflag::KILL_LEFT);
-                    p += 5;
+                    p += 2;
                 } else {
-                    need!(p + 5);
-                    let r = bit_at(p + 2) as u8;
-                    let l = bit_at(p + 3) as u8;
-                    let s = bit_at(p + 4);
-                    p += 5;
-                    // Elias-gamma: z zeros, then z + 1 bits of m (its top bit 1).
-                    let rest = x << p;
-                    let z = rest.leading_zeros().min(avail - p);
-                    if z >= 32 {
-                        // m >= 2^32 whatever follows: malformed (decided once 32 zeros are seen).
-                        return fault(ErrorCode::MalformedCode, z as u64);
+                    need!(p + 2);
+                    if bit_at(p + 1) == 0 {
+                        need!(p + 5);
+                        let i = top(x << (p + 2), 3) as usize;
+                        let (d, kr, kl) = REF_NEAR[i];
+                        c.d = d;
+                        c.flags |= (kr * cmdflag::KILL_RIGHT) | (kl * cmdflag::KILL_LEFT);
+                        p += 5;
+                    } else {
+                        need!(p + 5);
+                        let r = bit_at(p + 2) as u8;
+                        let l = bit_at(p + 3) as u8;
+                        let s = bit_at(p + 4);
+                        p += 5;
+                        // Elias-gamma: z zeros, then z + 1 bits of m (its top bit 1).
+                        let rest = x << p;
+                        let z = rest.leading_zeros().min(avail - p);
+                        if z >= 32 {
+                            // m >= 2^32 whatever follows: malformed (decided once 32 zeros are seen).
+                            return fault(ErrorCode::MalformedCode, z as u64);
+                        }
+                        need!(p + 2 * z + 1);
+                        let m = top(rest << z, z + 1);
+                        if m == 0 || m > 1 << 31 {
+                            return fault(ErrorCode::MalformedCode, m);
+                        }
+                        p += 2 * z + 1;
+                        c.d = if s == 1 { -(m as i64) } else { m as i64 + 1 };
+                        c.flags |= (r * cmdflag::KILL_RIGHT) | (l * cmdflag::KILL_LEFT);
                     }
-                    need!(p + 2 * z + 1);
-                    let m = top(rest << z, z + 1);
-                    if m == 0 || m > 1 << 31 {
-                        return fault(ErrorCode::MalformedCode, m);
-                    }
-                    p += 2 * z + 1;
-                    c.d = if s == 1 { -(m as i64) } else { m as i64 + 1 };
-                    c.flags |= (r * cmdflag::KILL_RIGHT) | (l * cmdflag::KILL_LEFT);
                 }
             }
-        }
-        Op::Old => {
-            need!(p + h.id_bits);
-            c.ids[0] = top(x << p, h.id_bits) as u32;
-            p += h.id_bits;
-        }
-        Op::Start => {
-            for i in 0..3 {
-                need!(p + 1);
-                if bit_at(p) == 1 {
-                    need!(p + 1 + h.id_bits);
-                    c.ids[i] = top(x << (p + 1), h.id_bits) as u32;
-                    c.flags |= cmdflag::CORNER_OLD0 << i;
-                    p += 1 + h.id_bits;
-                } else {
-                    p += 1;
+            Op::Old => {
+                need!(p + h.id_bits);
+                c.ids[0] = top(x << p, h.id_bits) as u32;
+                p += h.id_bits;
+            }
+            Op::Start => {
+                for i in 0..3 {
+                    need!(p + 1);
+                    if bit_at(p) == 1 {
+                        need!(p + 1 + h.id_bits);
+                        c.ids[i] = top(x << (p + 1), h.id_bits) as u32;
+                        c.flags |= cmdflag::CORNER_OLD0 << i;
+                        p += 1 + h.id_bits;
+                    } else {
+                        p += 1;
+                    }
                 }
             }
+            Op::End => {
+                // The bits left after END (must be none).
+                c.d = (remaining - p as u64) as i64;
+            }
+            _ => {}
         }
-        Op::End => {
-            // The bits left after END (must be none).
-            c.d = (remaining - p as u64) as i64;
-        }
-        _ => {}
     }
     c.len = p as u8;
     Decoded::Cmd(c)
@@ -179,17 +182,16 @@ impl Decoder {
         out
     }
 
+    /// Phase B: what the clock edge does to the registers (the aligner's shift and load, the command
+    /// counters).
     #[inline]
-    pub fn next(&self, m: &Model, w: &Wires) -> Decoder {
-        let mut n = *self;
+    pub fn next(&self, m: &Model, w: &Wires) -> DecNext {
+        let mut n = DecNext::default();
         let Some(h) = m.hdr.checked() else { return n };
-        if let Some(c) = w.dec.push {
-            n.buf.consume(c.len as u32);
-            n.pos += c.len as u64;
-            n.index += 1;
-            if matches!(c.op, Op::End | Op::Fault) {
-                n.stopped = true;
-            }
+        if let Some(c) = &w.dec.push {
+            n.consume = c.len as u32;
+            n.issued = true;
+            n.stop = matches!(c.op, Op::End | Op::Fault);
         }
         if w.dec.take && !self.stopped {
             if let Some((addr, data)) = m.cfifo.front() {
@@ -200,13 +202,41 @@ impl Decoder {
                 let hi = (h.cmd_off + h.command_bits.div_ceil(8)).min(base + wb);
                 if hi > lo {
                     let skip = (lo - base) as u32;
-                    let nb = ((hi - lo) * 8) as u32;
-                    n.buf.append(data << (8 * skip), nb);
+                    n.load_bits = ((hi - lo) * 8) as u32;
+                    n.load = data << (8 * skip);
                 }
             }
         }
         n
     }
+
+    /// The clock edge: the aligner drops the issued command's bits, then takes the word's.
+    #[inline]
+    pub fn commit(&mut self, n: DecNext) {
+        if n.issued {
+            self.buf.consume(n.consume);
+            self.pos += n.consume as u64;
+            self.index += 1;
+            self.stopped |= n.stop;
+        }
+        if n.load_bits > 0 {
+            self.buf.append(n.load, n.load_bits);
+        }
+    }
+}
+
+/// The decoder's next state as the changes the clock edge makes: bits consumed by the issued command,
+/// the word loaded behind them, decoding stopped.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct DecNext {
+    /// A command (or fault token) was issued: `consume` bits leave the aligner.
+    pub issued: bool,
+    pub consume: u32,
+    /// It was END or a fault token.
+    pub stop: bool,
+    /// Bits loaded into the aligner (MSB-aligned), `load_bits` of them (0: none).
+    pub load: u128,
+    pub load_bits: u32,
 }
 
 #[cfg(test)]

@@ -157,45 +157,78 @@ impl Fetch {
         })
     }
 
+    /// Phase B: the events of the cycle that move the address generators and counters (applied at the
+    /// clock edge by [`Fetch::commit`]).
     #[inline]
-    pub fn next(&self, m: &Model, w: &Wires) -> Fetch {
-        let mut n = *self;
+    pub fn next(&self, m: &Model, w: &Wires) -> FetchNext {
+        let mut n = FetchNext { setup: None, issued: w.fetch.map(|r| r.stream), returned: w.mem.map(|r| r.stream) };
         if !self.started {
             if let Some(h) = m.hdr.checked() {
                 let wb = m.cfg.mem.word_bytes as u64;
-                n.started = true;
-                n.vtx_next = 96 / wb;
-                n.vtx_end = if h.cmd_off > 96 { h.cmd_off.div_ceil(wb) } else { 96 / wb };
-                n.cmd_next = h.cmd_off / wb;
-                n.cmd_end = h.len.div_ceil(wb);
-            }
-        }
-        if let Some(r) = w.fetch {
-            n.in_flight += 1;
-            match r.stream {
-                StreamId::Header => n.hdr_next += 1,
-                StreamId::Command => {
-                    n.cmd_next += 1;
-                    n.in_flight_cmd += 1;
-                    n.rr_vtx = false;
-                }
-                StreamId::Vertex => {
-                    n.vtx_next += 1;
-                    n.in_flight_vtx += 1;
-                    n.rr_vtx = true;
-                }
-            }
-        }
-        if let Some(r) = w.mem {
-            n.in_flight -= 1;
-            match r.stream {
-                StreamId::Command => n.in_flight_cmd -= 1,
-                StreamId::Vertex => n.in_flight_vtx -= 1,
-                StreamId::Header => {}
+                n.setup = Some(StreamSetup {
+                    vtx_next: 96 / wb,
+                    vtx_end: if h.cmd_off > 96 { h.cmd_off.div_ceil(wb) } else { 96 / wb },
+                    cmd_next: h.cmd_off / wb,
+                    cmd_end: h.len.div_ceil(wb),
+                });
             }
         }
         n
     }
+
+    /// The clock edge.
+    #[inline]
+    pub fn commit(&mut self, n: FetchNext) {
+        if let Some(s) = n.setup {
+            self.started = true;
+            self.vtx_next = s.vtx_next;
+            self.vtx_end = s.vtx_end;
+            self.cmd_next = s.cmd_next;
+            self.cmd_end = s.cmd_end;
+        }
+        if let Some(stream) = n.issued {
+            self.in_flight += 1;
+            match stream {
+                StreamId::Header => self.hdr_next += 1,
+                StreamId::Command => {
+                    self.cmd_next += 1;
+                    self.in_flight_cmd += 1;
+                    self.rr_vtx = false;
+                }
+                StreamId::Vertex => {
+                    self.vtx_next += 1;
+                    self.in_flight_vtx += 1;
+                    self.rr_vtx = true;
+                }
+            }
+        }
+        if let Some(stream) = n.returned {
+            self.in_flight -= 1;
+            match stream {
+                StreamId::Command => self.in_flight_cmd -= 1,
+                StreamId::Vertex => self.in_flight_vtx -= 1,
+                StreamId::Header => {}
+            }
+        }
+    }
+}
+
+/// The command and vertex address generators' start and end, set up once the header has checked.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StreamSetup {
+    pub vtx_next: u64,
+    pub vtx_end: u64,
+    pub cmd_next: u64,
+    pub cmd_end: u64,
+}
+
+/// The fetch unit's next state as the events of the cycle: the streams set up, the request issued
+/// (its stream), the response returned (its stream).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FetchNext {
+    pub setup: Option<StreamSetup>,
+    pub issued: Option<StreamId>,
+    pub returned: Option<StreamId>,
 }
 
 /// A word FIFO (ring buffer) between the memory return path and a consumer.

@@ -73,11 +73,11 @@ impl Control {
             || w.dec.push.is_some()
             || w.fc.stall == Stall::None
             || w.fc.rotations + w.fc.compactions > 0
-            || w.asm.emit.is_some()
-            || w.asm.suppress.is_some()
-            || w.out.fire.is_some()
+            || w.asm.emit
+            || w.asm.suppress
+            || w.out.fire
             || w.vtx.record.is_some()
-            || w.vtx.fire.is_some()
+            || w.vtx.fire
             || (m.crc.v_complete && m.crc.zeros_left > 0)
             || !matches!(m.hdr.state, HdrState::Collect | HdrState::Ok(_));
         n.idle = if progress { 0 } else { self.idle + 1 };
@@ -109,7 +109,7 @@ impl Control {
                     // done: END retired, CRC good, every triangle and vertex record delivered.
                     n.done = m.asm.slot.is_none()
                         && m.ofifo.is_empty()
-                        && w.asm.emit.is_none()
+                        && !w.asm.emit
                         && m.vtx.delivered == h.vertex_count as u64
                         && m.vtx.fifo_len() == 0;
                 }
@@ -151,10 +151,10 @@ impl Control {
         }
         p.ref_ram_reads += (w.fc.stall == Stall::None && w.fc.ref_ram) as u64;
         p.ref_ram_waits += w.fc.ref_wait as u64;
-        p.triangles += w.asm.emit.is_some() as u64;
-        p.suppressed += w.asm.suppress.is_some() as u64;
+        p.triangles += w.asm.emit as u64;
+        p.suppressed += w.asm.suppress as u64;
         p.mem_requests += w.fetch.is_some() as u64;
-        p.vertices += w.vtx.fire.is_some() as u64;
+        p.vertices += w.vtx.fire as u64;
         p.vertex_wait_cycles += w.out.vertex_wait as u64;
         p.max_frontier = p.max_frontier.max(w.fc.len_after_cmd);
         self.idle = n.idle;
@@ -299,11 +299,11 @@ impl Model {
         let cmdq = self.cmdq.next(w);
         let fc = self.fc.next(w);
         let asm = self.asm.next(self, w);
-        let out = self.ofifo.next(w);
+        let out = self.ofifo.next(self, w);
         let vtx = self.vtx.next(self, w);
         let ctl = self.ctl.next(self, w);
         self.mem.commit(mem);
-        self.fetch = fetch;
+        self.fetch.commit(fetch);
         if let Some(h) = hdr {
             self.hdr = h;
         }
@@ -312,7 +312,7 @@ impl Model {
         }
         self.cfifo.commit(cfifo);
         self.vfifo.commit(vfifo);
-        self.dec = dec;
+        self.dec.commit(dec);
         self.cmdq.commit(cmdq);
         self.fc.commit(fc);
         self.fram.commit(&w.fc.ports);
@@ -323,19 +323,31 @@ impl Model {
         self.cycle.0 += 1;
     }
 
-    fn outputs(&self, w: &Wires) -> Outputs {
+    /// The cycle's transfers at the ports (before the clock edge: they read the registers that drive
+    /// them); `done` and `error` are filled in after the edge by [`Model::registered`].
+    #[inline]
+    fn transfers(&self, w: &Wires) -> Outputs {
         Outputs {
-            tri: w.out.fire,
-            vtx: w.vtx.fire,
-            suppressed: w.asm.suppress,
+            tri: if w.out.fire { self.ofifo.front() } else { None },
+            vtx: if w.vtx.fire { self.vtx.front() } else { None },
+            suppressed: self.asm.suppressed(&w.asm),
             retired: w.fc.retired,
-            done: self.ctl.done,
-            error: self.ctl.err.code != ErrorCode::None,
+            done: false,
+            error: false,
         }
+    }
+
+    /// `done` and `error` after the clock edge.
+    #[inline]
+    fn registered(&self, mut o: Outputs) -> Outputs {
+        o.done = self.ctl.done;
+        o.error = self.ctl.err.code != ErrorCode::None;
+        o
     }
 
     /// One clock cycle. The returned transfers happened in this cycle; `done` and `error` are the
     /// registers after its clock edge.
+    #[inline(always)]
     pub fn clock(&mut self, inp: Inputs) -> Outputs {
         if inp.rst {
             self.reset();
@@ -343,8 +355,9 @@ impl Model {
         }
         let mut w = Wires::hold(inp, self);
         self.comb(&mut w);
+        let o = self.transfers(&w);
         self.update(&w);
-        self.outputs(&w)
+        self.registered(o)
     }
 
     /// One clock cycle, reporting every probe signal's value in this cycle (registers as they were
@@ -358,8 +371,9 @@ impl Model {
         let mut vals = Vec::with_capacity(crate::probe::signals().len());
         crate::probe::sample(self, &w, &mut vals);
         sink(self.cycle, &vals);
+        let o = self.transfers(&w);
         self.update(&w);
-        self.outputs(&w)
+        self.registered(o)
     }
 
     /// One clock cycle with the stages of phase A and of phase B evaluated in the given orders
@@ -407,16 +421,17 @@ impl Model {
                 "cmdq" => n_q = Some(self.cmdq.next(&w)),
                 "fc" => n_fc = Some(self.fc.next(&w)),
                 "asm" => n_asm = Some(self.asm.next(self, &w)),
-                "out" => n_out = Some(self.ofifo.next(&w)),
+                "out" => n_out = Some(self.ofifo.next(self, &w)),
                 "vtx" => n_vtx = Some(self.vtx.next(self, &w)),
                 _ => unreachable!(),
             }
         }
         let ctl = self.ctl.next(self, &w);
         let ended = self.fc.regs.ended;
+        let o = self.transfers(&w);
         let e = "order_b names every stage";
         self.mem.commit(n_mem.expect(e));
-        self.fetch = n_fetch.expect(e);
+        self.fetch.commit(n_fetch.expect(e));
         if let Some(h) = n_hdr.expect(e) {
             self.hdr = h;
         }
@@ -425,7 +440,7 @@ impl Model {
         }
         self.cfifo.commit(n_cf.expect(e));
         self.vfifo.commit(n_vf.expect(e));
-        self.dec = n_dec.expect(e);
+        self.dec.commit(n_dec.expect(e));
         self.cmdq.commit(n_q.expect(e));
         self.fc.commit(n_fc.expect(e));
         self.fram.commit(&w.fc.ports);
@@ -434,7 +449,7 @@ impl Model {
         self.vtx.commit(n_vtx.expect(e));
         self.ctl.commit(ctl, ended, self.cfg.vertex_before_triangle, &w);
         self.cycle.0 += 1;
-        self.outputs(&w)
+        self.registered(o)
     }
 
     /// Runs to `done` or `error` (the watchdog bounds the run) with the downstream's readiness from

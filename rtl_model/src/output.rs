@@ -12,12 +12,14 @@ pub struct Assembly {
     pub slot: Option<Triangle>,
 }
 
+/// The assembly register's outputs this cycle. The face itself is the register's content
+/// ([`Assembly::slot`]): the flags say where it goes.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct AsmOut {
-    /// Into the output FIFO this cycle.
-    pub emit: Option<Triangle>,
-    /// Dropped by the status-bit filter this cycle.
-    pub suppress: Option<Triangle>,
+    /// The slot's face goes into the output FIFO this cycle.
+    pub emit: bool,
+    /// The slot's face is dropped by the status-bit filter this cycle.
+    pub suppress: bool,
 }
 
 impl Assembly {
@@ -36,16 +38,27 @@ impl Assembly {
     }
     #[inline]
     pub fn comb(&self, m: &Model) -> AsmOut {
-        let mut o = AsmOut::default();
-        if self.moves(m) {
-            let t = self.slot.unwrap_or_default();
-            if t.deleted {
-                o.suppress = Some(t);
-            } else {
-                o.emit = Some(t);
-            }
+        let moves = self.moves(m);
+        let deleted = self.slot.is_some_and(|t| t.deleted);
+        AsmOut { emit: moves & !deleted, suppress: moves & deleted }
+    }
+    /// The face that goes into the output FIFO this cycle.
+    #[inline]
+    pub fn emitted(&self, w: &AsmOut) -> Option<Triangle> {
+        if w.emit {
+            self.slot
+        } else {
+            None
         }
-        o
+    }
+    /// The face the status-bit filter drops this cycle.
+    #[inline]
+    pub fn suppressed(&self, w: &AsmOut) -> Option<Triangle> {
+        if w.suppress {
+            self.slot
+        } else {
+            None
+        }
     }
     #[inline]
     pub fn next(&self, m: &Model, w: &Wires) -> Assembly {
@@ -72,8 +85,8 @@ pub struct OutPort {
     pub valid: bool,
     /// The head waits for its vertices' records.
     pub vertex_wait: bool,
-    /// Transferred this cycle (valid and ready).
-    pub fire: Option<Triangle>,
+    /// The head transfers this cycle (valid and ready).
+    pub fire: bool,
 }
 
 pub struct TriFifoNext {
@@ -113,16 +126,14 @@ impl TriFifo {
                 o.vertex_wait = true;
             } else {
                 o.valid = true;
-                if inp.tri_ready {
-                    o.fire = Some(t);
-                }
+                o.fire = inp.tri_ready;
             }
         }
         o
     }
     #[inline]
-    pub fn next(&self, w: &Wires) -> TriFifoNext {
-        TriFifoNext { push: w.asm.emit, pop: w.out.fire.is_some() }
+    pub fn next(&self, m: &Model, w: &Wires) -> TriFifoNext {
+        TriFifoNext { push: m.asm.emitted(&w.asm), pop: w.out.fire }
     }
     #[inline]
     pub fn commit(&mut self, n: TriFifoNext) {
@@ -162,15 +173,18 @@ pub struct VtxOut {
     pub record: Option<VertexRecord>,
     /// `vtx.valid`.
     pub valid: bool,
-    /// Transferred this cycle.
-    pub fire: Option<VertexRecord>,
+    /// The head record transfers this cycle.
+    pub fire: bool,
 }
 
 pub struct VtxNext {
-    buf: BitBuf,
-    produced: u32,
-    delivered: u64,
+    /// A record was unpacked: `consume` bits leave the aligner and the record enters the FIFO.
+    consume: u32,
     push: Option<VertexRecord>,
+    /// Bits loaded into the aligner behind them (MSB-aligned), `load_bits` of them (0: none).
+    load: u128,
+    load_bits: u32,
+    /// The head record was delivered.
     pop: bool,
 }
 
@@ -188,6 +202,15 @@ impl VertexChannel {
     #[inline]
     pub fn fifo_len(&self) -> u32 {
         self.len
+    }
+    /// The record at the head of the output FIFO.
+    #[inline]
+    pub fn front(&self) -> Option<VertexRecord> {
+        if self.len > 0 {
+            Some(self.fifo[self.head])
+        } else {
+            None
+        }
     }
     #[inline]
     pub fn comb(&self, m: &Model, inp: &Inputs) -> VtxOut {
@@ -211,9 +234,7 @@ impl VertexChannel {
         }
         if self.len > 0 {
             o.valid = true;
-            if inp.vtx_ready {
-                o.fire = Some(self.fifo[self.head]);
-            }
+            o.fire = inp.vtx_ready;
         }
         o
     }
@@ -221,17 +242,12 @@ impl VertexChannel {
     /// array has been delivered).
     #[inline]
     pub fn next(&self, m: &Model, w: &Wires) -> Option<VtxNext> {
-        if w.vtx.record.is_none() && !w.vtx.take && w.vtx.fire.is_none() {
+        if w.vtx.record.is_none() && !w.vtx.take && !w.vtx.fire {
             return None;
         }
-        let mut buf = self.buf;
-        let mut produced = self.produced;
-        if let Some(r) = w.vtx.record {
-            if let Some(h) = m.hdr.checked() {
-                buf.consume(h.record_bits);
-            }
-            produced += 1;
-            let _ = r;
+        let mut n = VtxNext { consume: 0, push: w.vtx.record, load: 0, load_bits: 0, pop: w.vtx.fire };
+        if w.vtx.record.is_some() {
+            n.consume = m.hdr.checked().map_or(0, |h| h.record_bits);
         }
         if w.vtx.take {
             if let (Some(h), Some((addr, data))) = (m.hdr.checked(), m.vfifo.front()) {
@@ -240,24 +256,26 @@ impl VertexChannel {
                 let lo = base.max(96);
                 let hi = (base + wb).min(h.cmd_off);
                 if hi > lo {
-                    buf.append(data << (8 * (lo - base) as u32), ((hi - lo) * 8) as u32);
+                    n.load = data << (8 * (lo - base) as u32);
+                    n.load_bits = ((hi - lo) * 8) as u32;
                 }
             }
         }
-        Some(VtxNext {
-            buf,
-            produced,
-            delivered: self.delivered + w.vtx.fire.is_some() as u64,
-            push: w.vtx.record,
-            pop: w.vtx.fire.is_some(),
-        })
+        Some(n)
     }
+    /// The clock edge: the aligner drops the unpacked record's bits and takes the word's, the output
+    /// FIFO pops and pushes.
     #[inline]
     pub fn commit(&mut self, n: Option<VtxNext>) {
         let Some(n) = n else { return };
-        self.buf = n.buf;
-        self.produced = n.produced;
-        self.delivered = n.delivered;
+        if n.push.is_some() {
+            self.buf.consume(n.consume);
+            self.produced += 1;
+        }
+        if n.load_bits > 0 {
+            self.buf.append(n.load, n.load_bits);
+        }
+        self.delivered += n.pop as u64;
         let cap = self.fifo.len();
         if n.pop && self.len > 0 {
             self.head = if self.head + 1 == cap { 0 } else { self.head + 1 };

@@ -139,7 +139,7 @@ fn visit(m: &Model, w: &Wires, f: &mut dyn FnMut(&'static str, u8, u64)) {
     f("asm.valid", 1, b(m.asm.slot.is_some()));
     f("asm.ready", 1, b(m.asm.ready(m)));
     f("asm.deleted", 1, m.asm.slot.map_or(0, |t| b(t.deleted)));
-    f("asm.suppress", 1, b(w.asm.suppress.is_some()));
+    f("asm.suppress", 1, b(w.asm.suppress));
     f("ofifo.count", 11, m.ofifo.len() as u64);
     let head = m.ofifo.front().unwrap_or_default();
     f("out.valid", 1, b(w.out.valid));
@@ -153,7 +153,7 @@ fn visit(m: &Model, w: &Wires, f: &mut dyn FnMut(&'static str, u8, u64)) {
     f("vtx.produced", 32, m.vtx.produced as u64);
     f("vtx.valid", 1, b(w.vtx.valid));
     f("vtx.ready", 1, b(w.inp.vtx_ready));
-    let vr = w.vtx.fire.unwrap_or_default();
+    let vr = if w.vtx.fire { m.vtx.front().unwrap_or_default() } else { Default::default() };
     f("vtx.index", 32, vr.index as u64);
     f("vtx.x", 16, vr.q[0] as u64);
     f("vtx.y", 16, vr.q[1] as u64);

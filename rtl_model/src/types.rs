@@ -39,6 +39,12 @@ impl Op {
             [Op::New, Op::CloseRight, Op::CloseLeft, Op::Ref, Op::Null, Op::Old, Op::CloseBoth, Op::Start, Op::End];
         BY_RANK[r.min(8) as usize]
     }
+    /// The command has a payload after its opcode (and status bit): REF, OLD, START, END.
+    #[inline]
+    pub fn has_payload(self) -> bool {
+        const MASK: u32 = 1 << Op::Ref as u32 | 1 << Op::Old as u32 | 1 << Op::Start as u32 | 1 << Op::End as u32;
+        (MASK >> (self as u32 & 31)) & 1 != 0
+    }
     /// Face-enumerating commands carry a status bit (with STATUS_BITS) and produce a triangle.
     #[inline]
     pub fn is_face(self) -> bool {
