@@ -3,7 +3,8 @@
 //! generated meshes, plain and with random status bits set, with the downstream always ready and with
 //! seeded random back-pressure. Also: malformed streams end in the same command on both sides.
 
-use rtl_model::{Config, Model, Op, Triangle, VertexRecord};
+use rtl_model::{Config, Model, Triangle, VertexRecord};
+use testbench::scoreboard::op_of;
 use sw::generate::SplitMix64;
 use sw::{EncodeOptions, Event, Header, Opcode};
 
@@ -16,19 +17,6 @@ struct Golden {
     faces: Vec<(u64, u64, Opcode)>,
 }
 
-fn op_of(o: Opcode) -> Op {
-    match o {
-        Opcode::New => Op::New,
-        Opcode::CloseRight => Op::CloseRight,
-        Opcode::CloseLeft => Op::CloseLeft,
-        Opcode::Ref => Op::Ref,
-        Opcode::Null => Op::Null,
-        Opcode::Old => Op::Old,
-        Opcode::CloseBoth => Op::CloseBoth,
-        Opcode::Start => Op::Start,
-        Opcode::End => Op::End,
-    }
-}
 
 fn golden(bytes: &[u8]) -> Golden {
     let mut d = sw::Decoder::new(bytes).expect("golden decoder accepts the stream");
