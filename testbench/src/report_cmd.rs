@@ -112,6 +112,20 @@ fn svg_path(dir: &Path, name: &str) -> PathBuf {
     dir.join(name)
 }
 
+/// An axis label: 1.5M, 20k, 250, 2.5.
+fn human(v: f64) -> String {
+    let a = v.abs();
+    if a >= 1e6 {
+        format!("{:.1}M", v / 1e6)
+    } else if a >= 1e4 {
+        format!("{:.0}k", v / 1e3)
+    } else if a >= 10.0 || a == 0.0 {
+        format!("{v:.0}")
+    } else {
+        format!("{v:.1}")
+    }
+}
+
 /// A line plot (log-log or lin) written as SVG.
 #[allow(clippy::too_many_arguments)]
 fn plot_lines(
@@ -153,7 +167,15 @@ fn plot_lines(
         macro_rules! draw {
             ($chart:expr) => {{
                 let mut chart = $chart;
-                chart.configure_mesh().x_desc(xlabel).y_desc(ylabel).draw().map_err(|e| anyhow!("plot: {e}"))?;
+                chart
+                    .configure_mesh()
+                    .max_light_lines(1)
+                    .x_desc(xlabel)
+                    .y_desc(ylabel)
+                    .x_label_formatter(&|v| human(*v))
+                    .y_label_formatter(&|v| human(*v))
+                    .draw()
+                    .map_err(|e| anyhow!("plot: {e}"))?;
                 for (i, (name, s)) in series.iter().enumerate() {
                     let c = colours[i % colours.len()];
                     chart
