@@ -118,6 +118,10 @@ enum Cmd {
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
+        /// Self-test of the testbench: corrupt the golden record of live triangle N (its first two
+        /// corners swapped), so the run must fail there.
+        #[arg(long, value_name = "N", hide = true)]
+        inject_golden_fault: Option<usize>,
     },
     /// Replay the golden regression cases (traces/cases/*.ron) and report every difference.
     Regress {
@@ -271,8 +275,8 @@ fn main() -> ExitCode {
             let wave = vcd.map(|v| WaveArgs { vcd: v, gtkw, from: from_cycle, to: to_cycle });
             cmd_sim(&input, config.as_deref(), json, wave)
         }
-        Cmd::Verify { input, config, seed, coverage, vcd_on_fail, json } => {
-            verify_cmd::cmd_verify(&input, config.as_deref(), seed, coverage, vcd_on_fail.as_deref(), json)
+        Cmd::Verify { input, config, seed, coverage, vcd_on_fail, json, inject_golden_fault } => {
+            verify_cmd::cmd_verify(&input, config.as_deref(), seed, coverage, vcd_on_fail.as_deref(), json, inject_golden_fault)
         }
         Cmd::Regress { dir, bless, coverage } => verify_cmd::cmd_regress(&dir, bless, coverage),
         Cmd::Soak { seconds, seed, runs, vcd_on_fail } => verify_cmd::cmd_soak(seconds, seed, runs, vcd_on_fail.as_deref()),

@@ -46,6 +46,7 @@ pub fn cmd_verify(
     coverage: bool,
     vcd_on_fail: Option<&Path>,
     json: bool,
+    fault: Option<usize>,
 ) -> Result<ExitCode> {
     let cfg = load_config(config)?;
     let bytes = crate::progress::read_file(input).map_err(|e| cannot("read", input, e))?;
@@ -53,7 +54,12 @@ pub fn cmd_verify(
         Some(s) => Stimulus::random(s),
         None => Stimulus::ALWAYS_READY,
     };
-    let g = Golden::decode(&bytes);
+    let mut g = Golden::decode(&bytes);
+    if let Some(n) = fault {
+        let count = g.live.len();
+        let t = g.live.get_mut(n).ok_or_else(|| anyhow::anyhow!("--inject-golden-fault {n}: the stream has {count} live triangles"))?;
+        t.v.swap(0, 1);
+    }
     let v = verify(&cfg, &bytes, &g, &stim, false).map_err(|e| cannot("read", config.unwrap_or(input), e))?;
     let replay = format!(
         "cde verify {}{}{}",

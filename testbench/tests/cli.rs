@@ -434,6 +434,18 @@ fn verify_passes_and_reports() {
     let o = cde(&[&"verify", &edited, &"--coverage"]);
     assert_ok(&o);
     assert!(stdout(&o).contains("cmd.NEW.status1") && stdout(&o).contains("bins hit"), "{}", stdout(&o));
+    // A mismatch (the testbench's self-test corrupts one golden triangle): exit 1, the report names
+    // the cycle, command and bit, the replay line carries the seed, and the VCD around it is written.
+    let fails = dir.path("fails");
+    let o = cde(&[&"verify", &edited, &"--seed", &"3", &"--vcd-on-fail", &fails, &"--inject-golden-fault", &"100"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stdout(&o));
+    let text = stdout(&o);
+    for want in ["FAIL (seed 3)", "Triangle #100 at cycle", ", command ", ", bit ", "expected ", "got ", "replay: cde verify", "--seed 3"] {
+        assert!(text.contains(want), "no {want:?} in {text}");
+    }
+    let vcd = fails.join("e-seed3.vcd");
+    testbench::vcd_check::check_file(&vcd).unwrap_or_else(|e| panic!("{e}"));
+    assert!(fails.join("e-seed3.gtkw").is_file());
     let missing = dir.path("nope.bft");
     assert_file_error(&cde(&[&"verify", &missing]), &missing);
     let bad_cfg = dir.path("hw.ron");
