@@ -276,17 +276,23 @@ impl WordFifo {
     }
     #[inline]
     pub fn commit(&mut self, n: FifoNext) {
+        self.commit_push(n.push.map(|(addr, data)| MemRsp { stream: self.stream, addr, data }).as_ref(), n.pop);
+    }
+    /// The clock edge with the word taken straight from the memory's response wire (pushed when it
+    /// belongs to this FIFO's stream); `pop`: the consumer took the front word ([`WordFifo::next`]).
+    #[inline]
+    pub fn commit_push(&mut self, rsp: Option<&MemRsp>, pop: bool) {
         let cap = self.buf.len();
-        if n.pop {
+        if pop && self.len > 0 {
             self.head = if self.head + 1 == cap { 0 } else { self.head + 1 };
             self.len -= 1;
         }
-        if let Some(x) = n.push {
+        if let Some(r) = rsp {
             // Credits guarantee room; a word that found none would be a model bug, so it is dropped
             // rather than overwriting (the equivalence tests would catch the loss).
-            if (self.len as usize) < cap {
+            if r.stream == self.stream && (self.len as usize) < cap {
                 let tail = wrap(self.head + self.len as usize, cap);
-                self.buf[tail] = x;
+                self.buf[tail] = (r.addr, r.data);
                 self.len += 1;
             }
         }

@@ -52,13 +52,18 @@ impl CmdQueue {
     }
     #[inline]
     pub fn commit(&mut self, n: CmdQueueNext) {
-        if n.pop && self.len > 0 {
+        self.commit_push(n.push.as_ref(), n.pop);
+    }
+    /// The clock edge with the pushed command taken straight from the decoder's output wire.
+    #[inline]
+    pub fn commit_push(&mut self, push: Option<&Cmd>, pop: bool) {
+        if pop && self.len > 0 {
             self.head = (self.head + 1) & 7;
             self.len -= 1;
         }
-        if let Some(c) = n.push {
+        if let Some(c) = push {
             if self.len < 8 {
-                self.q[((self.head + self.len) & 7) as usize] = c;
+                self.q[((self.head + self.len) & 7) as usize] = *c;
                 self.len += 1;
             }
         }

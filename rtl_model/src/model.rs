@@ -293,13 +293,10 @@ impl Model {
         let fetch = self.fetch.next(self, w);
         let hdr = self.hdr.next(self, w);
         let crc = self.crc.next(self, w);
-        let cfifo = self.cfifo.next(w, w.dec.take);
-        let vfifo = self.vfifo.next(w, w.vtx.take);
         let dec = self.dec.next(self, w);
-        let cmdq = self.cmdq.next(w);
         let fc = self.fc.next(w);
         let asm = self.asm.next(self, w);
-        let out = self.ofifo.next(self, w);
+        let out = self.ofifo.next(&self.asm, w);
         let vtx = self.vtx.next(self, w);
         let ctl = self.ctl.next(self, w);
         self.mem.commit(mem);
@@ -310,14 +307,14 @@ impl Model {
         if let Some(c) = crc {
             self.crc = c;
         }
-        self.cfifo.commit(cfifo);
-        self.vfifo.commit(vfifo);
+        self.cfifo.commit_push(w.mem.as_ref(), w.dec.take);
+        self.vfifo.commit_push(w.mem.as_ref(), w.vtx.take);
         self.dec.commit(dec);
-        self.cmdq.commit(cmdq);
+        self.cmdq.commit_push(w.dec.push.as_ref(), w.fc.pop_cmd);
         self.fc.commit(fc);
         self.fram.commit(&w.fc.ports);
-        self.asm = asm;
         self.ofifo.commit(out);
+        self.asm = asm;
         self.vtx.commit(vtx);
         self.ctl.commit(ctl, ended, self.cfg.vertex_before_triangle, w);
         self.cycle.0 += 1;
@@ -421,7 +418,7 @@ impl Model {
                 "cmdq" => n_q = Some(self.cmdq.next(&w)),
                 "fc" => n_fc = Some(self.fc.next(&w)),
                 "asm" => n_asm = Some(self.asm.next(self, &w)),
-                "out" => n_out = Some(self.ofifo.next(self, &w)),
+                "out" => n_out = Some(self.ofifo.next(&self.asm, &w)),
                 "vtx" => n_vtx = Some(self.vtx.next(self, &w)),
                 _ => unreachable!(),
             }
@@ -444,8 +441,8 @@ impl Model {
         self.cmdq.commit(n_q.expect(e));
         self.fc.commit(n_fc.expect(e));
         self.fram.commit(&w.fc.ports);
-        self.asm = n_asm.expect(e);
         self.ofifo.commit(n_out.expect(e));
+        self.asm = n_asm.expect(e);
         self.vtx.commit(n_vtx.expect(e));
         self.ctl.commit(ctl, ended, self.cfg.vertex_before_triangle, &w);
         self.cycle.0 += 1;
@@ -457,9 +454,12 @@ impl Model {
     pub fn run(&mut self, mut ready: impl FnMut(Cycle) -> (bool, bool), collect: bool) -> RunResult {
         let mut res = RunResult::default();
         loop {
+            // `clock` without the port record when the transfers are not collected.
             let (tri_ready, vtx_ready) = ready(self.cycle);
-            let o = self.clock(Inputs { rst: false, tri_ready, vtx_ready });
+            let mut w = Wires::hold(Inputs { rst: false, tri_ready, vtx_ready }, self);
+            self.comb(&mut w);
             if collect {
+                let o = self.transfers(&w);
                 if let Some(t) = o.tri {
                     res.triangles.push(t);
                 }
@@ -470,7 +470,8 @@ impl Model {
                     res.vertices.push(v);
                 }
             }
-            if o.done || o.error {
+            self.update(&w);
+            if self.ctl.halted() {
                 break;
             }
         }

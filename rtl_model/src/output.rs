@@ -89,8 +89,9 @@ pub struct OutPort {
     pub fire: bool,
 }
 
-pub struct TriFifoNext {
-    push: Option<Triangle>,
+pub struct TriFifoNext<'a> {
+    /// The face the assembly register emits (its register content).
+    push: Option<&'a Triangle>,
     pop: bool,
 }
 
@@ -120,7 +121,8 @@ impl TriFifo {
         if m.ctl.halted() {
             return o;
         }
-        if let Some(t) = self.front() {
+        if self.len > 0 {
+            let t = &self.buf[self.head];
             let maxv = t.v[0].max(t.v[1]).max(t.v[2]) as u64;
             if m.cfg.vertex_before_triangle && maxv >= m.vtx.delivered {
                 o.vertex_wait = true;
@@ -132,8 +134,8 @@ impl TriFifo {
         o
     }
     #[inline]
-    pub fn next(&self, m: &Model, w: &Wires) -> TriFifoNext {
-        TriFifoNext { push: m.asm.emitted(&w.asm), pop: w.out.fire }
+    pub fn next<'a>(&self, asm: &'a Assembly, w: &Wires) -> TriFifoNext<'a> {
+        TriFifoNext { push: if w.asm.emit { asm.slot.as_ref() } else { None }, pop: w.out.fire }
     }
     #[inline]
     pub fn commit(&mut self, n: TriFifoNext) {
@@ -144,7 +146,7 @@ impl TriFifo {
         }
         if let Some(t) = n.push {
             if (self.len as usize) < cap {
-                self.buf[wrap(self.head + self.len as usize, cap)] = t;
+                self.buf[wrap(self.head + self.len as usize, cap)] = *t;
                 self.len += 1;
             }
         }
