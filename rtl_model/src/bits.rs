@@ -1,10 +1,10 @@
 //! A 256-bit MSB-first shift register: the bit aligners of the command decoder and the vertex channel.
 
-/// Bits enter at the bottom (after the `n` valid ones) and leave at the top.
+/// Bits enter at the bottom (after the `n` valid ones) and leave at the top. Held as four 64-bit
+/// limbs, most significant first; the bits past the valid ones are zero.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct BitBuf {
-    hi: u128,
-    lo: u128,
+    l: [u64; 4],
     n: u32,
 }
 
@@ -22,7 +22,7 @@ impl BitBuf {
     /// The top 128 bits (valid ones: `min(len, 128)`, the rest zero).
     #[inline]
     pub fn peek(&self) -> u128 {
-        self.hi
+        ((self.l[0] as u128) << 64) | self.l[1] as u128
     }
     /// Drops the top `k` bits (k <= len, k <= 128).
     #[inline]
@@ -31,13 +31,21 @@ impl BitBuf {
         if k == 0 {
             return;
         }
-        if k == 128 {
-            self.hi = self.lo;
-            self.lo = 0;
-        } else {
-            self.hi = (self.hi << k) | (self.lo >> (128 - k));
-            self.lo <<= k;
+        let mut l = self.l;
+        let mut s = k;
+        while s >= 64 {
+            l = [l[1], l[2], l[3], 0];
+            s -= 64;
         }
+        if s > 0 {
+            l = [
+                (l[0] << s) | (l[1] >> (64 - s)),
+                (l[1] << s) | (l[2] >> (64 - s)),
+                (l[2] << s) | (l[3] >> (64 - s)),
+                l[3] << s,
+            ];
+        }
+        self.l = l;
         self.n -= k;
     }
     /// Appends the top `nb` bits of `bits` (MSB-aligned, the rest zero); needs `len + nb <= 256`.
@@ -48,16 +56,16 @@ impl BitBuf {
             return;
         }
         let bits = if nb == 128 { bits } else { bits & !(u128::MAX >> nb) };
-        let n = self.n;
-        if n == 0 {
-            self.hi = bits;
-        } else if n < 128 {
-            self.hi |= bits >> n;
-            self.lo |= bits << (128 - n);
-        } else if n == 128 {
-            self.lo = bits;
-        } else {
-            self.lo |= bits >> (n - 128);
+        let (bh, bl) = ((bits >> 64) as u64, bits as u64);
+        // The 192-bit value [bh, bl, 0] shifted right by n % 64, ORed into limbs n / 64 ..; what would
+        // fall past the last limb is zero (n + nb <= 256).
+        let q = (self.n / 64) as usize;
+        let r = self.n % 64;
+        let x = if r == 0 { [bh, bl, 0] } else { [bh >> r, (bh << (64 - r)) | (bl >> r), bl << (64 - r)] };
+        for (i, v) in x.into_iter().enumerate() {
+            if q + i < 4 {
+                self.l[q + i] |= v;
+            }
         }
         self.n += nb;
     }

@@ -175,6 +175,30 @@ pub struct FcRegs {
     pub ended: bool,
 }
 
+impl FcRegs {
+    /// `*self = *n`, field by field (kept inline: no call to memcpy on every clock edge).
+    #[inline(always)]
+    fn copy_from(&mut self, n: &FcRegs) {
+        let FcRegs { h, t, rf, wp, win, wh, wv, tb, th, tl, live, nv, tris, comps, cmds, ended } = *n;
+        self.h = h;
+        self.t = t;
+        self.rf = rf;
+        self.wp = wp;
+        self.win = win;
+        self.wh = wh;
+        self.wv = wv;
+        self.tb = tb;
+        self.th = th;
+        self.tl = tl;
+        self.live = live;
+        self.nv = nv;
+        self.tris = tris;
+        self.comps = comps;
+        self.cmds = cmds;
+        self.ended = ended;
+    }
+}
+
 impl Default for FcRegs {
     fn default() -> Self {
         FcRegs {
@@ -225,6 +249,22 @@ pub struct FcPlan {
 }
 
 impl FcPlan {
+    /// [`FcPlan::hold`] for a plan whose next registers already equal the registers.
+    #[inline]
+    pub fn rearm(&mut self) {
+        self.ports = RamPorts::default();
+        self.pop_cmd = false;
+        self.retired = None;
+        self.tri = None;
+        self.stall = Stall::Other;
+        self.error = None;
+        self.rotations = 0;
+        self.compactions = 0;
+        self.ref_ram = false;
+        self.ref_wait = false;
+        self.len_after_cmd = 0;
+    }
+
     /// The plan of a cycle in which nothing happens: the registers hold.
     #[inline]
     pub fn hold(r: &FcRegs) -> FcPlan {
@@ -264,12 +304,13 @@ impl View<'_> {
     #[inline(always)]
     fn at(&self, p: u64) -> Option<u32> {
         let r = self.r;
-        if p < r.h || p >= r.t {
-            return None;
-        }
-        let i = p - r.h;
+        // The window first (one compare: below h wraps around to a large offset).
+        let i = p.wrapping_sub(r.h);
         if i < r.wv as u64 {
             return Some(r.win[((r.wh + i as u32) & RMASK) as usize]);
+        }
+        if p < r.h || p >= r.t {
+            return None;
         }
         if p >= r.wp {
             return Some(r.tb[((r.th + (p - r.wp) as u32) & RMASK) as usize]);
@@ -746,7 +787,7 @@ impl FrontierCtl {
     }
     #[inline]
     pub fn commit(&mut self, n: &FcRegs) {
-        self.regs = *n;
+        self.regs.copy_from(n);
     }
 }
 

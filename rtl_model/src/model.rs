@@ -197,6 +197,10 @@ pub struct Model {
     pub(crate) ofifo: TriFifo,
     pub(crate) vtx: VertexChannel,
     pub(crate) ctl: Control,
+    /// Scratch for the wires of [`Model::run`]'s cycles, kept between cycles so that the frontier
+    /// controller's next-state buffer need not be refilled: after each clock edge it equals the
+    /// registers (the edge copies it into them). Not state: any other way of clocking drops it.
+    pub(crate) scratch: Option<Box<Wires>>,
 }
 
 /// The stages, for evaluation-order experiments (`clock_in_order`).
@@ -223,6 +227,7 @@ impl Model {
             ofifo: TriFifo::new(c.out_fifo),
             vtx: VertexChannel::new(c.vtx_out_fifo),
             ctl: Control::default(),
+            scratch: None,
             cycle: Cycle(0),
             image: stream.to_vec(),
             cfg: c,
@@ -346,6 +351,7 @@ impl Model {
     /// registers after its clock edge.
     #[inline(always)]
     pub fn clock(&mut self, inp: Inputs) -> Outputs {
+        self.scratch = None;
         if inp.rst {
             self.reset();
             return Outputs::default();
@@ -360,6 +366,7 @@ impl Model {
     /// One clock cycle, reporting every probe signal's value in this cycle (registers as they were
     /// during the cycle, wires as computed in it) to `sink` before the clock edge.
     pub fn clock_probed(&mut self, inp: Inputs, sink: &mut dyn FnMut(Cycle, &[u64])) -> Outputs {
+        self.scratch = None;
         if inp.rst {
             self.reset();
             return Outputs::default();
@@ -376,6 +383,7 @@ impl Model {
     /// One clock cycle with the stages of phase A and of phase B evaluated in the given orders
     /// (permutations of `0..STAGES.len()`). For tests: the result must not depend on them.
     pub fn clock_in_order(&mut self, inp: Inputs, order_a: &[usize], order_b: &[usize]) -> Outputs {
+        self.scratch = None;
         if inp.rst {
             self.reset();
             return Outputs::default();
@@ -456,7 +464,15 @@ impl Model {
         loop {
             // `clock` without the port record when the transfers are not collected.
             let (tri_ready, vtx_ready) = ready(self.cycle);
-            let mut w = Wires::hold(Inputs { rst: false, tri_ready, vtx_ready }, self);
+            let inp = Inputs { rst: false, tri_ready, vtx_ready };
+            let mut w = match self.scratch.take() {
+                Some(mut w) => {
+                    w.inp = inp;
+                    w.fc.rearm();
+                    w
+                }
+                None => Box::new(Wires::hold(inp, self)),
+            };
             self.comb(&mut w);
             if collect {
                 let o = self.transfers(&w);
@@ -471,6 +487,7 @@ impl Model {
                 }
             }
             self.update(&w);
+            self.scratch = Some(w);
             if self.ctl.halted() {
                 break;
             }

@@ -1,6 +1,6 @@
 //! Triangle assembly (the status-bit filter), the triangle output FIFO and the vertex channel.
 
-use crate::bits::{top, BitBuf};
+use crate::bits::BitBuf;
 use crate::fetch::wrap;
 use crate::model::{Model, Wires};
 use crate::types::{Inputs, Triangle, VertexRecord};
@@ -224,10 +224,12 @@ impl VertexChannel {
         let rb = h.record_bits;
         let mut used = 0;
         if self.produced < h.vertex_count && self.buf.len() >= rb && self.len < self.fifo.len() as u32 {
-            let x = self.buf.peek();
+            // A record is at most 64 bits (3 x 16 + 16): all its fields are in the top 64 bits.
+            let x = (self.buf.peek() >> 64) as u64;
             let qb = h.quant_bits as u32;
-            let q = [top(x, qb) as u32, top(x << qb, qb) as u32, top(x << (2 * qb), qb) as u32];
-            let colour = if h.colours() { top(x << (3 * qb), 16) as u16 } else { 0 };
+            let field = |at: u32, w: u32| (x << at) >> (64 - w);
+            let q = [field(0, qb) as u32, field(qb, qb) as u32, field(2 * qb, qb) as u32];
+            let colour = if h.colours() { field(3 * qb, 16) as u16 } else { 0 };
             o.record = Some(VertexRecord { index: self.produced, q, colour });
             used = rb;
         }
