@@ -158,9 +158,16 @@ impl Decoder {
     #[inline]
     pub fn comb(&self, m: &Model) -> DecOut {
         let mut out = DecOut::default();
-        let Some(h) = m.hdr.checked() else { return out };
+        self.comb_into(m, &mut out);
+        out
+    }
+
+    /// Phase A into `out` (which holds no command, no take: [`DecOut::default`]'s values).
+    #[inline(always)]
+    pub fn comb_into(&self, m: &Model, out: &mut DecOut) {
+        let Some(h) = m.hdr.checked() else { return };
         if m.ctl.halted() {
-            return out;
+            return;
         }
         let mut consumed = 0;
         if !self.stopped {
@@ -179,7 +186,6 @@ impl Decoder {
         if !m.cfifo.is_empty() && (self.stopped || self.buf.len() - consumed <= BitBuf::CAP - 128) {
             out.take = true;
         }
-        out
     }
 
     /// Phase B: what the clock edge does to the registers (the aligner's shift and load, the command

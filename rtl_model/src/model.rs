@@ -64,6 +64,7 @@ impl Control {
 
     /// Phase B: the error register, done and watchdog decisions (the counters' next values are
     /// `current + increments from the wires`, applied in `commit`).
+    #[inline(always)]
     fn next(&self, m: &Model, w: &Wires) -> CtlNext {
         let mut n = CtlNext { count: !self.halted(), err: None, done: false, idle: self.idle, charged: self.charged };
         if self.halted() {
@@ -118,6 +119,7 @@ impl Control {
         n
     }
 
+    #[inline(always)]
     fn commit(&mut self, n: CtlNext, m_ended: bool, vbt: bool, w: &Wires) {
         if !n.count {
             return;
@@ -283,7 +285,8 @@ impl Model {
         let inp = w.inp;
         w.fetch = self.fetch.comb(self);
         w.mem = self.mem.comb(self);
-        w.dec = self.dec.comb(self);
+        w.dec = DecOut::default();
+        self.dec.comb_into(self, &mut w.dec);
         self.fc.comb_into(self, &mut w.fc);
         w.asm = self.asm.comb(self);
         w.out = self.ofifo.comb(self, &inp);
@@ -319,7 +322,7 @@ impl Model {
         self.fc.commit(fc);
         self.fram.commit(&w.fc.ports);
         self.ofifo.commit(out);
-        self.asm = asm;
+        self.asm.commit(asm);
         self.vtx.commit(vtx);
         self.ctl.commit(ctl, ended, self.cfg.vertex_before_triangle, w);
         self.cycle.0 += 1;
@@ -450,7 +453,7 @@ impl Model {
         self.fc.commit(n_fc.expect(e));
         self.fram.commit(&w.fc.ports);
         self.ofifo.commit(n_out.expect(e));
-        self.asm = n_asm.expect(e);
+        self.asm.commit(n_asm.expect(e));
         self.vtx.commit(n_vtx.expect(e));
         self.ctl.commit(ctl, ended, self.cfg.vertex_before_triangle, &w);
         self.cycle.0 += 1;

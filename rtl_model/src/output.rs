@@ -61,14 +61,29 @@ impl Assembly {
         }
     }
     #[inline]
-    pub fn next(&self, m: &Model, w: &Wires) -> Assembly {
-        let moved = self.moves(m);
-        match w.fc.tri {
-            Some(t) => Assembly { slot: Some(t) },
-            None if moved => Assembly { slot: None },
-            None => *self,
+    pub fn next<'w>(&self, m: &Model, w: &'w Wires) -> AsmNext<'w> {
+        match &w.fc.tri {
+            Some(t) => AsmNext::Load(t),
+            None if self.moves(m) => AsmNext::Clear,
+            None => AsmNext::Hold,
         }
     }
+    #[inline]
+    pub fn commit(&mut self, n: AsmNext) {
+        match n {
+            AsmNext::Load(t) => self.slot = Some(*t),
+            AsmNext::Clear => self.slot = None,
+            AsmNext::Hold => {}
+        }
+    }
+}
+
+/// The assembly register's next state: the execute stage's face (from its wire), empty, or as it is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AsmNext<'w> {
+    Load(&'w Triangle),
+    Clear,
+    Hold,
 }
 
 /// The triangle output FIFO; its read side is the model's triangle port (`out.valid` / `out.ready`).
