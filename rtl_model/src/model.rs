@@ -53,7 +53,7 @@ pub struct Control {
     pub perf: Perf,
     /// Cycles since the last progress anywhere.
     pub idle: u64,
-    /// Cycles charged against the watchdog budget (all but those the downstream stalls).
+    /// Cycles charged against the watchdog budget (all but those the downstream or the memory stalls).
     pub charged: u64,
 }
 
@@ -82,7 +82,9 @@ impl Control {
             || (m.crc.v_complete && m.crc.zeros_left > 0)
             || !matches!(m.hdr.state, HdrState::Collect | HdrState::Ok(_));
         n.idle = if progress { 0 } else { self.idle + 1 };
-        let pressured = (w.out.valid && !w.inp.tri_ready) || (w.vtx.valid && !w.inp.vtx_ready);
+        // Cycles the environment holds the decoder (downstream back-pressure, a busy memory) are not
+        // charged against the cycle budget.
+        let pressured = (w.out.valid && !w.inp.tri_ready) || (w.vtx.valid && !w.inp.vtx_ready) || !w.inp.mem_ready;
         if !pressured {
             n.charged += 1;
         }
@@ -283,7 +285,7 @@ impl Model {
     #[inline]
     fn comb(&self, w: &mut Wires) {
         let inp = w.inp;
-        w.fetch = self.fetch.comb(self);
+        w.fetch = if inp.mem_ready { self.fetch.comb(self) } else { None };
         w.mem = self.mem.comb(self);
         w.dec = DecOut::default();
         self.dec.comb_into(self, &mut w.dec);
@@ -395,7 +397,7 @@ impl Model {
             (None, None, None, None, None, None, None);
         for &s in order_a {
             match STAGES[s] {
-                "fetch" => fetch = Some(self.fetch.comb(self)),
+                "fetch" => fetch = Some(if inp.mem_ready { self.fetch.comb(self) } else { None }),
                 "mem" => mem = Some(self.mem.comb(self)),
                 "dec" => dec = Some(self.dec.comb(self)),
                 "fc" => fc = Some(self.fc.comb(self)),
@@ -467,7 +469,7 @@ impl Model {
         loop {
             // `clock` without the port record when the transfers are not collected.
             let (tri_ready, vtx_ready) = ready(self.cycle);
-            let inp = Inputs { rst: false, tri_ready, vtx_ready };
+            let inp = Inputs { rst: false, tri_ready, vtx_ready, mem_ready: true };
             let mut w = match self.scratch.take() {
                 Some(mut w) => {
                     w.inp = inp;

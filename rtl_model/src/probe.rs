@@ -49,6 +49,7 @@ fn visit(m: &Model, w: &Wires, f: &mut dyn FnMut(&'static str, u8, u64)) {
     f("top.error", 1, b(m.ctl.err.code as u8 != 0));
     // memory port
     f("mem.req_valid", 1, b(w.fetch.is_some()));
+    f("mem.req_ready", 1, b(w.inp.mem_ready));
     f("mem.req_stream", 2, w.fetch.map_or(0, |r| r.stream as u64));
     f("mem.req_addr", 32, w.fetch.map_or(0, |r| r.addr));
     f("mem.rsp_valid", 1, b(w.mem.is_some()));

@@ -306,11 +306,29 @@ pub struct Inputs {
     pub tri_ready: bool,
     /// The downstream accepts a vertex record this cycle.
     pub vtx_ready: bool,
+    /// The memory accepts a read request this cycle (its ARREADY): low cycles are the memory busy
+    /// with others (arbitration, refresh), which the decoder sees as latency jitter. A request is
+    /// issued when the fetch unit's `mem.req_valid` and this are both high.
+    pub mem_ready: bool,
+}
+
+/// `(tri_ready, vtx_ready)`: the downstream's readiness, the memory always ready, no reset.
+impl From<(bool, bool)> for Inputs {
+    fn from((tri_ready, vtx_ready): (bool, bool)) -> Self {
+        Inputs { rst: false, tri_ready, vtx_ready, mem_ready: true }
+    }
+}
+
+/// `(tri_ready, vtx_ready, mem_ready)`, no reset.
+impl From<(bool, bool, bool)> for Inputs {
+    fn from((tri_ready, vtx_ready, mem_ready): (bool, bool, bool)) -> Self {
+        Inputs { rst: false, tri_ready, vtx_ready, mem_ready }
+    }
 }
 
 impl Default for Inputs {
     fn default() -> Self {
-        Inputs { rst: false, tri_ready: true, vtx_ready: true }
+        Inputs { rst: false, tri_ready: true, vtx_ready: true, mem_ready: true }
     }
 }
 

@@ -20,7 +20,7 @@ fn run_with(cfg: &Config, stream: &[u8], mut ready: impl FnMut(u64) -> bool) -> 
     for _ in 0..100_000 {
         let c = m.cycle().0;
         let r = ready(c);
-        let o = m.clock(Inputs { rst: false, tri_ready: r, vtx_ready: true });
+        let o = m.clock(Inputs { rst: false, tri_ready: r, vtx_ready: true, mem_ready: true });
         if let Some((i, op)) = o.retired {
             t.retired.push((i, op, c));
         }

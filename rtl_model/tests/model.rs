@@ -79,7 +79,7 @@ fn stage_evaluation_order_does_not_matter() {
         loop {
             // Back-pressure on some cycles so that every path gets exercised.
             let ready = cycles % 7 != 3 && cycles % 11 != 5;
-            let inp = Inputs { rst: false, tri_ready: ready, vtx_ready: cycles % 5 != 1 };
+            let inp = Inputs { rst: false, tri_ready: ready, vtx_ready: cycles % 5 != 1, mem_ready: true };
             let reference = models[0].clock(inp);
             let want = fingerprint(&models[0], &reference);
             for (m, (a, b)) in models[1..].iter_mut().zip(&orders[1..]) {

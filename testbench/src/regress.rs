@@ -294,7 +294,7 @@ pub fn run_case(path: &Path, case: &Case, configs: &Path) -> Result<Outcome, Cas
     let cfg_path = configs.join(format!("{}.ron", case.config));
     let text = std::fs::read_to_string(&cfg_path).map_err(|e| CaseError::Io { path: cfg_path.clone(), source: e })?;
     let cfg = Config::from_ron(&text).map_err(|e| invalid(&cfg_path, e))?;
-    if case.stimulus.tri_ready == 0 || case.stimulus.vtx_ready == 0 {
+    if case.stimulus.tri_ready == 0 || case.stimulus.vtx_ready == 0 || case.stimulus.mem_ready == 0 {
         return Err(invalid(path, "stimulus: a port that is never ready would stall the run forever"));
     }
     let bytes = case.stream().map_err(|e| invalid(path, e))?;

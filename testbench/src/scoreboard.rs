@@ -327,20 +327,34 @@ pub struct Stimulus {
     pub vtx_ready: u32,
     /// Mean run length in cycles (1 = independent every cycle).
     pub burst: u32,
+    /// Probability (per 256) that the memory accepts a request in a run (latency jitter); 256, the
+    /// default, = always.
+    #[serde(default = "always_ready")]
+    pub mem_ready: u32,
+}
+
+fn always_ready() -> u32 {
+    256
 }
 
 impl Stimulus {
-    pub const ALWAYS_READY: Stimulus = Stimulus { seed: 0, tri_ready: 256, vtx_ready: 256, burst: 1 };
+    pub const ALWAYS_READY: Stimulus = Stimulus { seed: 0, tri_ready: 256, vtx_ready: 256, burst: 1, mem_ready: 256 };
 
-    /// A random back-pressure pattern drawn from `seed`.
+    /// A random back-pressure and memory-jitter pattern drawn from `seed`.
     pub fn random(seed: u64) -> Stimulus {
         let mut r = SplitMix64(seed ^ 0x5717_0000);
-        Stimulus { seed, tri_ready: 64 + r.below(193) as u32, vtx_ready: 64 + r.below(193) as u32, burst: 1 + r.below(16) as u32 }
+        Stimulus {
+            seed,
+            tri_ready: 64 + r.below(193) as u32,
+            vtx_ready: 64 + r.below(193) as u32,
+            burst: 1 + r.below(16) as u32,
+            mem_ready: 96 + r.below(161) as u32,
+        }
     }
 
     /// The ready pattern: call once per cycle, in order.
     pub fn pattern(&self) -> ReadyPattern {
-        ReadyPattern { s: *self, rng: SplitMix64(self.seed), left: [0; 2], state: [true; 2] }
+        ReadyPattern { s: *self, rng: SplitMix64(self.seed), left: [0; 3], state: [true; 3] }
     }
 }
 
@@ -349,15 +363,15 @@ impl Stimulus {
 pub struct ReadyPattern {
     s: Stimulus,
     rng: SplitMix64,
-    left: [u32; 2],
-    state: [bool; 2],
+    left: [u32; 3],
+    state: [bool; 3],
 }
 
 impl ReadyPattern {
-    /// (tri_ready, vtx_ready) for the next cycle.
-    pub fn next(&mut self) -> (bool, bool) {
-        let p = [self.s.tri_ready, self.s.vtx_ready];
-        for i in 0..2 {
+    /// (tri_ready, vtx_ready, mem_ready) for the next cycle.
+    pub fn next(&mut self) -> (bool, bool, bool) {
+        let p = [self.s.tri_ready, self.s.vtx_ready, self.s.mem_ready];
+        for i in 0..3 {
             if p[i] >= 256 {
                 self.state[i] = true;
                 continue;
@@ -368,7 +382,7 @@ impl ReadyPattern {
             }
             self.left[i] -= 1;
         }
-        (self.state[0], self.state[1])
+        (self.state[0], self.state[1], self.state[2])
     }
 }
 
@@ -425,8 +439,8 @@ pub fn verify(cfg: &Config, bytes: &[u8], g: &Golden, stim: &Stimulus, hardware_
     let mut triangles = 0;
     loop {
         let cycle = m.cycle();
-        let (tri_ready, vtx_ready) = pat.next();
-        let o = m.clock(Inputs { rst: false, tri_ready, vtx_ready });
+        let (tri_ready, vtx_ready, mem_ready) = pat.next();
+        let o = m.clock(Inputs { rst: false, tri_ready, vtx_ready, mem_ready });
         cov.observe(g, &o);
         if let Some(t) = o.tri {
             triangles += 1;

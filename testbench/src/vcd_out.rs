@@ -807,14 +807,15 @@ pub struct VcdRun {
 
 /// Runs a model with configuration `cfg` on `stream` from reset until `done` or `error` (the
 /// watchdog bounds every run), with the downstream's readiness `ready(cycle) -> (tri_ready,
-/// vtx_ready)` (as [`Inputs`] takes them), writing the probe signals of the cycles in the window to
+/// vtx_ready)` or `(tri_ready, vtx_ready, mem_ready)` (anything that converts into [`Inputs`]; reset
+/// is never asserted), writing the probe signals of the cycles in the window to
 /// `out` as VCD. Cycles outside the window run unprobed (at full model speed), so a small window of a
 /// long run costs little; the file is streamed, so a whole long run (dragon_vrip: ~920k cycles) needs
 /// no memory beyond [`Record`]'s.
-pub fn run_with_vcd<W: Write>(
+pub fn run_with_vcd<W: Write, I: Into<Inputs>>(
     cfg: &Config,
     stream: &[u8],
-    mut ready: impl FnMut(u64) -> (bool, bool),
+    mut ready: impl FnMut(u64) -> I,
     opts: &RunOptions,
     out: W,
 ) -> Result<VcdRun, VcdError> {
@@ -839,8 +840,8 @@ pub fn run_with_vcd<W: Write>(
     let mut res = RunResult::default();
     loop {
         let c = m.cycle().0;
-        let (tri_ready, vtx_ready) = ready(c);
-        let inp = Inputs { rst: false, tri_ready, vtx_ready };
+        let mut inp: Inputs = ready(c).into();
+        inp.rst = false;
         let o = if w.wants(c) {
             let mut status: Result<(), VcdError> = Ok(());
             let o = m.clock_probed(inp, &mut |cy, vals| {
@@ -885,10 +886,10 @@ pub fn run_with_vcd<W: Write>(
 /// cycle, name variables), the cycles `window = Some((from, to))` (inclusive) or all, nothing
 /// recorded or collected. Errors are `io::Error`s (an invalid `cfg` or window is `InvalidInput`).
 /// For the CLI: `cde sim IN.bft --vcd OUT.vcd [--from-cycle A --to-cycle B]`.
-pub fn write_run_vcd(
+pub fn write_run_vcd<I: Into<Inputs>>(
     cfg: &Config,
     stream: &[u8],
-    ready: impl FnMut(u64) -> (bool, bool),
+    ready: impl FnMut(u64) -> I,
     window: Option<(u64, u64)>,
     vcd: &mut dyn Write,
 ) -> io::Result<VcdRun> {
