@@ -84,7 +84,7 @@ impl Control {
         n.idle = if progress { 0 } else { self.idle + 1 };
         // Cycles the environment holds the decoder (downstream back-pressure, a busy memory) are not
         // charged against the cycle budget.
-        let pressured = (w.out.valid && !w.inp.tri_ready) || (w.vtx.valid && !w.inp.vtx_ready) || !w.inp.mem_ready;
+        let pressured = (w.out.valid & !w.inp.tri_ready) | (w.vtx.valid & !w.inp.vtx_ready) | !w.inp.mem_ready;
         if !pressured {
             n.charged += 1;
         }
@@ -285,7 +285,7 @@ impl Model {
     #[inline]
     fn comb(&self, w: &mut Wires) {
         let inp = w.inp;
-        w.fetch = if inp.mem_ready { self.fetch.comb(self) } else { None };
+        w.fetch = self.fetch.comb(self).filter(|_| inp.mem_ready);
         w.mem = self.mem.comb(self);
         w.dec = DecOut::default();
         self.dec.comb_into(self, &mut w.dec);
