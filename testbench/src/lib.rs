@@ -5,6 +5,7 @@
 //! * [`vcd_check`]: an independent VCD checker (declarations, widths, time order, `$dumpvars`).
 //! * [`scoreboard`], [`coverage`], [`regress`], [`soak`]: the model against the golden decoder event by
 //!   event, functional coverage, golden-trace regression cases, soak runs.
+//! * [`vectors`]: test vectors for an external HDL testbench.
 //! * [`demo`]: the demo's built-in edit script. [`measure`]: the paper's editing tables, measured.
 
 pub mod coverage;
@@ -16,4 +17,5 @@ pub mod scoreboard;
 pub mod soak;
 pub mod vcd_check;
 pub mod vcd_out;
+pub mod vectors;
 pub mod render;

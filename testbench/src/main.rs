@@ -123,6 +123,18 @@ enum Cmd {
         #[arg(long, value_name = "N", hide = true)]
         inject_golden_fault: Option<usize>,
     },
+    /// Write test vectors for an external HDL testbench: the stream as a `$readmemh` file, the expected
+    /// triangle and vertex outputs, and the expected counts and cycles (docs/vectors.md).
+    Vectors {
+        /// Input stream (.bft).
+        input: PathBuf,
+        /// Output directory.
+        #[arg(short = 'o', long = "output", value_name = "DIR")]
+        output: PathBuf,
+        /// Hardware parameters (RON) for the expected cycle count; the built-in defaults otherwise.
+        #[arg(long, value_name = "HW.ron")]
+        config: Option<PathBuf>,
+    },
     /// Replay the golden regression cases (traces/cases/*.ron) and report every difference.
     Regress {
         /// Directory of cases.
@@ -278,6 +290,7 @@ fn main() -> ExitCode {
         Cmd::Verify { input, config, seed, coverage, vcd_on_fail, json, inject_golden_fault } => {
             verify_cmd::cmd_verify(&input, config.as_deref(), seed, coverage, vcd_on_fail.as_deref(), json, inject_golden_fault)
         }
+        Cmd::Vectors { input, output, config } => verify_cmd::cmd_vectors(&input, &output, config.as_deref()),
         Cmd::Regress { dir, bless, coverage } => verify_cmd::cmd_regress(&dir, bless, coverage),
         Cmd::Soak { seconds, seed, runs, vcd_on_fail } => verify_cmd::cmd_soak(seconds, seed, runs, vcd_on_fail.as_deref()),
     };

@@ -228,3 +228,27 @@ pub fn cmd_soak(seconds: u64, seed: Option<u64>, runs: Option<u64>, vcd_on_fail:
     );
     Ok(if failures == 0 { ExitCode::SUCCESS } else { ExitCode::FAILURE })
 }
+
+pub fn cmd_vectors(input: &Path, out: &Path, config: Option<&Path>) -> Result<ExitCode> {
+    let cfg = load_config(config)?;
+    let bytes = crate::progress::read_file(input).map_err(|e| cannot("read", input, e))?;
+    let v = testbench::vectors::vectors(&bytes, &cfg).map_err(|e| cannot("make vectors of", input, e))?;
+    std::fs::create_dir_all(out).map_err(|e| cannot("create", out, e))?;
+    for (name, text) in &v.files {
+        let p = out.join(name);
+        write_bytes_atomic(&p, text.as_bytes()).map_err(|e| cannot("write", &p, e))?;
+    }
+    let s = v.summary;
+    say!(
+        "{}: {} bytes, {} triangles, {} suppressed, {} vertices, {} cycles, checksum {:08x} -> {}",
+        input.display(),
+        s.bytes,
+        s.triangles,
+        s.suppressed,
+        s.vertices,
+        s.cycles,
+        s.checksum,
+        out.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
