@@ -1,0 +1,81 @@
+//! The acceptance run of the testbench: the cycle model passes the scoreboard on every mesh in
+//! ../shared/meshes, plain and after a random edit script of at least 200 primitives applied by the
+//! compression-domain editor, under every hardware config in traces/configs, with random back-pressure
+//! and memory jitter. A config whose RAM is shallower than a mesh's frontier gets the stream compressed
+//! for it (the encoder's frontier limit set to the RAM depth), as a user of that hardware would.
+
+use std::path::Path;
+use sw::edit::{EditOp, EditOptions, Session};
+use sw::generate::SplitMix64;
+use testbench::scoreboard::{verify, Golden, Stimulus};
+
+/// Applies random primitives until `n` have succeeded (a failing one changes nothing).
+fn random_edits(s: &mut Session, faces: &[[u32; 3]], n: usize, seed: u64) -> usize {
+    let mut r = SplitMix64(seed);
+    let nv = s.vertex_count() as u64;
+    let h = *s.header();
+    let (mut done, mut tries) = (0, 0);
+    while done < n && tries < 20 * n {
+        tries += 1;
+        let f = faces[r.below(faces.len() as u64) as usize];
+        let v = r.below(nv) as u32;
+        let op = match r.below(8) {
+            0..=2 => EditOp::DeleteVertex { v },
+            3 | 4 => EditOp::DeleteFace { v0: f[0], v1: f[1], v2: f[2] },
+            5 => EditOp::DeleteEdge { v0: f[1], v1: f[2] },
+            6 => EditOp::AddFace { v0: f[0], v1: f[2], v2: v },
+            _ => {
+                let t = |i: usize, r: &mut SplitMix64| h.bbox_min[i] + (h.bbox_max[i] - h.bbox_min[i]) * r.unit();
+                EditOp::MoveVertex { v, to: (t(0, &mut r), t(1, &mut r), t(2, &mut r)) }
+            }
+        };
+        if s.apply(&op).is_ok() {
+            done += 1;
+        }
+    }
+    done
+}
+
+#[test]
+fn every_mesh_plain_and_edited_on_every_config_passes_the_scoreboard() {
+    let Some(files) = sw::corpus::meshes_or_skip("every_mesh_plain_and_edited_on_every_config_passes_the_scoreboard") else {
+        return;
+    };
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../traces/configs");
+    let mut configs: Vec<(String, rtl_model::Config)> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "ron"))
+        .map(|p| (p.file_stem().unwrap().to_string_lossy().into_owned(), rtl_model::Config::from_ron(&std::fs::read_to_string(&p).unwrap()).unwrap()))
+        .collect();
+    configs.sort_by(|a, b| a.0.cmp(&b.0));
+    assert!(configs.len() >= 4);
+    let mut runs = 0;
+    for (i, path) in files.iter().enumerate() {
+        let mesh = sw::io::read_mesh_file(path).unwrap().mesh;
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        for (ci, (cname, cfg)) in configs.iter().enumerate() {
+            let seed = (i * 16 + ci) as u64;
+            let opts = sw::EncodeOptions { status_bits: true, max_frontier: cfg.frontier.depth as usize, ..Default::default() };
+            let plain = sw::compress(&mesh, &sw::EncodeOptions { status_bits: false, ..opts.clone() }).unwrap();
+            let sb = sw::compress(&mesh, &opts).unwrap();
+            let faces: Vec<[u32; 3]> = sw::decode_all(&sb.bytes).unwrap().mesh.triangles;
+            let mut edited = None;
+            if !faces.is_empty() {
+                let mut s = Session::open(&sb.bytes, EditOptions::default()).unwrap();
+                let n = random_edits(&mut s, &faces, 200, seed);
+                assert!(n >= 200 || faces.len() < 50, "{name}: only {n} primitives applied");
+                edited = Some(s.bytes().to_vec());
+            }
+            for (what, bytes) in [("plain", Some(plain.bytes)), ("edited", edited)] {
+                let Some(bytes) = bytes else { continue };
+                let g = Golden::decode(&bytes);
+                let stim = Stimulus::random(seed * 2 + (what == "edited") as u64);
+                let v = verify(cfg, &bytes, &g, &stim, false).unwrap();
+                assert!(v.passed(), "{name} {what} on {cname} (stimulus {stim:?}): {}", v.mismatch.unwrap());
+                runs += 1;
+            }
+        }
+    }
+    eprintln!("{runs} runs passed the scoreboard");
+}
