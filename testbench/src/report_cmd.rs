@@ -480,7 +480,7 @@ pub fn cmd_report(a: &ReportArgs) -> Result<ExitCode> {
             let p = cfg_dir.join(format!("{c}.ron"));
             let text = std::fs::read_to_string(&p).map_err(|e| cannot("read", &p, e))?;
             let cfg = rtl_model::Config::from_ron(&text).map_err(|e| cannot("read", &p, e))?;
-            let (t, r) = with_spinner(format!("simulating {name} on {c}"), || best_of(if c == "default" { 3 } else { 1 }, || rtl_model::simulate(&cfg, bytes, false)));
+            let (t, r) = with_spinner(format!("simulating {name} on {c}"), || best_of(if c == "default" { 5 } else { 1 }, || rtl_model::simulate(&cfg, bytes, false)));
             let r = r.map_err(|e| anyhow!("{c}: {e}"))?;
             let pf = &r.perf;
             if c == "default" && name == "dragon_vrip" {
@@ -505,7 +505,7 @@ pub fn cmd_report(a: &ReportArgs) -> Result<ExitCode> {
         }
     }
     if let Some((cycles, t)) = speed {
-        let _ = writeln!(md, "\nSimulation speed (untraced, dragon_vrip, default.ron, best of 3 in this run): {:.2} M cycles/s. The criterion bench `CDE_BENCH_STREAM=dragon_vrip.bft cargo bench -p rtl_model --bench sim` measures the same with statistics.", cycles as f64 / t / 1e6);
+        let _ = writeln!(md, "\nSimulation speed (untraced, dragon_vrip, default.ron, best of 5 in this run): {:.2} M cycles/s. The criterion bench `CDE_BENCH_STREAM=dragon_vrip.bft cargo bench -p rtl_model --bench sim` measures the same with statistics.", cycles as f64 / t / 1e6);
     }
 
     // ---- renders -----------------------------------------------------------------------------------
