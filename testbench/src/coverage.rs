@@ -13,21 +13,10 @@ pub const NEAR_FULL_DEN: u64 = 8;
 
 const FACE_OPS: [Op; 7] = [Op::New, Op::CloseRight, Op::CloseLeft, Op::Ref, Op::Old, Op::CloseBoth, Op::Start];
 
-const ERROR_CODES: [ErrorCode; 13] = [
-    ErrorCode::HeaderInvalid,
-    ErrorCode::Integrity,
-    ErrorCode::Truncated,
-    ErrorCode::MalformedCode,
-    ErrorCode::RefOutOfRange,
-    ErrorCode::FrontierOverflow,
-    ErrorCode::FrontierUnderflow,
-    ErrorCode::VertexRange,
-    ErrorCode::Sequence,
-    ErrorCode::DegenerateSeed,
-    ErrorCode::CountMismatch,
-    ErrorCode::TrailingBits,
-    ErrorCode::Watchdog,
-];
+/// The error register's codes (all but `None`).
+fn error_codes() -> &'static [ErrorCode] {
+    &crate::vcd_out::ERRORS[1..]
+}
 
 /// Every bin's name, in the order the table prints them.
 pub fn bin_names() -> Vec<String> {
@@ -46,7 +35,7 @@ pub fn bin_names() -> Vec<String> {
     }
     v.push("frontier.ref_ram_read".into());
     v.push("frontier.near_full".into());
-    for e in ERROR_CODES {
+    for &e in error_codes() {
         v.push(format!("error.{}", e.name()));
     }
     v

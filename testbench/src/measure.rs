@@ -89,57 +89,44 @@ impl Run {
     }
 }
 
-fn time_cde(s: &mut Session, ops: &[EditOp]) -> Run {
+/// Times each op on editor `e` (`apply` says whether it succeeded and the CDE commands it decoded),
+/// undoing each success before the next, untimed; failures are counted, not timed.
+fn time_ops<E>(e: &mut E, ops: &[EditOp], apply: impl Fn(&mut E, &EditOp) -> Option<u64>, undo: impl Fn(&mut E)) -> Run {
     let mut r = Run::default();
     for op in ops {
-        let c0 = s.stats.commands_decoded;
         let t = Instant::now();
-        let res = s.apply(op);
+        let res = apply(e, op);
         let dt = t.elapsed().as_secs_f64() * 1e6;
         match res {
-            Ok(()) => {
+            Some(commands) => {
                 r.lat.push(dt);
-                r.commands += s.stats.commands_decoded - c0;
-                assert!(s.undo().expect("undo"));
+                r.commands += commands;
+                undo(e);
             }
-            Err(_) => r.errors += 1,
+            None => r.errors += 1,
         }
     }
     r
+}
+
+fn time_cde(s: &mut Session, ops: &[EditOp]) -> Run {
+    time_ops(
+        s,
+        ops,
+        |s, op| {
+            let c0 = s.stats.commands_decoded;
+            s.apply(op).ok().map(|()| s.stats.commands_decoded - c0)
+        },
+        |s| assert!(s.undo().expect("undo")),
+    )
 }
 
 fn time_generic(g: &mut GenericEditor, ops: &[EditOp]) -> Run {
-    let mut r = Run::default();
-    for op in ops {
-        let t = Instant::now();
-        let res = g.apply(op);
-        let dt = t.elapsed().as_secs_f64() * 1e6;
-        match res {
-            Ok(()) => {
-                r.lat.push(dt);
-                assert!(g.undo());
-            }
-            Err(_) => r.errors += 1,
-        }
-    }
-    r
+    time_ops(g, ops, |g, op| g.apply(op).ok().map(|()| 0), |g| assert!(g.undo()))
 }
 
 fn time_halfedge(h: &mut HalfEdgeEditor, ops: &[EditOp]) -> Run {
-    let mut r = Run::default();
-    for op in ops {
-        let t = Instant::now();
-        let res = h.apply(op);
-        let dt = t.elapsed().as_secs_f64() * 1e6;
-        match res {
-            Ok(()) => {
-                r.lat.push(dt);
-                assert!(h.undo());
-            }
-            Err(_) => r.errors += 1,
-        }
-    }
-    r
+    time_ops(h, ops, |h, op| h.apply(op).ok().map(|()| 0), |h| assert!(h.undo()))
 }
 
 pub struct Mem {

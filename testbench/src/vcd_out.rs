@@ -239,7 +239,8 @@ fn ops_listed(o: Op) {
     }
 }
 
-const ERRORS: [ErrorCode; 14] = [
+/// Every code of the error register, `None` first (kept complete by `errors_listed`).
+pub const ERRORS: [ErrorCode; 14] = [
     ErrorCode::None,
     ErrorCode::HeaderInvalid,
     ErrorCode::Integrity,
