@@ -464,9 +464,16 @@ impl Model {
 
     /// Runs to `done` or `error` (the watchdog bounds the run) with the downstream's readiness from
     /// `ready(cycle) -> (tri_ready, vtx_ready)`, collecting the outputs when `collect` is set.
-    pub fn run(&mut self, mut ready: impl FnMut(Cycle) -> (bool, bool), collect: bool) -> RunResult {
+    pub fn run(&mut self, ready: impl FnMut(Cycle) -> (bool, bool), collect: bool) -> RunResult {
+        self.run_until(ready, collect, u64::MAX)
+    }
+
+    /// [`Model::run`] that also returns when the cycle counter reaches `stop` (neither done nor
+    /// error then): a caller runs a long simulation in slices, to show progress or to give up after a
+    /// number of cycles. The slices of a run add up to the same cycles and outputs as one `run`.
+    pub fn run_until(&mut self, mut ready: impl FnMut(Cycle) -> (bool, bool), collect: bool, stop: u64) -> RunResult {
         let mut res = RunResult::default();
-        loop {
+        while self.cycle.0 < stop && !self.ctl.halted() {
             // `clock` without the port record when the transfers are not collected.
             let (tri_ready, vtx_ready) = ready(self.cycle);
             let inp = Inputs { rst: false, tri_ready, vtx_ready, mem_ready: true };
@@ -493,9 +500,6 @@ impl Model {
             }
             self.update(&w);
             self.scratch = Some(w);
-            if self.ctl.halted() {
-                break;
-            }
         }
         res.perf = self.ctl.perf;
         res.error = self.error();

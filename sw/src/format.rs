@@ -106,6 +106,29 @@ impl Header {
         if bytes.len() < HEADER_LEN + CRC_LEN {
             return Err(FormatError::TooShort { len: bytes.len() });
         }
+        let h = Self::parse_fields(bytes)?;
+        let expected = h.stream_len().ok_or(bad("command_bits", h.command_bits, "length overflows"))?;
+        if expected != bytes.len() as u64 {
+            return Err(FormatError::LengthMismatch { actual: bytes.len() as u64, expected });
+        }
+        h.check_counts()
+    }
+
+    /// The stream length that a header declares, from the header's bytes alone (at least
+    /// [`HEADER_LEN`] of them): the fields that come before the length are validated as
+    /// [`Header::parse`] does. A reader uses it to stop reading an input that cannot be a stream
+    /// (wrong magic) or that goes on past what its header declares.
+    pub fn declared_len(prefix: &[u8]) -> Result<u64, FormatError> {
+        if prefix.len() < HEADER_LEN {
+            return Err(FormatError::TooShort { len: prefix.len() });
+        }
+        let h = Self::parse_fields(prefix)?;
+        h.stream_len().ok_or(bad("command_bits", h.command_bits, "length overflows"))
+    }
+
+    /// The fields of the first [`HEADER_LEN`] bytes (`bytes` holds at least that many), with the checks
+    /// that need nothing but the header.
+    fn parse_fields(bytes: &[u8]) -> Result<Header, FormatError> {
         let u16_at = |o: usize| u16::from_le_bytes([bytes[o], bytes[o + 1]]);
         let u32_at = |o: usize| u32::from_le_bytes(bytes[o..o + 4].try_into().unwrap());
         let u64_at = |o: usize| u64::from_le_bytes(bytes[o..o + 8].try_into().unwrap());
@@ -153,10 +176,12 @@ impl Header {
         if h.isolated_vertices > h.vertex_count {
             return Err(bad("isolated_vertices", h.isolated_vertices as u64, "more than vertex_count"));
         }
-        let expected = h.stream_len().ok_or(bad("command_bits", h.command_bits, "length overflows"))?;
-        if expected != bytes.len() as u64 {
-            return Err(FormatError::LengthMismatch { actual: bytes.len() as u64, expected });
-        }
+        Ok(h)
+    }
+
+    /// The checks of the counts against each other (after the length check).
+    fn check_counts(self) -> Result<Header, FormatError> {
+        let h = self;
         // Every command costs at least one bit; every face command at least one; a component at least
         // its START; the frontier grows by at most one entry per command beyond the seed's three.
         if h.command_count as u64 > h.command_bits {

@@ -23,7 +23,7 @@ pub fn peak_rss_bytes() -> Option<u64> {
 }
 
 fn load_subdivided(input: &Path, levels: u32) -> Result<sw::Mesh> {
-    let mut m = crate::load_mesh(input)?.mesh;
+    let mut m = crate::load_mesh(input, false)?.mesh;
     for _ in 0..levels {
         m = sw::mesh::subdivide_midpoint(&m);
     }
@@ -32,6 +32,7 @@ fn load_subdivided(input: &Path, levels: u32) -> Result<sw::Mesh> {
 
 /// Writes the stream of `input` subdivided `levels` times (the CDE editor's input).
 pub fn cmd_prepare(input: &Path, levels: u32, out: &Path) -> Result<ExitCode> {
+    crate::check_paths(&[(Some(input), "the input")], &[(Some(out), "the --prepare output")], &[])?;
     let m = load_subdivided(input, levels)?;
     let enc = sw::compress(&m, &Default::default()).map_err(|e| anyhow!("cannot compress {}: {e}", input.display()))?;
     crate::output::write_bytes_atomic(out, &enc.bytes).map_err(|e| cannot("write", out, e))?;
@@ -60,7 +61,7 @@ pub fn cmd_bench_editor(editor: &str, input: &Path, levels: u32, ops: usize, see
     let t0 = Instant::now();
     let (triangles, vertices, data_bytes, lat, open_s) = match editor {
         "cde" => {
-            let bytes = crate::progress::read_file(input).map_err(|e| cannot("read", input, e))?;
+            let bytes = crate::read_stream(input)?;
             let t = Instant::now();
             let mut s = Session::open(&bytes, EditOptions { recompress_threshold: None, ..Default::default() })
                 .map_err(|e| cannot("read", input, e))?;

@@ -7,7 +7,7 @@
 use anyhow::{anyhow, Result};
 use std::collections::HashMap;
 use std::io::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
@@ -46,8 +46,15 @@ fn us(d: Duration) -> f64 {
 
 pub fn cmd_demo(mesh_path: Option<&Path>, out: &Path) -> Result<ExitCode> {
     let total = Instant::now();
+    let outs: Vec<PathBuf> = ["plain.bft", "edited.bft", "edited.vcd", "edited.gtkw", "before.png", "after.png", "summary.txt"]
+        .iter()
+        .map(|n| out.join(n))
+        .chain(crate::wave::filter_paths(&out.join("edited.gtkw")))
+        .collect();
+    let outs: Vec<(Option<&Path>, &str)> = outs.iter().map(|p| (Some(p.as_path()), "a demo output")).collect();
+    crate::check_paths(&[(mesh_path, "the --mesh input")], &outs, &[])?;
     let (name, mesh): (String, Mesh) = match mesh_path {
-        Some(p) => (p.display().to_string(), crate::load_mesh(p)?.mesh),
+        Some(p) => (p.display().to_string(), crate::load_mesh(p, false)?.mesh),
         None => with_spinner("generating the demo mesh", crate::demo_mesh),
     };
     std::fs::create_dir_all(out).map_err(|e| cannot("create", out, e))?;
@@ -172,7 +179,7 @@ pub fn cmd_demo(mesh_path: Option<&Path>, out: &Path) -> Result<ExitCode> {
     let gtkw = out.join("edited.gtkw");
     let from = first_cut.saturating_sub(VCD_LEAD);
     let window = Some((from, from + VCD_CYCLES));
-    with_spinner("5/6 writing the waveform", || crate::wave::write_vcd_files(&cfg, &edited, &stim, window, &vcd, Some(&gtkw)))?;
+    with_spinner("5/6 writing the waveform", || crate::wave::write_vcd_files(&cfg, &edited, &stim, window, None, &vcd, Some(&gtkw)))?;
     note(format!("  waveform       {} (cycles {}..{}), save file {}", vcd.display(), from, from + VCD_CYCLES, gtkw.display()));
 
     // 5. Renders before (golden decoder) and after (what the cycle model emitted).

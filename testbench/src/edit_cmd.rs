@@ -10,7 +10,7 @@ use std::time::Instant;
 use sw::edit::{script, EditOptions, Session};
 
 fn open(input: &Path) -> Result<Session> {
-    let bytes = crate::progress::read_file(input).map_err(|e| cannot("read", input, e))?;
+    let bytes = crate::read_stream(input)?;
     crate::progress::with_spinner(format!("opening {} for editing", input.display()), || {
         Session::open(&bytes, EditOptions::default())
     })
@@ -19,7 +19,9 @@ fn open(input: &Path) -> Result<Session> {
 
 /// Applies a RON script whole or not at all; nothing is written on any error.
 pub fn cmd_edit(input: &Path, script_path: &Path, output: &Path) -> Result<ExitCode> {
-    let text = std::fs::read_to_string(script_path).map_err(|e| cannot("read", script_path, e))?;
+    // Editing in place (`-o` the input) is meant: the output replaces the input by a rename.
+    crate::check_paths(&[(Some(input), "the input"), (Some(script_path), "the --script file")], &[(Some(output), "the output")], &[(input, output)])?;
+    let text = crate::input::read_text(script_path, crate::input::MAX_SCRIPT_BYTES).map_err(|e| cannot("read", script_path, e))?;
     let ops = script::parse_script(&text).map_err(|e| cannot("parse", script_path, e))?;
     let mut s = open(input)?;
     let t = Instant::now();
@@ -42,17 +44,15 @@ pub fn cmd_edit(input: &Path, script_path: &Path, output: &Path) -> Result<ExitC
 
 /// Recompresses an edited stream without status bits; the map gives each old vertex id its new one.
 pub fn cmd_finalize(input: &Path, output: &Path, index_map: Option<&Path>) -> Result<ExitCode> {
+    crate::check_paths(
+        &[(Some(input), "the input")],
+        &[(Some(output), "the output"), (index_map, "the --index-map output")],
+        &[(input, output)],
+    )?;
     let s = open(input)?;
     let (bytes, map) = s.finalize().map_err(|e| cannot("finalize", input, e))?;
-    if let Some(m) = index_map {
-        let mut text = String::with_capacity(map.len() * 8);
-        for v in &map {
-            text.push_str(&v.to_string());
-            text.push('\n');
-        }
-        write_bytes_atomic(m, text.as_bytes()).map_err(|e| cannot("write", m, e))?;
-    }
-    write_bytes_atomic(output, &bytes).map_err(|e| cannot("write", output, e))?;
+    // The stream and its map appear together, or neither does.
+    crate::write_stream_and_map(output, &bytes, index_map, || crate::index_map_text(&map))?;
     say!("{}: {} bytes, {} vertices kept of {}", output.display(), bytes.len(), map.iter().filter(|&&x| x >= 0).count(), map.len());
     Ok(ExitCode::SUCCESS)
 }

@@ -6,6 +6,7 @@
 mod bench_editor;
 mod demo_cmd;
 mod edit_cmd;
+mod input;
 mod output;
 mod progress;
 mod render_cmd;
@@ -22,7 +23,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
-use sw::io::{LoadedMesh, MeshFormat, MeshIoError};
+use sw::io::{LoadedMesh, MeshFormat};
 use sw::{EncodeOptions, Header, Mesh};
 
 use output::Staged;
@@ -34,6 +35,10 @@ use report::StreamReport;
 struct Cli {
     #[command(subcommand)]
     command: Cmd,
+    /// Largest input accepted, in MiB (a mesh after gzip decompression; a stream as its header
+    /// declares it). Larger inputs are refused before they fill memory.
+    #[arg(long, global = true, value_name = "MIB", default_value_t = input::DEFAULT_MAX_INPUT_MIB, value_parser = clap::value_parser!(u64).range(1..=1 << 24))]
+    max_input_mib: u64,
 }
 
 #[derive(Subcommand, Debug)]
@@ -57,6 +62,9 @@ enum Cmd {
         /// Give every face command a status bit (as the editor and the hardware need).
         #[arg(long)]
         status_bits: bool,
+        /// Accept a mesh without faces (an empty stream); refused otherwise.
+        #[arg(long)]
+        allow_empty: bool,
     },
     /// Decode a BFT stream into a mesh (.obj or .ply, optionally .gz), vertices in stream order.
     Decompress {
@@ -96,6 +104,12 @@ enum Cmd {
         /// Last cycle the VCD holds.
         #[arg(long, value_name = "B", requires = "vcd")]
         to_cycle: Option<u64>,
+        /// Give up after N cycles (an error: the run did not finish).
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+        max_cycles: Option<u64>,
+        /// Also print the counter table when the hardware stops with an error.
+        #[arg(long)]
+        verbose: bool,
     },
     /// Run the cycle model on a stream against the golden decoder, event by event (exit 1 with the
     /// first mismatch).
@@ -118,6 +132,16 @@ enum Cmd {
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
+        /// The stream is meant to be rejected with this error code (e.g. `bad_magic`, as `cde sim --json`
+        /// names it): pass when both decoders reject it so, fail otherwise.
+        #[arg(long, value_name = "CODE")]
+        expect_error: Option<String>,
+        /// Give up after N cycles (a failure: the run did not finish).
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+        max_cycles: Option<u64>,
+        /// On a failure, also print the first mismatch, the replay command and the waveform on stdout.
+        #[arg(long)]
+        verbose: bool,
         /// Self-test of the testbench: corrupt the golden record of live triangle N (its first two
         /// corners swapped), so the run must fail there.
         #[arg(long, value_name = "N", hide = true)]
@@ -261,14 +285,15 @@ enum Cmd {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    input::set_cap_mib(cli.max_input_mib);
     let result = match cli.command {
-        Cmd::Compress { input, output, quant_bits, max_frontier, index_map, status_bits } => {
+        Cmd::Compress { input, output, quant_bits, max_frontier, index_map, status_bits, allow_empty } => {
             let max_frontier = match max_frontier {
                 Some(n) => usize::try_from(n).unwrap_or(usize::MAX),
                 None => EncodeOptions::default().max_frontier,
             };
             let opts = EncodeOptions { quant_bits, max_frontier, status_bits, ..Default::default() };
-            cmd_compress(&input, &output, &opts, index_map.as_deref())
+            cmd_compress(&input, &output, &opts, index_map.as_deref(), allow_empty)
         }
         Cmd::Decompress { input, output } => cmd_decompress(&input, &output),
         Cmd::Stats { input, json } => cmd_stats(&input, json),
@@ -283,12 +308,13 @@ fn main() -> ExitCode {
         },
         Cmd::Edit { input, script, output } => edit_cmd::cmd_edit(&input, &script, &output),
         Cmd::Finalize { input, output, index_map } => edit_cmd::cmd_finalize(&input, &output, index_map.as_deref()),
-        Cmd::Sim { input, config, json, vcd, gtkw, from_cycle, to_cycle } => {
+        Cmd::Sim { input, config, json, vcd, gtkw, from_cycle, to_cycle, max_cycles, verbose } => {
             let wave = vcd.map(|v| WaveArgs { vcd: v, gtkw, from: from_cycle, to: to_cycle });
-            cmd_sim(&input, config.as_deref(), json, wave)
+            cmd_sim(&input, config.as_deref(), json, wave, max_cycles, verbose)
         }
-        Cmd::Verify { input, config, seed, coverage, vcd_on_fail, json, inject_golden_fault } => {
-            verify_cmd::cmd_verify(&input, config.as_deref(), seed, coverage, vcd_on_fail.as_deref(), json, inject_golden_fault)
+        Cmd::Verify { input, config, seed, coverage, vcd_on_fail, json, expect_error, max_cycles, verbose, inject_golden_fault } => {
+            let opts = verify_cmd::VerifyArgs { seed, coverage, vcd_on_fail, json, expect_error, max_cycles, verbose, fault: inject_golden_fault };
+            verify_cmd::cmd_verify(&input, config.as_deref(), &opts)
         }
         Cmd::Vectors { input, output, config } => verify_cmd::cmd_vectors(&input, &output, config.as_deref()),
         Cmd::Regress { dir, bless, coverage } => verify_cmd::cmd_regress(&dir, bless, coverage),
@@ -317,26 +343,35 @@ pub(crate) fn cannot(verb: &str, path: &Path, reason: impl Display) -> anyhow::E
     anyhow!("cannot {verb} {}: {reason}", path.display())
 }
 
-/// A mesh error's reason without the file name it starts with (the caller names the file).
-fn mesh_reason(path: &Path, e: &MeshIoError) -> String {
-    let s = e.to_string();
-    let name = path.to_string_lossy();
-    match s.strip_prefix(&format!("{name}: ")) {
-        Some(r) => r.to_string(),
-        None => s,
-    }
+
+/// Refuses, before any work, outputs that are inputs or each other or special files (see
+/// [`output::check_paths`]); `None` entries are left out.
+pub(crate) fn check_paths(inputs: &[(Option<&Path>, &str)], outputs: &[(Option<&Path>, &str)], in_place: &[(&Path, &Path)]) -> Result<()> {
+    output::check_paths(&present(inputs), &present(outputs), in_place).map_err(|(p, why)| cannot("write", &p, why))
 }
 
-pub(crate) fn load_mesh(path: &Path) -> Result<LoadedMesh> {
-    let bytes = progress::read_file(path).map_err(|e| cannot("read", path, e))?;
-    let name = path.to_string_lossy();
-    with_spinner(format!("parsing {}", path.display()), || sw::io::read_mesh_bytes(&name, &bytes))
-        .map_err(|e| cannot("read", path, mesh_reason(path, &e)))
+fn present<'a>(v: &[(Option<&'a Path>, &'a str)]) -> Vec<(&'a Path, &'a str)> {
+    v.iter().filter_map(|&(p, r)| Some((p?, r))).collect()
+}
+
+pub(crate) fn load_mesh(path: &Path, allow_empty: bool) -> Result<LoadedMesh> {
+    input::read_mesh(path, allow_empty).map_err(|e| cannot("read", path, e))
+}
+
+/// Reads a stream file (bounded; refused at once when its header is not a stream's).
+pub(crate) fn read_stream(path: &Path) -> Result<Vec<u8>> {
+    input::read_stream(path, input::StreamCheck::Header, input::cap()).map_err(|e| cannot("read", path, e))
+}
+
+/// Reads a stream file for a hardware run: a malformed header is read too (bounded), for both
+/// decoders to reject.
+pub(crate) fn read_stream_lenient(path: &Path) -> Result<Vec<u8>> {
+    input::read_stream(path, input::StreamCheck::Lenient, input::cap()).map_err(|e| cannot("read", path, e))
 }
 
 /// Reads and fully decodes a stream.
 fn load_stream(path: &Path) -> Result<(Vec<u8>, sw::Decoded, Duration)> {
-    let bytes = progress::read_file(path).map_err(|e| cannot("read", path, e))?;
+    let bytes = read_stream(path)?;
     let t = Instant::now();
     let dec = with_spinner(format!("decoding {}", path.display()), || sw::decode_all(&bytes))
         .map_err(|e| cannot("read", path, e))?;
@@ -356,8 +391,20 @@ fn format_name(m: &LoadedMesh) -> String {
     }
 }
 
+/// Writes a stream and, when asked, its index map: both appear, or after an error neither is new
+/// (see [`output::commit_together`]).
+pub(crate) fn write_stream_and_map(output: &Path, bytes: &[u8], index_map: Option<&Path>, map_text: impl FnOnce() -> Vec<u8>) -> Result<()> {
+    let stream = Staged::create(output, |w| w.write_all(bytes)).map_err(|e| cannot("write", output, e))?;
+    let mut staged = vec![stream];
+    if let Some(p) = index_map {
+        let text = map_text();
+        staged.push(Staged::create(p, |w| w.write_all(&text)).map_err(|e| cannot("write", p, e))?);
+    }
+    output::commit_together(staged).map_err(|e| cannot("write", index_map.unwrap_or(output), e))
+}
+
 /// The index map as text: one line per input vertex.
-fn index_map_text(map: &[i64]) -> Vec<u8> {
+pub(crate) fn index_map_text(map: &[i64]) -> Vec<u8> {
     let mut s = String::with_capacity(map.len() * 8);
     for &i in map {
         use std::fmt::Write as _;
@@ -366,8 +413,9 @@ fn index_map_text(map: &[i64]) -> Vec<u8> {
     s.into_bytes()
 }
 
-fn cmd_compress(input: &Path, output: &Path, opts: &EncodeOptions, index_map: Option<&Path>) -> Result<ExitCode> {
-    let loaded = load_mesh(input)?;
+fn cmd_compress(input: &Path, output: &Path, opts: &EncodeOptions, index_map: Option<&Path>, allow_empty: bool) -> Result<ExitCode> {
+    check_paths(&[(Some(input), "the input")], &[(Some(output), "the output"), (index_map, "the --index-map output")], &[])?;
+    let loaded = load_mesh(input, allow_empty)?;
     let mesh = &loaded.mesh;
     let t = Instant::now();
     let enc = with_spinner(format!("compressing {}", input.display()), || sw::compress(mesh, opts))
@@ -385,19 +433,8 @@ fn cmd_compress(input: &Path, output: &Path, opts: &EncodeOptions, index_map: Op
         None
     };
 
-    // Stage every output, then rename them all: an error leaves none of them behind.
-    let stream = Staged::create(output, |w| w.write_all(&enc.bytes)).map_err(|e| cannot("write", output, e))?;
-    let map = match index_map {
-        Some(p) => {
-            let text = index_map_text(&enc.index_map);
-            Some((p, Staged::create(p, |w| w.write_all(&text)).map_err(|e| cannot("write", p, e))?))
-        }
-        None => None,
-    };
-    stream.commit().map_err(|e| cannot("write", output, e))?;
-    if let Some((p, staged)) = map {
-        staged.commit().map_err(|e| cannot("write", p, e))?;
-    }
+    // Stage every output, then rename them together: after an error none of them is new.
+    write_stream_and_map(output, &enc.bytes, index_map, || index_map_text(&enc.index_map))?;
 
     let header = Header::parse(&enc.bytes).context("compressor produced an invalid header")?;
     say!("compressed {} -> {}", input.display(), output.display());
@@ -466,12 +503,13 @@ fn writable_mesh_name(path: &Path) -> bool {
 }
 
 fn cmd_decompress(input: &Path, output: &Path) -> Result<ExitCode> {
+    check_paths(&[(Some(input), "the input")], &[(Some(output), "the output")], &[])?;
     if !writable_mesh_name(output) {
         return Err(cannot("write", output, "unsupported output format (expected .obj or .ply, optionally .gz)"));
     }
     let (_, dec, decode_time) = load_stream(input)?;
-    with_spinner(format!("writing {}", output.display()), || sw::io::write_mesh_file(&dec.mesh, output))
-        .map_err(|e| cannot("write", output, mesh_reason(output, &e)))?;
+    with_spinner(format!("writing {}", output.display()), || output::write_mesh(&dec.mesh, output))
+        .map_err(|e| cannot("write", output, e))?;
     say!(
         "decompressed {} -> {}: {} vertices, {} triangles",
         input.display(),
@@ -512,6 +550,8 @@ struct SimReport {
     ref_ram_reads: u64,
     max_frontier: u64,
     done: bool,
+    /// The run reached `--max-cycles` before the stream ended.
+    stopped_at_max_cycles: bool,
     error: Option<SimError>,
 }
 
@@ -532,12 +572,34 @@ struct WaveArgs {
     to: Option<u64>,
 }
 
-fn cmd_sim(input: &Path, config: Option<&Path>, json: bool, wave: Option<WaveArgs>) -> Result<ExitCode> {
+fn cmd_sim(input: &Path, config: Option<&Path>, json: bool, wave: Option<WaveArgs>, max_cycles: Option<u64>, verbose: bool) -> Result<ExitCode> {
+    let mut outputs: Vec<(Option<&Path>, &str)> = Vec::new();
+    let filters: Vec<PathBuf> = wave.as_ref().and_then(|w| w.gtkw.as_deref()).map(wave::filter_paths).unwrap_or_default();
+    if let Some(w) = &wave {
+        outputs.push((Some(&w.vcd), "the --vcd output"));
+        outputs.push((w.gtkw.as_deref(), "the --gtkw output"));
+    }
+    outputs.extend(filters.iter().map(|p| (Some(p.as_path()), "a GTKWave filter file")));
+    check_paths(&[(Some(input), "the input"), (config, "the --config file")], &outputs, &[])?;
     let cfg = verify_cmd::load_config(config)?;
-    let bytes = progress::read_file(input).map_err(|e| cannot("read", input, e))?;
+    let bytes = read_stream_lenient(input)?;
+    let limit = max_cycles.unwrap_or(u64::MAX);
     let run = match &wave {
-        None => with_spinner(format!("simulating {}", input.display()), || rtl_model::simulate(&cfg, &bytes, false))
-            .map_err(|e| cannot("read", config.unwrap_or(input), e))?,
+        None => {
+            let mut m = rtl_model::Model::new(&cfg, &bytes).map_err(|e| cannot("read", config.unwrap_or(input), e))?;
+            let mut prog = progress::SimProgress::new(format!("simulating {}", input.display()));
+            let mut run;
+            loop {
+                let stop = m.cycle().0.saturating_add(1 << 20).min(limit);
+                run = m.run_until(|_| (true, true), false, stop);
+                prog.tick(m.cycle().0, run.perf.commands);
+                if run.done || run.error.is_some() || m.cycle().0 >= limit {
+                    break;
+                }
+            }
+            prog.finish();
+            run
+        }
         Some(w) => {
             let window = match (w.from, w.to) {
                 (None, None) => None,
@@ -551,11 +613,12 @@ fn cmd_sim(input: &Path, config: Option<&Path>, json: bool, wave: Option<WaveArg
             };
             let stim = testbench::scoreboard::Stimulus::ALWAYS_READY;
             let r = with_spinner(format!("simulating {} into {}", input.display(), w.vcd.display()), || {
-                wave::write_vcd_files(&cfg, &bytes, &stim, window, &w.vcd, w.gtkw.as_deref())
+                wave::write_vcd_files(&cfg, &bytes, &stim, window, max_cycles, &w.vcd, w.gtkw.as_deref())
             })?;
             r.result
         }
     };
+    let unfinished = !run.done && run.error.is_none();
     let p = &run.perf;
     let stalls: std::collections::BTreeMap<&'static str, u64> = [
         ("input_starvation", p.stall_input_starvation),
@@ -579,11 +642,13 @@ fn cmd_sim(input: &Path, config: Option<&Path>, json: bool, wave: Option<WaveArg
         ref_ram_reads: p.ref_ram_reads,
         max_frontier: p.max_frontier,
         done: run.done,
+        stopped_at_max_cycles: unfinished,
         error: run.error.map(|e| SimError { code: e.code.name(), cycle: e.cycle.0, command: e.command, bit: e.bit, detail: e.detail }),
     };
+    let failed = run.error.is_some() || unfinished;
     if json {
         say!("{}", serde_json::to_string_pretty(&report)?);
-    } else {
+    } else if !failed || verbose {
         say!("sim {}", input.display());
         say!("  cycles         {}", p.cycles);
         say!("  commands       {} ({:.3} per cycle)", p.commands, p.commands_per_cycle());
@@ -601,6 +666,15 @@ fn cmd_sim(input: &Path, config: Option<&Path>, json: bool, wave: Option<WaveArg
         }
     }
     match run.error {
+        None if unfinished => {
+            eprintln!(
+                "cde: sim {}: stopped at --max-cycles {} before the stream ended ({} commands decoded)",
+                input.display(),
+                limit,
+                p.commands
+            );
+            Ok(ExitCode::FAILURE)
+        }
         None => Ok(ExitCode::SUCCESS),
         Some(e) => {
             eprintln!("cde: sim {}: the hardware stops: {e}", input.display());

@@ -1,6 +1,12 @@
 //! Atomic output files: every file the CLI writes goes to a temporary file in the destination's
 //! directory first and is renamed into place only when it is complete, so an error (or a panic, or a
 //! full disk) never leaves a partial output behind.
+//!
+//! Also here: [`check_paths`], which every command runs before it reads anything, refuses an output
+//! that is the same file as an input or as another output, and an output that exists but is not a
+//! regular file; [`commit_together`] renames several staged files so that after any error either
+//! all of them or none of them are new; and creating a temporary removes the temporaries that killed
+//! processes left next to the same destination.
 
 use std::fs::{self, File};
 use std::io::{self, BufWriter, Write};
@@ -19,7 +25,9 @@ pub struct Staged {
 impl Staged {
     /// Writes a temporary file next to `dest` with `fill`, flushed and synced to disk.
     pub fn create(dest: &Path, fill: impl FnOnce(&mut BufWriter<File>) -> io::Result<()>) -> io::Result<Staged> {
-        let tmp = temp_path(dest)?;
+        refuse_special(dest)?;
+        remove_stale_temps(dest);
+        let tmp = temp_path(dest, "tmp")?;
         let file = fs::OpenOptions::new().write(true).create_new(true).open(&tmp)?;
         // From here on the temporary exists: `staged` removes it on every early return.
         let staged = Staged { tmp, dest: dest.to_path_buf(), committed: false };
@@ -47,6 +55,110 @@ impl Drop for Staged {
     }
 }
 
+/// Renames every staged file onto its destination so that, after any error, either all the
+/// destinations hold their new contents or all hold what they held before (restored from backups).
+/// The first file is the primary one (the stream); the others (an index map) belong to it: they are
+/// moved out of the way before the primary is renamed and put in place after it, so a kill at any
+/// moment never leaves a secondary file next to a primary it does not belong to.
+pub fn commit_together(staged: Vec<Staged>) -> io::Result<()> {
+    let mut staged = staged.into_iter();
+    let Some(primary) = staged.next() else { return Ok(()) };
+    let rest: Vec<Staged> = staged.collect();
+    // Old secondaries go to hidden backups (a kill leaves them as stale temporaries, cleaned later).
+    let mut moved: Vec<(PathBuf, PathBuf)> = Vec::new();
+    let restore = |moved: &[(PathBuf, PathBuf)]| {
+        for (dest, bak) in moved.iter().rev() {
+            let _ = fs::rename(bak, dest);
+        }
+    };
+    for s in &rest {
+        if fs::symlink_metadata(&s.dest).is_ok() {
+            let bak = temp_path(&s.dest, "bak")?;
+            if let Err(e) = fs::rename(&s.dest, &bak) {
+                restore(&moved);
+                return Err(e);
+            }
+            moved.push((s.dest.clone(), bak));
+        }
+    }
+    // The old primary stays in place until the rename replaces it; a hard link keeps it for a rollback.
+    let primary_bak = if fs::symlink_metadata(&primary.dest).is_ok() {
+        let bak = temp_path(&primary.dest, "bak")?;
+        fs::hard_link(&primary.dest, &bak).ok().map(|_| bak)
+    } else {
+        None
+    };
+    let primary_dest = primary.dest.clone();
+    if let Err(e) = primary.commit() {
+        restore(&moved);
+        if let Some(b) = &primary_bak {
+            let _ = fs::remove_file(b);
+        }
+        return Err(e);
+    }
+    let mut committed: Vec<PathBuf> = Vec::new();
+    for s in rest {
+        let dest = s.dest.clone();
+        if let Err(e) = s.commit() {
+            for d in &committed {
+                let _ = fs::remove_file(d);
+            }
+            restore(&moved);
+            match &primary_bak {
+                Some(b) => {
+                    let _ = fs::rename(b, &primary_dest);
+                }
+                None => {
+                    let _ = fs::remove_file(&primary_dest);
+                }
+            }
+            return Err(e);
+        }
+        committed.push(dest);
+    }
+    for (_, bak) in &moved {
+        let _ = fs::remove_file(bak);
+    }
+    if let Some(b) = &primary_bak {
+        let _ = fs::remove_file(b);
+    }
+    Ok(())
+}
+
+/// Writes a mesh atomically as binary PLY or ascii OBJ by `dest`'s extension (`.ply`, `.obj`,
+/// optionally `.gz`), through [`Staged`] like every other output (so stale temporaries are cleaned
+/// and special files refused here too).
+pub fn write_mesh(mesh: &sw::Mesh, dest: &Path) -> io::Result<()> {
+    let name = dest.file_name().map(|n| n.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
+    let (base, gz) = match name.strip_suffix(".gz") {
+        Some(b) => (b, true),
+        None => (name.as_str(), false),
+    };
+    let ply = match base.rsplit_once('.') {
+        Some((_, "ply")) => true,
+        Some((_, "obj")) => false,
+        _ => return Err(io::Error::new(io::ErrorKind::InvalidInput, "can only write .ply or .obj (optionally with .gz)")),
+    };
+    let write = |w: &mut dyn Write| -> io::Result<()> {
+        let mut w = w;
+        if ply {
+            sw::io::write_ply(mesh, &mut w)
+        } else {
+            sw::io::write_obj(mesh, &mut w)
+        }
+    };
+    write_atomic(dest, |out| {
+        if gz {
+            let mut enc = flate2::write::GzEncoder::new(out, flate2::Compression::default());
+            write(&mut enc)?;
+            enc.finish()?;
+            Ok(())
+        } else {
+            write(out)
+        }
+    })
+}
+
 /// Writes `dest` atomically: a temporary file in the same directory, then a rename.
 pub fn write_atomic(dest: &Path, fill: impl FnOnce(&mut BufWriter<File>) -> io::Result<()>) -> io::Result<()> {
     Staged::create(dest, fill)?.commit()
@@ -57,9 +169,18 @@ pub fn write_bytes_atomic(dest: &Path, bytes: &[u8]) -> io::Result<()> {
     write_atomic(dest, |out| out.write_all(bytes))
 }
 
-/// `dir/.name.tmp-PID-N`: hidden, unique within this process and, by the pid, across processes.
-fn temp_path(dest: &Path) -> io::Result<PathBuf> {
+/// `dir/.name.KIND-PID-N` (KIND `tmp` or `bak`): hidden, unique within this process and, by the pid,
+/// across processes.
+fn temp_path(dest: &Path, kind: &str) -> io::Result<PathBuf> {
     static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let (dir, name) = dir_and_name(dest)?;
+    let mut tmp = std::ffi::OsString::from(".");
+    tmp.push(name);
+    tmp.push(format!(".{kind}-{}-{}", std::process::id(), COUNTER.fetch_add(1, Ordering::Relaxed)));
+    Ok(dir.join(tmp))
+}
+
+fn dir_and_name(dest: &Path) -> io::Result<(PathBuf, std::ffi::OsString)> {
     let name = dest
         .file_name()
         .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "path has no file name"))?;
@@ -67,10 +188,109 @@ fn temp_path(dest: &Path) -> io::Result<PathBuf> {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    let mut tmp = std::ffi::OsString::from(".");
-    tmp.push(name);
-    tmp.push(format!(".tmp-{}-{}", std::process::id(), COUNTER.fetch_add(1, Ordering::Relaxed)));
-    Ok(dir.join(tmp))
+    Ok((dir, name.to_os_string()))
+}
+
+/// Removes `dir/.name.tmp-PID-N` and `dir/.name.bak-PID-N` files whose process no longer runs
+/// (left by a kill). Only where `/proc` tells which processes run; errors are ignored.
+fn remove_stale_temps(dest: &Path) {
+    if !Path::new("/proc/self").exists() {
+        return;
+    }
+    let Ok((dir, name)) = dir_and_name(dest) else { return };
+    let Ok(rd) = fs::read_dir(&dir) else { return };
+    let prefix = format!(".{}.", name.to_string_lossy());
+    for entry in rd.flatten() {
+        let file = entry.file_name();
+        let file = file.to_string_lossy();
+        let Some(rest) = file.strip_prefix(&prefix) else { continue };
+        let Some(rest) = rest.strip_prefix("tmp-").or_else(|| rest.strip_prefix("bak-")) else { continue };
+        let Some((pid, n)) = rest.split_once('-') else { continue };
+        let (Ok(pid), true) = (pid.parse::<u32>(), !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit())) else {
+            continue;
+        };
+        if pid == std::process::id() || Path::new(&format!("/proc/{pid}")).exists() {
+            continue;
+        }
+        if entry.file_type().is_ok_and(|t| t.is_file()) {
+            let _ = fs::remove_file(entry.path());
+        }
+    }
+}
+
+/// What kind of file `m` is, for an error message.
+fn kind_of(m: &fs::Metadata) -> &'static str {
+    use std::os::unix::fs::FileTypeExt as _;
+    let t = m.file_type();
+    if t.is_dir() {
+        "a directory"
+    } else if t.is_char_device() {
+        "a character device"
+    } else if t.is_block_device() {
+        "a block device"
+    } else if t.is_fifo() {
+        "a FIFO"
+    } else if t.is_socket() {
+        "a socket"
+    } else {
+        "not a regular file"
+    }
+}
+
+/// An output that exists must be a regular file (following links): a rename would replace a device,
+/// a FIFO or a socket by a regular file.
+fn refuse_special(dest: &Path) -> io::Result<()> {
+    match fs::metadata(dest) {
+        Ok(m) if !m.is_file() => Err(io::Error::new(
+            io::ErrorKind::InvalidInput,
+            format!("it exists and is {}, not a regular file", kind_of(&m)),
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// A file's identity: device and inode when it exists, else its canonical path (the canonical
+/// directory and the name), so two spellings of one file compare equal.
+#[derive(Debug, PartialEq, Eq)]
+enum FileId {
+    Inode(u64, u64),
+    Path(PathBuf),
+}
+
+fn file_id(p: &Path) -> Option<FileId> {
+    use std::os::unix::fs::MetadataExt as _;
+    if let Ok(m) = fs::metadata(p) {
+        return Some(FileId::Inode(m.dev(), m.ino()));
+    }
+    let (dir, name) = dir_and_name(p).ok()?;
+    Some(FileId::Path(fs::canonicalize(dir).ok()?.join(name)))
+}
+
+/// Refuses outputs that are the same file as an input or as another output (same device and inode,
+/// or the same canonical path), and outputs that exist but are not regular files. `in_place` lists
+/// (input, output) pairs that may be the same file: the output then replaces the input by a rename
+/// once it is complete (`cde edit a.bft -o a.bft`). Returns the offending output and the reason.
+///
+/// Each file comes with what the command calls it in messages (`"the input"`, `"--index-map"`).
+pub fn check_paths(inputs: &[(&Path, &str)], outputs: &[(&Path, &str)], in_place: &[(&Path, &Path)]) -> Result<(), (PathBuf, String)> {
+    for (i, &(path, _)) in outputs.iter().enumerate() {
+        if let Err(e) = refuse_special(path) {
+            return Err((path.to_path_buf(), e.to_string()));
+        }
+        let Some(oid) = file_id(path) else { continue };
+        for &(inp, role) in inputs {
+            let allowed = in_place.iter().any(|&(a, b)| a == inp && b == path);
+            if !allowed && file_id(inp).as_ref() == Some(&oid) {
+                return Err((path.to_path_buf(), format!("it is the same file as {role} {}", inp.display())));
+            }
+        }
+        for &(other, role) in &outputs[..i] {
+            if file_id(other).as_ref() == Some(&oid) {
+                return Err((path.to_path_buf(), format!("it is the same file as {role} {}", other.display())));
+            }
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -2,9 +2,7 @@
 //! both stdout and stderr are terminals, so scripts, pipes and tests see clean output.
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use std::fs::File;
-use std::io::{self, IsTerminal, Read};
-use std::path::Path;
+use std::io::{self, IsTerminal};
 use std::time::Duration;
 
 /// Whether progress bars are drawn at all.
@@ -12,7 +10,7 @@ pub fn enabled() -> bool {
     io::stdout().is_terminal() && io::stderr().is_terminal()
 }
 
-fn target() -> ProgressDrawTarget {
+pub fn target() -> ProgressDrawTarget {
     if enabled() {
         ProgressDrawTarget::stderr()
     } else {
@@ -45,32 +43,35 @@ pub fn with_spinner<T>(msg: impl Into<String>, f: impl FnOnce() -> T) -> T {
     r
 }
 
-/// Reads a whole file with a byte-count progress bar.
-pub fn read_file(path: &Path) -> io::Result<Vec<u8>> {
-    let mut file = File::open(path)?;
-    let len = file.metadata().map(|m| m.len()).unwrap_or(0);
-    let pb = ProgressBar::with_draw_target(Some(len), target());
-    pb.set_style(
-        ProgressStyle::with_template("reading {msg} {wide_bar} {bytes}/{total_bytes} [{elapsed}]")
-            .unwrap(),
-    );
-    pb.set_message(path.display().to_string());
-    // Bounded by the file's length as a hint only: the file may change while it is read.
-    let mut buf = Vec::with_capacity(len.min(1 << 30) as usize);
-    let mut chunk = vec![0u8; 1 << 20];
-    loop {
-        let n = match file.read(&mut chunk) {
-            Ok(0) => break,
-            Ok(n) => n,
-            Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
-            Err(e) => {
-                pb.finish_and_clear();
-                return Err(e);
-            }
-        };
-        buf.extend_from_slice(&chunk[..n]);
-        pb.inc(n as u64);
+/// Progress of a long simulation on stderr: nothing for the first two seconds, then a spinner with
+/// the cycles and commands so far (drawn only when stderr is a terminal).
+pub struct SimProgress {
+    msg: String,
+    start: std::time::Instant,
+    pb: Option<ProgressBar>,
+}
+
+impl SimProgress {
+    pub fn new(msg: String) -> Self {
+        SimProgress { msg, start: std::time::Instant::now(), pb: None }
     }
-    pb.finish_and_clear();
-    Ok(buf)
+
+    /// Called between slices of the run.
+    pub fn tick(&mut self, cycles: u64, commands: u64) {
+        if self.pb.is_none() && self.start.elapsed() >= Duration::from_secs(2) && io::stderr().is_terminal() {
+            let pb = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr());
+            pb.set_style(ProgressStyle::with_template("{spinner} {msg} [{elapsed}]").unwrap());
+            pb.enable_steady_tick(Duration::from_millis(200));
+            self.pb = Some(pb);
+        }
+        if let Some(pb) = &self.pb {
+            pb.set_message(format!("{}: {cycles} cycles, {commands} commands", self.msg));
+        }
+    }
+
+    pub fn finish(self) {
+        if let Some(pb) = self.pb {
+            pb.finish_and_clear();
+        }
+    }
 }

@@ -34,7 +34,8 @@ pub fn cmd_render(input: &Path, output: &Path, from: From, view: Option<&str>, c
         Some(s) => View::parse(s).map_err(|e| anyhow::anyhow!("--view: {e} (see cde render --help)"))?,
         None => View::default(),
     };
-    let bytes = crate::progress::read_file(input).map_err(|e| cannot("read", input, e))?;
+    crate::check_paths(&[(Some(input), "the input"), (config, "the --config file")], &[(Some(output), "the output")], &[])?;
+    let bytes = crate::read_stream(input)?;
     let scene = match from {
         From::Golden => render::golden_scene(&bytes).map_err(|e| cannot("decode", input, e))?,
         From::Model => {

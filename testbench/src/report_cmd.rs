@@ -326,7 +326,7 @@ pub fn cmd_report(a: &ReportArgs) -> Result<ExitCode> {
     let _ = writeln!(comp, "| mesh | connectivity bits/triangle | stream bytes | encode M tri/s | decode M tri/s | max frontier | meshopt bits/triangle | meshopt decode M tri/s |\n|---|---:|---:|---:|---:|---:|---:|---:|");
     let mut streams = Vec::new();
     for (name, p) in &paths {
-        let mesh = crate::load_mesh(p)?.mesh;
+        let mesh = crate::load_mesh(p, false)?.mesh;
         let (te, enc) = with_spinner(format!("compressing {name}"), || best_of(3, || sw::compress(&mesh, &Default::default())));
         let enc = enc.map_err(|e| anyhow!("cannot compress {name}: {e}"))?;
         let (td, dec) = with_spinner(format!("decoding {name}"), || best_of(3, || sw::decode_all(&enc.bytes)));

@@ -51,6 +51,17 @@ pub enum GoldenEnd {
     Command { command: u64, bit: u64, message: String },
 }
 
+impl std::fmt::Display for GoldenEnd {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            GoldenEnd::Decoded => f.write_str("decoded"),
+            GoldenEnd::Rejected(m) => write!(f, "rejected: {m}"),
+            GoldenEnd::Integrity(m) => f.write_str(m),
+            GoldenEnd::Command { command, bit, message } => write!(f, "command {command} at bit {bit}: {message}"),
+        }
+    }
+}
+
 /// What the golden decoder says a stream holds.
 #[derive(Clone, Debug)]
 pub struct Golden {
@@ -431,6 +442,20 @@ impl Verdict {
 /// Runs the model on `bytes` with `cfg` and the stimulus, scoring every cycle against `g`. Stops at the
 /// model's done/error (the watchdog bounds the run) or at the first mismatch.
 pub fn verify(cfg: &Config, bytes: &[u8], g: &Golden, stim: &Stimulus, hardware_limit: bool) -> Result<Verdict, rtl_model::ConfigError> {
+    verify_bounded(cfg, bytes, g, stim, hardware_limit, u64::MAX, &mut |_| {})
+}
+
+/// [`verify`] that stops after `max_cycles` cycles (the verdict then has neither `done` nor an error,
+/// and the scoreboard's end-of-run checks are not made), calling `tick(cycle)` every 2^20 cycles.
+pub fn verify_bounded(
+    cfg: &Config,
+    bytes: &[u8],
+    g: &Golden,
+    stim: &Stimulus,
+    hardware_limit: bool,
+    max_cycles: u64,
+    tick: &mut dyn FnMut(u64),
+) -> Result<Verdict, rtl_model::ConfigError> {
     let mut m = Model::new(cfg, bytes)?;
     let mut sb = Scoreboard::new(g);
     let mut cov = crate::coverage::Coverage::default();
@@ -439,6 +464,13 @@ pub fn verify(cfg: &Config, bytes: &[u8], g: &Golden, stim: &Stimulus, hardware_
     let mut triangles = 0;
     loop {
         let cycle = m.cycle();
+        if cycle.0 >= max_cycles {
+            let cov = cov; // not finished: no end-of-run bins
+            return Ok(Verdict { perf: *m.perf(), done: false, error: None, mismatch: sb.mismatch().cloned(), coverage: cov, checksum: crc.finalize(), triangles });
+        }
+        if cycle.0 & ((1 << 20) - 1) == 0 && cycle.0 > 0 {
+            tick(cycle.0);
+        }
         let (tri_ready, vtx_ready, mem_ready) = pat.next();
         let o = m.clock(Inputs { rst: false, tri_ready, vtx_ready, mem_ready });
         cov.observe(g, &o);

@@ -793,6 +793,8 @@ pub struct RunOptions {
     pub record: Record,
     /// Collect the triangles, suppressed faces and vertex records in the [`RunResult`].
     pub collect: bool,
+    /// Stop after this many cycles (the result is then neither done nor an error).
+    pub max_cycles: Option<u64>,
 }
 
 /// What [`run_with_vcd`] returns.
@@ -839,8 +841,12 @@ pub fn run_with_vcd<W: Write, I: Into<Inputs>>(
         }
     }
     let mut res = RunResult::default();
+    let max_cycles = opts.max_cycles.unwrap_or(u64::MAX);
     loop {
         let c = m.cycle().0;
+        if c >= max_cycles {
+            break;
+        }
         let mut inp: Inputs = ready(c).into();
         inp.rst = false;
         let o = if w.wants(c) {
@@ -894,6 +900,18 @@ pub fn write_run_vcd<I: Into<Inputs>>(
     window: Option<(u64, u64)>,
     vcd: &mut dyn Write,
 ) -> io::Result<VcdRun> {
-    let opts = RunOptions { vcd: VcdOptions { window, ..VcdOptions::default() }, ..RunOptions::default() };
+    write_run_vcd_bounded(cfg, stream, ready, window, None, vcd)
+}
+
+/// [`write_run_vcd`] that stops after `max_cycles` cycles when given.
+pub fn write_run_vcd_bounded<I: Into<Inputs>>(
+    cfg: &Config,
+    stream: &[u8],
+    ready: impl FnMut(u64) -> I,
+    window: Option<(u64, u64)>,
+    max_cycles: Option<u64>,
+    vcd: &mut dyn Write,
+) -> io::Result<VcdRun> {
+    let opts = RunOptions { vcd: VcdOptions { window, ..VcdOptions::default() }, max_cycles, ..RunOptions::default() };
     Ok(run_with_vcd(cfg, stream, ready, &opts, vcd)?)
 }

@@ -40,7 +40,7 @@ fn hex_lines(comment: &str, digits: usize, words: impl IntoIterator<Item = u128>
 pub fn vectors(bytes: &[u8], cfg: &Config) -> Result<Vectors, String> {
     let g = Golden::decode(bytes);
     if g.end != GoldenEnd::Decoded {
-        return Err(format!("the golden decoder does not decode the stream: {:?}", g.end));
+        return Err(format!("the golden decoder does not decode the stream: {}", g.end));
     }
     let run = rtl_model::simulate(cfg, bytes, false).map_err(|e| e.to_string())?;
     if let Some(e) = run.error {

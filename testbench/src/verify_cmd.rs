@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 
 use testbench::coverage::Coverage;
 use testbench::regress::{case_files, diff, run_case, Case};
-use testbench::scoreboard::{verify, Golden, Mismatch, Stimulus};
+use testbench::scoreboard::{verify_bounded, Golden, GoldenEnd, Mismatch, Stimulus};
 
 use crate::output::write_bytes_atomic;
 use crate::{cannot, say};
@@ -22,7 +22,7 @@ const VCD_AFTER: u64 = 40;
 pub fn load_config(config: Option<&Path>) -> Result<rtl_model::Config> {
     Ok(match config {
         Some(p) => {
-            let text = std::fs::read_to_string(p).map_err(|e| cannot("read", p, e))?;
+            let text = crate::input::read_text(p, crate::input::MAX_CONFIG_BYTES).map_err(|e| cannot("read", p, e))?;
             rtl_model::Config::from_ron(&text).map_err(|e| cannot("read", p, e))?
         }
         None => rtl_model::Config::default(),
@@ -35,46 +35,110 @@ fn write_failure_vcd(dir: &Path, name: &str, cfg: &rtl_model::Config, bytes: &[u
     let vcd = dir.join(format!("{name}.vcd"));
     let from = m.cycle.saturating_sub(VCD_BEFORE);
     let to = m.cycle + VCD_AFTER;
-    crate::wave::write_vcd_files(cfg, bytes, stim, Some((from, to)), &vcd, Some(&dir.join(format!("{name}.gtkw"))))?;
+    crate::wave::write_vcd_files(cfg, bytes, stim, Some((from, to)), None, &vcd, Some(&dir.join(format!("{name}.gtkw"))))?;
     Ok(vcd)
 }
 
-pub fn cmd_verify(
-    input: &Path,
-    config: Option<&Path>,
-    seed: Option<u64>,
-    coverage: bool,
-    vcd_on_fail: Option<&Path>,
-    json: bool,
-    fault: Option<usize>,
-) -> Result<ExitCode> {
-    let cfg = load_config(config)?;
-    let bytes = crate::progress::read_file(input).map_err(|e| cannot("read", input, e))?;
-    let stim = match seed {
+/// `cde verify`'s options besides the input and the configuration.
+pub struct VerifyArgs {
+    pub seed: Option<u64>,
+    pub coverage: bool,
+    pub vcd_on_fail: Option<PathBuf>,
+    pub json: bool,
+    /// The error code both decoders must reject the stream with.
+    pub expect_error: Option<String>,
+    pub max_cycles: Option<u64>,
+    pub verbose: bool,
+    pub fault: Option<usize>,
+}
+
+/// The golden decoder's reason for rejecting a stream, if it does.
+fn golden_rejects(g: &Golden) -> Option<&str> {
+    match &g.end {
+        GoldenEnd::Decoded => None,
+        GoldenEnd::Rejected(m) | GoldenEnd::Integrity(m) => Some(m),
+        GoldenEnd::Command { message, .. } => Some(message),
+    }
+}
+
+/// Runs the model against the golden decoder. The verdict: PASS when both decode the stream alike;
+/// when both reject it, a failure ("both reject: REASON") unless `--expect-error` names that code.
+/// Failures are one line on stderr; `--verbose` adds the details on stdout, `--json` prints them all.
+pub fn cmd_verify(input: &Path, config: Option<&Path>, a: &VerifyArgs) -> Result<ExitCode> {
+    if let Some(code) = &a.expect_error {
+        if !testbench::vcd_out::ERRORS.iter().skip(1).any(|e| e.name() == code) {
+            let names: Vec<&str> = testbench::vcd_out::ERRORS.iter().skip(1).map(|e| e.name()).collect();
+            anyhow::bail!("--expect-error {code}: not an error code (one of {})", names.join(", "));
+        }
+    }
+    let stim = match a.seed {
         Some(s) => Stimulus::random(s),
         None => Stimulus::ALWAYS_READY,
     };
+    let stem = input.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "stream".into());
+    let fail_name = format!("{stem}-seed{}", stim.seed);
+    let fail_files: Vec<PathBuf> = match &a.vcd_on_fail {
+        Some(dir) => {
+            let gtkw = dir.join(format!("{fail_name}.gtkw"));
+            let mut v = vec![dir.join(format!("{fail_name}.vcd")), gtkw.clone()];
+            v.extend(crate::wave::filter_paths(&gtkw));
+            v
+        }
+        None => Vec::new(),
+    };
+    let outs: Vec<(Option<&Path>, &str)> = fail_files.iter().map(|p| (Some(p.as_path()), "a --vcd-on-fail output")).collect();
+    crate::check_paths(&[(Some(input), "the input"), (config, "the --config file")], &outs, &[])?;
+    let cfg = load_config(config)?;
+    let bytes = crate::read_stream_lenient(input)?;
     let mut g = Golden::decode(&bytes);
-    if let Some(n) = fault {
+    if let Some(n) = a.fault {
         let count = g.live.len();
         let t = g.live.get_mut(n).ok_or_else(|| anyhow::anyhow!("--inject-golden-fault {n}: the stream has {count} live triangles"))?;
         t.v.swap(0, 1);
     }
-    let v = verify(&cfg, &bytes, &g, &stim, false).map_err(|e| cannot("read", config.unwrap_or(input), e))?;
+    let max_cycles = a.max_cycles.unwrap_or(u64::MAX);
+    let mut prog = crate::progress::SimProgress::new(format!("verifying {}", input.display()));
+    let v = verify_bounded(&cfg, &bytes, &g, &stim, false, max_cycles, &mut |c| prog.tick(c, 0))
+        .map_err(|e| cannot("read", config.unwrap_or(input), e))?;
+    prog.finish();
     let replay = format!(
         "cde verify {}{}{}",
         input.display(),
         config.map(|c| format!(" --config {}", c.display())).unwrap_or_default(),
-        seed.map(|s| format!(" --seed {s}")).unwrap_or_default()
+        a.seed.map(|s| format!(" --seed {s}")).unwrap_or_default()
     );
+    let unfinished = v.mismatch.is_none() && !v.done && v.error.is_none();
+    // Both decoders reject the stream alike (the scoreboard saw the model fail where the golden did).
+    let rejection = match (&v.mismatch, v.error, golden_rejects(&g)) {
+        (None, Some(e), Some(reason)) => Some((e, reason)),
+        _ => None,
+    };
+    let expected_rejection = matches!((&rejection, &a.expect_error), (Some((e, _)), Some(code)) if e.code.name() == code);
+    // The one-line verdict of a failure.
+    let failure: Option<String> = if let Some(m) = &v.mismatch {
+        Some(format!("FAIL (seed {}): {m}", stim.seed))
+    } else if unfinished {
+        Some(format!("stopped at --max-cycles {max_cycles} before the stream ended"))
+    } else if let Some((e, reason)) = &rejection {
+        let what = format!("both reject: {reason} ({} at cycle {})", e.code.name(), e.cycle.0);
+        match &a.expect_error {
+            Some(code) if code == e.code.name() => None,
+            Some(code) => Some(format!("expected error {code}, but {what}")),
+            None => Some(what),
+        }
+    } else {
+        a.expect_error.as_ref().map(|code| format!("expected error {code}, but both decoders accept the stream"))
+    };
     let mut vcd = None;
-    if let (Some(m), Some(dir)) = (&v.mismatch, vcd_on_fail) {
-        let stem = input.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "stream".into());
-        vcd = Some(write_failure_vcd(dir, &format!("{stem}-seed{}", stim.seed), &cfg, &bytes, &stim, m)?);
+    if let (Some(m), Some(dir)) = (&v.mismatch, &a.vcd_on_fail) {
+        vcd = Some(write_failure_vcd(dir, &fail_name, &cfg, &bytes, &stim, m)?);
     }
-    if json {
+    if a.json {
         let o = serde_json::json!({
-            "pass": v.passed(),
+            "pass": failure.is_none(),
+            "scoreboard_pass": v.passed(),
+            "both_reject": rejection.is_some(),
+            "expected_error": a.expect_error,
             "seed": stim.seed,
             "stimulus": stim,
             "cycles": v.perf.cycles,
@@ -89,8 +153,15 @@ pub fn cmd_verify(
         });
         say!("{}", serde_json::to_string_pretty(&o)?);
     } else {
-        match &v.mismatch {
-            None => say!(
+        match (&failure, &rejection) {
+            (None, Some((e, _))) if expected_rejection => say!(
+                "verify {}: PASS: both reject as expected: {} at cycle {}, seed {}",
+                input.display(),
+                e.code.name(),
+                e.cycle.0,
+                stim.seed
+            ),
+            (None, _) => say!(
                 "verify {}: PASS: {} triangles, {} suppressed, {} cycles, checksum {:#010x}, seed {}",
                 input.display(),
                 v.triangles,
@@ -99,20 +170,30 @@ pub fn cmd_verify(
                 v.checksum,
                 stim.seed
             ),
-            Some(m) => {
+            (Some(_), _) if a.verbose => {
                 say!("verify {}: FAIL (seed {})", input.display(), stim.seed);
-                say!("  first mismatch: {m}");
+                if let Some(m) = &v.mismatch {
+                    say!("  first mismatch: {m}");
+                }
                 say!("  replay: {replay}");
                 if let Some(p) = &vcd {
                     say!("  waveform: {} (gtkwave {})", p.display(), p.with_extension("gtkw").display());
                 }
             }
+            _ => {}
         }
-        if coverage {
+        if a.coverage {
             say!("{}", v.coverage.table());
         }
     }
-    Ok(if v.passed() { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+    match failure {
+        None => Ok(ExitCode::SUCCESS),
+        Some(f) => {
+            let wave = vcd.as_ref().map(|p| format!("; waveform {}", p.display())).unwrap_or_default();
+            eprintln!("cde: verify {}: {f}{wave}", input.display());
+            Ok(ExitCode::FAILURE)
+        }
+    }
 }
 
 fn configs_dir_for(cases: &Path) -> PathBuf {
@@ -135,7 +216,7 @@ pub fn cmd_regress(dir: &Path, bless: bool, coverage: bool) -> Result<ExitCode> 
     let mut failed = 0;
     let mut total = Coverage::default();
     for path in &files {
-        let text = std::fs::read_to_string(path).map_err(|e| cannot("read", path, e))?;
+        let text = crate::input::read_text(path, crate::input::MAX_CONFIG_BYTES).map_err(|e| cannot("read", path, e))?;
         let case = Case::parse(path, &text)?;
         let out = run_case(path, &case, &configs)?;
         total.merge(&out.verdict.coverage);
@@ -231,8 +312,11 @@ pub fn cmd_soak(seconds: u64, seed: Option<u64>, runs: Option<u64>, vcd_on_fail:
 
 pub fn cmd_vectors(input: &Path, out: &Path, config: Option<&Path>) -> Result<ExitCode> {
     let cfg = load_config(config)?;
-    let bytes = crate::progress::read_file(input).map_err(|e| cannot("read", input, e))?;
+    let bytes = crate::read_stream_lenient(input)?;
     let v = testbench::vectors::vectors(&bytes, &cfg).map_err(|e| cannot("make vectors of", input, e))?;
+    let paths: Vec<PathBuf> = v.files.iter().map(|(name, _)| out.join(name)).collect();
+    let outs: Vec<(Option<&Path>, &str)> = paths.iter().map(|p| (Some(p.as_path()), "a vectors output")).collect();
+    crate::check_paths(&[(Some(input), "the input"), (config, "the --config file")], &outs, &[])?;
     std::fs::create_dir_all(out).map_err(|e| cannot("create", out, e))?;
     for (name, text) in &v.files {
         let p = out.join(name);

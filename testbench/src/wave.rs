@@ -14,6 +14,7 @@ pub fn write_vcd_files(
     bytes: &[u8],
     stim: &Stimulus,
     window: Option<(u64, u64)>,
+    max_cycles: Option<u64>,
     vcd: &Path,
     gtkw: Option<&Path>,
 ) -> Result<testbench::vcd_out::VcdRun> {
@@ -21,7 +22,7 @@ pub fn write_vcd_files(
     let mut run = None;
     let mut failure = None;
     write_atomic(vcd, |w| {
-        match testbench::vcd_out::write_run_vcd(cfg, bytes, |_| pat.next(), window, w) {
+        match testbench::vcd_out::write_run_vcd_bounded(cfg, bytes, |_| pat.next(), window, max_cycles, w) {
             Ok(r) => run = Some(r),
             Err(e) => {
                 let msg = e.to_string();
@@ -44,4 +45,10 @@ pub fn write_vcd_files(
         write_bytes_atomic(g, files.gtkw.as_bytes()).map_err(|e| cannot("write", g, e))?;
     }
     Ok(run)
+}
+
+/// The translate-filter files that a GTKWave save file at `gtkw` comes with (written next to it).
+pub fn filter_paths(gtkw: &Path) -> Vec<std::path::PathBuf> {
+    let vcd_opts = testbench::vcd_out::VcdOptions::default();
+    testbench::gtkw::gtkw_files(gtkw, gtkw, rtl_model::signals(), &vcd_opts).filters.into_iter().map(|(p, _)| p).collect()
 }

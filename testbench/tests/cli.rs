@@ -437,8 +437,9 @@ fn verify_passes_and_reports() {
     // A mismatch (the testbench's self-test corrupts one golden triangle): exit 1, the report names
     // the cycle, command and bit, the replay line carries the seed, and the VCD around it is written.
     let fails = dir.path("fails");
-    let o = cde(&[&"verify", &edited, &"--seed", &"3", &"--vcd-on-fail", &fails, &"--inject-golden-fault", &"100"]);
+    let o = cde(&[&"verify", &edited, &"--seed", &"3", &"--vcd-on-fail", &fails, &"--inject-golden-fault", &"100", &"--verbose"]);
     assert_eq!(o.status.code(), Some(1), "{}", stdout(&o));
+    assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
     let text = stdout(&o);
     for want in ["FAIL (seed 3)", "Triangle #100 at cycle", ", command ", ", bit ", "expected ", "got ", "replay: cde verify", "--seed 3"] {
         assert!(text.contains(want), "no {want:?} in {text}");

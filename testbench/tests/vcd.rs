@@ -76,7 +76,7 @@ fn run(stream: &[u8], ready: fn(u64) -> (bool, bool), opts: &RunOptions) -> (Vec
 }
 
 fn windowed(from: u64, to: u64, record: Record) -> RunOptions {
-    RunOptions { vcd: VcdOptions { window: Some((from, to)), ..VcdOptions::default() }, record, collect: false }
+    RunOptions { vcd: VcdOptions { window: Some((from, to)), ..VcdOptions::default() }, record, collect: false, max_cycles: None }
 }
 
 /// Number of `string` variables the default layout adds (every source and gate exists in the model).
@@ -278,7 +278,7 @@ fn wellen_reads_back_the_model_samples() {
     for (name, s, window) in
         [("ref_ram", ref_ram(), None), ("deleted", deleted(), None), ("torus", torus(), Some((50, 170)))]
     {
-        let opts = RunOptions { vcd: VcdOptions { window, ..VcdOptions::default() }, record: Record::All, collect: false };
+        let opts = RunOptions { vcd: VcdOptions { window, ..VcdOptions::default() }, record: Record::All, collect: false, max_cycles: None };
         let (bytes, r) = run(&s, pressure, &opts);
         let from = window.map_or(0, |w| w.0);
         let rec = &r.recorded;

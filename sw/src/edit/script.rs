@@ -22,11 +22,41 @@ pub enum EditOp {
     AddFace { v0: u32, v1: u32, v2: u32 },
 }
 
+/// A coordinate in a message: plain when short, in exponent form when huge or tiny (the plain form
+/// of 1e308 has 309 digits).
+pub struct Coord(pub f64);
+
+impl std::fmt::Display for Coord {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let x = self.0;
+        if x == 0.0 || !x.is_finite() || (1e-4..1e9).contains(&x.abs()) {
+            write!(f, "{x}")
+        } else {
+            write!(f, "{x:e}")
+        }
+    }
+}
+
+/// The op in the script's own syntax, e.g. `MoveVertex(v: 17, to: (0.25, -1, 3.5))`.
+impl std::fmt::Display for EditOp {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            EditOp::MoveVertex { v, to: (x, y, z) } => {
+                write!(f, "MoveVertex(v: {v}, to: ({}, {}, {}))", Coord(x), Coord(y), Coord(z))
+            }
+            EditOp::DeleteVertex { v } => write!(f, "DeleteVertex(v: {v})"),
+            EditOp::DeleteEdge { v0, v1 } => write!(f, "DeleteEdge(v0: {v0}, v1: {v1})"),
+            EditOp::DeleteFace { v0, v1, v2 } => write!(f, "DeleteFace(v0: {v0}, v1: {v1}, v2: {v2})"),
+            EditOp::AddFace { v0, v1, v2 } => write!(f, "AddFace(v0: {v0}, v1: {v1}, v2: {v2})"),
+        }
+    }
+}
+
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum ScriptError {
     #[error("{0}")]
     Parse(String),
-    #[error("op {index} ({op:?}): {reason}")]
+    #[error("op {index} ({op}): {reason}")]
     Op { index: usize, op: EditOp, reason: super::EditError },
 }
 
