@@ -451,6 +451,12 @@ fn cmd_compress(input: &Path, output: &Path, opts: &EncodeOptions, index_map: Op
             loaded.polygons_fanned
         );
     }
+    if let Some((line, keyword)) = &loaded.first_skipped {
+        say!(
+            "  reader         {} unknown statements skipped (the first: `{keyword}` on line {line})",
+            loaded.statements_skipped
+        );
+    }
     say!(
         "  dropped        {} degenerate faces, {} unreferenced vertices",
         s.degenerate_dropped,
