@@ -7,7 +7,8 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use sw::io::{
-    read_mesh_bytes, read_mesh_file, write_mesh_file, write_obj, write_ply, LoadedMesh, MeshFormat, MeshIoError,
+    read_mesh_bytes, read_mesh_file, read_mesh_file_with, write_mesh_file, write_obj, write_ply, LoadedMesh, MeshFormat,
+    MeshIoError, ReadLimits,
 };
 use sw::Mesh;
 
@@ -414,7 +415,12 @@ fn write_mesh_file_by_extension() {
             write_mesh_file(m, &path).unwrap();
             // Twice: the second write replaces the first.
             write_mesh_file(m, &path).unwrap();
-            let r = read_mesh_file(&path).unwrap();
+            // The empty mesh needs `allow_empty`.
+            let r = read_mesh_file_with(&path, &ReadLimits { allow_empty: true, ..Default::default() }).unwrap();
+            if m.triangles.is_empty() {
+                let e = read_mesh_file(&path).unwrap_err();
+                assert!(matches!(e, MeshIoError::Empty { .. }), "{e}");
+            }
             assert_eq!(&r.mesh, m, "{}", path.display());
             assert_eq!(r.gzipped, ext.ends_with("gz") || ext.ends_with("GZ"));
             assert_eq!(
@@ -516,15 +522,16 @@ fn off_variants() {
     let m = ok("n.off", "NOFF\n3 1 0\n0 0 0 0 0 1\n1 0 0 0 0 1\n0 1 0 0 0 1\n3 0 1 2\n");
     assert_eq!(m.mesh.positions[2], [0.0, 1.0, 0.0]);
     assert_eq!(m.mesh.colors, None);
-    // Trailing content after the faces is ignored.
+    // Comments after the faces are fine; anything else there is an error.
     assert_eq!(
-        ok(
-            "a.off",
-            "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n# end\n1 2 3 garbage\n"
-        )
-        .faces_read,
+        ok("a.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n# end\n\n").faces_read,
         1
     );
+    assert!(err(
+        "a.off",
+        b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n# end\n1 2 3 garbage\n"
+    )
+    .contains("line 8: unexpected \"1\" after the last face"));
 
     assert!(err("x.off", b"4OFF\n1 0 0\n0 0 0 0\n").contains("unsupported"));
     assert!(err("x.off", b"OFF BINARY\n").contains("unsupported"));
@@ -791,8 +798,7 @@ fn hostile_header_counts_fail_fast() {
     assert!(t.elapsed().as_secs_f64() < 2.0, "hostile inputs took {:?}", t.elapsed());
 }
 
-/// Random byte edits of valid files in every format: any result is fine except a panic (the PLY
-/// reader turns a ply-rs-bw panic into an error, which must not happen either).
+/// Random byte edits of valid files in every format: any result is fine except a panic.
 #[test]
 fn mutated_files_never_panic() {
     let grid = &sample_meshes()[4];

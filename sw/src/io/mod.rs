@@ -1,8 +1,19 @@
 //! Mesh files: reading PLY (ascii, binary little and big endian), Wavefront OBJ and OFF, each
 //! optionally gzip-compressed, and writing PLY and OBJ.
 //!
+//! Reading is bounded: [`read_mesh_from`] reads any [`Read`] in chunks, never holds more than
+//! [`ReadLimits::max_bytes`] of (decompressed) input, and checks the bytes as they arrive, so an
+//! input that cannot be the format its name says (`/dev/zero` named `.obj`, a `.ply` that does not
+//! start with `ply`) is given up after its first chunk. [`read_mesh_file`] reads a file that way.
 //! [`read_mesh_bytes`] is pure: it takes the file's name (which picks the format) and its bytes.
-//! [`read_mesh_file`] and [`write_mesh_file`] are the only functions here that touch the file system.
+//! [`read_mesh_file`], [`read_mesh_file_with`] and [`write_mesh_file`] are the only functions here
+//! that touch the file system.
+//!
+//! The readers are strict: they accept only what the format allows (see each module: `ply`,
+//! `obj`, `off`). Binary data in a text format is an error, and so is anything after the data a
+//! header declares. OBJ statements this reader does not know are skipped and counted
+//! ([`LoadedMesh::statements_skipped`]). A mesh without faces is an error unless
+//! [`ReadLimits::allow_empty`].
 //!
 //! What a reader produces:
 //! - Positions are the file's vertex records, in file order, all of them (also those no face uses).
@@ -23,6 +34,7 @@ mod lex;
 mod obj;
 mod off;
 mod ply;
+mod source;
 
 use std::fs;
 use std::io::{self, Read, Write};
@@ -34,8 +46,33 @@ use crate::mesh::{fan_triangulate, Mesh};
 pub use obj::write_obj;
 pub use ply::write_ply;
 
-/// Largest decompressed size accepted from a gzip file (2 GiB).
-pub const MAX_DECOMPRESSED_BYTES: u64 = 2 << 30;
+/// The default cap on a mesh input, after gzip decompression (4 GiB).
+pub const DEFAULT_MAX_INPUT_BYTES: u64 = 4 << 30;
+
+/// The CLI option that raises [`ReadLimits::max_bytes`], named in the error for a larger input.
+pub const MAX_INPUT_OPTION: &str = "--max-input-mib";
+
+/// The CLI option that sets [`ReadLimits::allow_empty`], named in the error for a faceless mesh.
+pub const ALLOW_EMPTY_OPTION: &str = "--allow-empty";
+
+/// What a mesh reader accepts beyond the format itself.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ReadLimits {
+    /// Largest input, in bytes, after gzip decompression; the compressed bytes of a gzip file
+    /// count against it too. Never more than this is held in memory.
+    pub max_bytes: u64,
+    /// Accept a mesh without faces (a point cloud, an empty file); otherwise it is an error.
+    pub allow_empty: bool,
+}
+
+impl Default for ReadLimits {
+    fn default() -> Self {
+        ReadLimits {
+            max_bytes: DEFAULT_MAX_INPUT_BYTES,
+            allow_empty: false,
+        }
+    }
+}
 
 /// A mesh file format.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -45,19 +82,26 @@ pub enum MeshFormat {
     Off,
 }
 
-/// A mesh read from a file, with counts of what the reader did to the file's faces.
+/// A mesh read from a file, with counts of what the reader did to the file's records.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LoadedMesh {
     pub mesh: Mesh,
     pub format: MeshFormat,
     /// Whether the bytes were gzip-compressed.
     pub gzipped: bool,
+    /// Bytes parsed (after gzip decompression).
+    pub input_bytes: u64,
     /// Face records in the file, including skipped ones.
     pub faces_read: usize,
     /// Face records with fewer than 3 corners, which were dropped.
     pub faces_skipped: usize,
     /// Face records with more than 3 corners, which were fan-triangulated.
     pub polygons_fanned: usize,
+    /// OBJ statements with a keyword this reader does not know (not `v`, `f` nor one of the
+    /// specification's others, which are skipped uncounted), skipped; 0 for PLY and OFF.
+    pub statements_skipped: usize,
+    /// The first of those: its line number (from 1) and its keyword (cut short if long).
+    pub first_skipped: Option<(usize, String)>,
 }
 
 /// Why a mesh file could not be read or written. Every message starts with the file's name.
@@ -82,29 +126,113 @@ pub enum MeshIoError {
         vertex: i64,
         vertex_count: usize,
     },
+    /// The input (or what it decompresses to) goes beyond [`ReadLimits::max_bytes`].
+    #[error(
+        "{file}: {} is larger than the {} cap (raise it with {MAX_INPUT_OPTION})",
+        if *.decompressed { "decompressed input" } else { "input" },
+        show_cap(*.max_bytes)
+    )]
+    TooLarge {
+        file: String,
+        max_bytes: u64,
+        /// Whether the decompressed data (rather than the file's own bytes) went beyond the cap.
+        decompressed: bool,
+    },
+    /// The mesh has no face with 3 or more corners, and [`ReadLimits::allow_empty`] is off.
+    #[error(
+        "{file}: no faces{} (use {ALLOW_EMPTY_OPTION} to accept a mesh without faces)",
+        if *.faces_skipped > 0 { format!(" with 3 or more corners ({} skipped)", .faces_skipped) } else { String::new() }
+    )]
+    Empty { file: String, faces_skipped: usize },
+}
+
+/// A cap for a message: in MiB when it is a whole number of them.
+fn show_cap(bytes: u64) -> String {
+    if bytes % (1 << 20) == 0 {
+        format!("{} MiB", bytes >> 20)
+    } else {
+        format!("{bytes}-byte")
+    }
 }
 
 /// Reads a mesh from a file's bytes; the format comes from `name`'s extension (`.ply`, `.obj`,
 /// `.off`, each optionally followed by `.gz`). Gzip data is also recognised by its magic bytes.
+///
+/// This is the permissive form, as it always was: a mesh without faces is accepted, and gzip data
+/// may decompress to up to [`DEFAULT_MAX_INPUT_BYTES`]. See [`read_mesh_bytes_with`].
 pub fn read_mesh_bytes(name: &str, bytes: &[u8]) -> Result<LoadedMesh, MeshIoError> {
-    let (format, named_gz) = format_from_name(name).ok_or_else(|| MeshIoError::Unsupported {
+    read_mesh_bytes_with(
+        name,
+        bytes,
+        &ReadLimits {
+            allow_empty: true,
+            ..ReadLimits::default()
+        },
+    )
+}
+
+/// As [`read_mesh_bytes`], under `limits`: `bytes` (and what they decompress to) must not be
+/// longer than `limits.max_bytes`, and without `limits.allow_empty` a mesh must have a face.
+pub fn read_mesh_bytes_with(name: &str, bytes: &[u8], limits: &ReadLimits) -> Result<LoadedMesh, MeshIoError> {
+    let (format, named_gz) = format_of(name)?;
+    if bytes.starts_with(&source::GZIP_MAGIC) || named_gz {
+        return read_mesh_from(name, bytes, limits);
+    }
+    if bytes.len() as u64 > limits.max_bytes {
+        return Err(MeshIoError::TooLarge {
+            file: name.to_owned(),
+            max_bytes: limits.max_bytes,
+            decompressed: false,
+        });
+    }
+    let mut sniffer = source::Sniffer::new(format);
+    sniffer.feed(bytes, true).map_err(|f| f.into_error(name))?;
+    finish(name, format, false, bytes, limits)
+}
+
+/// Reads a mesh from `reader` in chunks, under `limits`; `name` picks the format as for
+/// [`read_mesh_bytes`] and starts every error message. Gives up as soon as the bytes cannot be the
+/// format (the first chunk of `/dev/zero` named `.obj`, say) or go beyond `limits.max_bytes`, so
+/// memory stays within the cap whatever the input.
+pub fn read_mesh_from(name: &str, reader: impl Read, limits: &ReadLimits) -> Result<LoadedMesh, MeshIoError> {
+    let (format, named_gz) = format_of(name)?;
+    let (data, gzipped) = source::collect(name, format, named_gz, reader, limits)?;
+    finish(name, format, gzipped, &data, limits)
+}
+
+/// Reads a mesh file with the default [`ReadLimits`] (a 4 GiB cap; a mesh without faces is an
+/// error); see [`read_mesh_from`].
+pub fn read_mesh_file(path: &Path) -> Result<LoadedMesh, MeshIoError> {
+    read_mesh_file_with(path, &ReadLimits::default())
+}
+
+/// Reads a mesh file under `limits`; see [`read_mesh_from`].
+pub fn read_mesh_file_with(path: &Path, limits: &ReadLimits) -> Result<LoadedMesh, MeshIoError> {
+    let name = path.to_string_lossy();
+    // The name first: an unknown extension is an error before the file is opened.
+    format_of(&name)?;
+    let file = fs::File::open(path).map_err(|source| MeshIoError::Io {
+        file: name.to_string(),
+        source,
+    })?;
+    read_mesh_from(&name, file, limits)
+}
+
+fn format_of(name: &str) -> Result<(MeshFormat, bool), MeshIoError> {
+    format_from_name(name).ok_or_else(|| MeshIoError::Unsupported {
         file: name.to_owned(),
         reason: "unknown file extension (expected .ply, .obj or .off, optionally with .gz)".to_owned(),
-    })?;
-    let gzipped = bytes.starts_with(&[0x1f, 0x8b]);
-    if named_gz && !gzipped {
-        return Err(malformed(
-            name,
-            "named .gz but does not start with the gzip magic bytes 1f 8b",
-        ));
-    }
-    let decompressed;
-    let data: &[u8] = if gzipped {
-        decompressed = gunzip(bytes).map_err(|reason| malformed(name, reason))?;
-        &decompressed
-    } else {
-        bytes
-    };
+    })
+}
+
+/// Parses the (decompressed) bytes and applies the limits on the result.
+fn finish(
+    name: &str,
+    format: MeshFormat,
+    gzipped: bool,
+    data: &[u8],
+    limits: &ReadLimits,
+) -> Result<LoadedMesh, MeshIoError> {
     let parsed = match format {
         MeshFormat::Ply => ply::read(data),
         MeshFormat::Obj => obj::read(data),
@@ -115,7 +243,15 @@ pub fn read_mesh_bytes(name: &str, bytes: &[u8]) -> Result<LoadedMesh, MeshIoErr
         positions,
         colors,
         faces,
+        statements_skipped,
+        first_skipped,
     } = parsed;
+    if faces.triangles.is_empty() && !limits.allow_empty {
+        return Err(MeshIoError::Empty {
+            file: name.to_owned(),
+            faces_skipped: faces.faces_skipped,
+        });
+    }
     Ok(LoadedMesh {
         mesh: Mesh {
             positions,
@@ -124,20 +260,20 @@ pub fn read_mesh_bytes(name: &str, bytes: &[u8]) -> Result<LoadedMesh, MeshIoErr
         },
         format,
         gzipped,
+        input_bytes: data.len() as u64,
         faces_read: faces.faces_read,
         faces_skipped: faces.faces_skipped,
         polygons_fanned: faces.polygons_fanned,
+        statements_skipped,
+        first_skipped,
     })
 }
 
-/// Reads a mesh file; see [`read_mesh_bytes`].
-pub fn read_mesh_file(path: &Path) -> Result<LoadedMesh, MeshIoError> {
-    let name = path.to_string_lossy();
-    let bytes = fs::read(path).map_err(|source| MeshIoError::Io {
-        file: name.to_string(),
-        source,
-    })?;
-    read_mesh_bytes(&name, &bytes)
+/// The offset of the first byte that has no place in a text file: a control character other than
+/// tab, line feed, vertical tab, form feed and carriage return (NUL among them), or DEL. Bytes
+/// from 0x80 up are text (Latin-1 or UTF-8 comments and names).
+pub(super) fn first_binary(data: &[u8]) -> Option<usize> {
+    data.iter().position(|&b| matches!(b, 0..=8 | 0x0e..=0x1f | 0x7f))
 }
 
 /// Writes `mesh` as binary PLY or ascii OBJ, chosen by `path`'s extension (`.ply`, `.obj`,
@@ -219,25 +355,6 @@ fn format_from_name(name: &str) -> Option<(MeshFormat, bool)> {
     Some((format, gz))
 }
 
-fn gunzip(bytes: &[u8]) -> Result<Vec<u8>, String> {
-    // The trailer's size field is only a hint (it is mod 2^32 and unchecked), so trust it only as
-    // far as a plausible compression ratio allows.
-    let hint = match bytes.len() {
-        n if n >= 18 => u32::from_le_bytes(bytes[n - 4..].try_into().unwrap()) as usize,
-        _ => 0,
-    };
-    let cap = bytes.len().saturating_mul(64).min(MAX_DECOMPRESSED_BYTES as usize);
-    let mut out = Vec::with_capacity(hint.min(cap));
-    flate2::read::MultiGzDecoder::new(bytes)
-        .take(MAX_DECOMPRESSED_BYTES + 1)
-        .read_to_end(&mut out)
-        .map_err(|e| format!("gzip data is corrupt or truncated: {e}"))?;
-    if out.len() as u64 > MAX_DECOMPRESSED_BYTES {
-        return Err(format!("decompresses to more than {MAX_DECOMPRESSED_BYTES} bytes"));
-    }
-    Ok(out)
-}
-
 fn malformed(file: &str, reason: impl Into<String>) -> MeshIoError {
     MeshIoError::Malformed {
         file: file.to_owned(),
@@ -250,6 +367,9 @@ struct Parsed {
     positions: Vec<[f64; 3]>,
     colors: Option<Vec<[u8; 3]>>,
     faces: FaceSink,
+    /// OBJ: unknown statements skipped, and the first one (line, keyword).
+    statements_skipped: usize,
+    first_skipped: Option<(usize, String)>,
 }
 
 /// A format reader's failure, without the file name.

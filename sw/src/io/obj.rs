@@ -1,5 +1,7 @@
-//! Wavefront OBJ, ascii: `v` and `f` statements; everything else (`vt`, `vn`, groups, materials,
-//! lines, points, free-form geometry) is ignored.
+//! Wavefront OBJ, ascii: `v` and `f` statements are read; the specification's other statements
+//! (`vt`, `vn`, groups, materials, lines, points, free-form geometry, ...) are skipped, and so are
+//! unknown statements, which are counted ([`super::LoadedMesh::statements_skipped`]). Binary data
+//! is an error (the incremental reader checks that before this parser runs).
 //!
 //! This is a small hand-written parser rather than `tobj`, because `tobj` 4 (a) renumbers
 //! positions per object/group/material in order of first use, which drops unreferenced vertices
@@ -7,11 +9,14 @@
 //! (b) parses coordinates as `f32` unless its `use_f64` feature is on. Here a vertex is a `v`
 //! record: the `n`-th `v` line is vertex `n - 1`, whatever `vt`/`vn` the faces pair it with.
 //!
-//! Faces: each corner is `v`, `v/vt`, `v//vn` or `v/vt/vn`; only `v` is used. Positive indices
-//! count from 1, negative ones back from the latest `v` line (resolved where the face appears).
-//! Positive indices may refer to vertices defined later in the file. `v x y z w` ignores `w`;
-//! `v x y z r g b` gives a colour (0..1, or 0..255 if any component in the file exceeds 1), used
-//! only when every vertex has one.
+//! Vertices: `v x y z`, `v x y z w` (`w` ignored) or `v x y z r g b` (a colour, 0..1, or 0..255 if
+//! any component in the file exceeds 1, used only when every vertex has one); any other number of
+//! values is an error.
+//!
+//! Faces: each corner is `v`, `v/vt`, `v//vn` or `v/vt/vn` with integers (anything else, such as
+//! `1/` or `2/x/`, is an error); only `v` is used. Positive indices count from 1, negative ones
+//! back from the latest `v` line (resolved where the face appears). Positive indices may refer to
+//! vertices defined later in the file. A leading UTF-8 byte order mark is skipped.
 
 use std::io::{self, Write};
 
@@ -19,7 +24,17 @@ use super::lex;
 use super::{check_finite, check_mesh_for_writing, fail, FaceSink, Fail, Parsed, MAX_VERTICES};
 use crate::mesh::Mesh;
 
+/// Statements of the OBJ specification that this reader does not use; they are skipped without
+/// being counted. Any other keyword is an unknown statement: skipped and counted.
+const IGNORED: &[&[u8]] = &[
+    b"vt", b"vn", b"vp", b"g", b"o", b"s", b"mg", b"usemtl", b"mtllib", b"l", b"p", b"cstype", b"deg",
+    b"bmat", b"step", b"curv", b"curv2", b"surf", b"parm", b"trim", b"hole", b"scrv", b"sp", b"end",
+    b"con", b"bevel", b"c_interp", b"d_interp", b"lod", b"shadow_obj", b"trace_obj", b"ctech",
+    b"stech", b"maplib", b"usemap", b"call", b"csh",
+];
+
 pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
+    let data = data.strip_prefix(b"\xef\xbb\xbf").unwrap_or(data);
     let mut positions: Vec<[f64; 3]> = Vec::new();
     // Raw colours while every vertex so far has had one.
     let mut colors: Option<Vec<[f64; 3]>> = Some(Vec::new());
@@ -27,33 +42,39 @@ pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
     let mut poly: Vec<u32> = Vec::new();
     // Faces with forward references: (face, largest 1-based index), checked at the end.
     let mut forward: Vec<(usize, u64)> = Vec::new();
+    let mut statements_skipped = 0usize;
+    let mut first_skipped: Option<(usize, String)> = None;
 
     for (line_no, line) in lex::lines(data) {
         let mut toks = lex::tokens(lex::strip_comment(line));
         match toks.next() {
             Some(b"v") => {
-                let mut p = [0.0; 3];
-                for (k, c) in p.iter_mut().enumerate() {
-                    let tok = toks
-                        .next()
-                        .ok_or_else(|| fail(format!("line {line_no}: vertex has fewer than 3 coordinates")))?;
-                    *c = lex::parse_f64(tok).ok_or_else(|| {
-                        fail(format!(
-                            "line {line_no}: bad vertex coordinate {k}: {:?}",
-                            lex::show(tok)
-                        ))
-                    })?;
+                let mut vals = [0.0f64; 6];
+                let mut n = 0usize;
+                for tok in toks {
+                    if n < vals.len() {
+                        vals[n] = lex::parse_f64(tok).ok_or_else(|| {
+                            fail(format!(
+                                "line {line_no}: bad vertex coordinate {n}: {:?}",
+                                lex::show(tok)
+                            ))
+                        })?;
+                    }
+                    n += 1;
                 }
-                positions.push(p);
-                let extra: [Option<&[u8]>; 3] = [toks.next(), toks.next(), toks.next()];
+                match n {
+                    0..=2 => return Err(fail(format!("line {line_no}: vertex has fewer than 3 coordinates"))),
+                    3 | 4 | 6 => {}
+                    _ => {
+                        return Err(fail(format!(
+                            "line {line_no}: vertex has {n} values (expected x y z, x y z w or x y z r g b)"
+                        )))
+                    }
+                }
+                positions.push([vals[0], vals[1], vals[2]]);
                 if let Some(c) = &mut colors {
-                    match extra {
-                        [Some(r), Some(g), Some(b)] => {
-                            match (lex::parse_f64(r), lex::parse_f64(g), lex::parse_f64(b)) {
-                                (Some(r), Some(g), Some(b)) => c.push([r, g, b]),
-                                _ => return Err(fail(format!("line {line_no}: bad vertex colour"))),
-                            }
-                        }
+                    match n {
+                        6 => c.push([vals[3], vals[4], vals[5]]),
                         _ => colors = None,
                     }
                 }
@@ -64,13 +85,13 @@ pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
                 poly.clear();
                 let mut max_forward = 0u64;
                 for corner in toks {
-                    let v_tok = corner.split(|&b| b == b'/').next().unwrap_or(corner);
-                    let v = lex::parse_i64(v_tok).ok_or_else(|| {
+                    let bad = || {
                         fail(format!(
-                            "line {line_no}: face {face}: bad corner {:?}",
+                            "line {line_no}: face {face}: bad corner {:?} (expected v, v/vt, v//vn or v/vt/vn)",
                             lex::show(corner)
                         ))
-                    })?;
+                    };
+                    let v = parse_corner(corner).ok_or_else(bad)?;
                     let index = match v {
                         0 => {
                             return Err(fail(format!(
@@ -109,7 +130,14 @@ pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
                 }
                 faces.push(&poly);
             }
-            _ => {}
+            Some(k) if IGNORED.contains(&k) => {}
+            Some(k) => {
+                statements_skipped += 1;
+                if first_skipped.is_none() {
+                    first_skipped = Some((line_no, lex::show(k)));
+                }
+            }
+            None => {}
         }
     }
 
@@ -136,7 +164,29 @@ pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
         positions,
         colors,
         faces,
+        statements_skipped,
+        first_skipped,
     })
+}
+
+/// The vertex index of a face corner `v`, `v/vt`, `v//vn` or `v/vt/vn`, every part an integer.
+fn parse_corner(corner: &[u8]) -> Option<i64> {
+    let mut parts = corner.split(|&b| b == b'/');
+    let v = lex::parse_i64(parts.next()?)?;
+    match (parts.next(), parts.next(), parts.next()) {
+        (None, None, None) => {}
+        (Some(vt), None, None) => {
+            lex::parse_i64(vt)?;
+        }
+        (Some(vt), Some(vn), None) => {
+            if !vt.is_empty() {
+                lex::parse_i64(vt)?;
+            }
+            lex::parse_i64(vn)?;
+        }
+        _ => return None,
+    }
+    Some(v)
 }
 
 /// Writes `mesh` as ascii OBJ: `v x y z` (with `r g b` in 0..1 when the mesh has colours) using

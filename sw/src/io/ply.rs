@@ -1,21 +1,29 @@
-//! PLY via `ply-rs-bw`: ascii, binary little endian and binary big endian.
+//! PLY: ascii, binary little endian and binary big endian, by a small hand-written reader.
 //!
-//! The `vertex` element needs scalar `x`, `y`, `z` (any numeric type); `red`, `green`, `blue`
-//! (or `diffuse_red`, ...) give colours. The `face` element needs an integer list `vertex_indices`
-//! (or `vertex_index`). Other elements and properties are read past and ignored; elements after
-//! both of these are not read at all.
+//! The header: the magic line `ply`, one `format ascii|binary_little_endian|binary_big_endian 1.0`
+//! line, `comment` and `obj_info` lines, `element <name> <count>` lines each followed by its
+//! `property <type> <name>` and `property list <count type> <item type> <name>` lines, and
+//! `end_header`. Types: `char uchar short ushort int uint float double` and their sized names
+//! (`int8 uint8 int16 uint16 int32 uint32 float32 float64`). Anything else in the header is an error.
 //!
-//! `ply-rs-bw` does not pre-allocate from header counts, but it loops over them, and an element
-//! with no properties costs no input; it also panics on a header number that does not fit in
-//! `u64`. So the header is checked first: numbers must fit, and the declared elements must fit in
-//! the bytes after the header.
+//! The `vertex` element needs scalar `x`, `y`, `z` (any numeric type); `red`, `green`, `blue` (or
+//! `diffuse_red`, ...) give colours. The `face` element needs an integer list `vertex_indices` (or
+//! `vertex_index`). Other elements and properties are read (and so checked) and ignored.
+//!
+//! The body holds exactly what the header declares:
+//! - ascii: one record per line, with exactly one value per scalar property and, for a list, the
+//!   count followed by exactly that many values; each value must parse as its property's type
+//!   (`float` values are read as `f32`, like a binary file's). After the last record only
+//!   whitespace may follow.
+//! - binary: records back to back; after the last one nothing may follow except one line end
+//!   (`\n` or `\r\n`), which some writers add.
+//!
+//! Counts in the header are checked against the bytes after it before anything is sized from them.
 
 use std::io::{self, Write};
 
-use ply_rs_bw::parser::Parser;
-use ply_rs_bw::ply::{ElementDef, Encoding, Header, Property, PropertyAccess, PropertyType, ScalarType};
-
-use super::{check_finite, check_mesh_for_writing, fail, FaceSink, Fail, Parsed, MAX_VERTICES};
+use super::lex;
+use super::{check_mesh_for_writing, fail, FaceSink, Fail, Parsed, MAX_VERTICES};
 use crate::mesh::Mesh;
 
 const FACE_LISTS: [&str; 2] = ["vertex_indices", "vertex_index"];
@@ -25,303 +33,645 @@ const COLORS: [[&str; 2]; 3] = [
     ["blue", "diffuse_blue"],
 ];
 
-pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
-    precheck_header(data)?;
-    // Belt and braces: the header check above covers the panics known in ply-rs-bw 1.0.
-    match std::panic::catch_unwind(|| read_checked(data)) {
-        Ok(r) => r,
-        Err(_) => Err(fail("the PLY parser panicked on this input")),
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Encoding {
+    Ascii,
+    BinaryLittleEndian,
+    BinaryBigEndian,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Scalar {
+    I8,
+    U8,
+    I16,
+    U16,
+    I32,
+    U32,
+    F32,
+    F64,
+}
+
+impl Scalar {
+    fn from_name(tok: &[u8]) -> Option<Scalar> {
+        Some(match tok {
+            b"char" | b"int8" => Scalar::I8,
+            b"uchar" | b"uint8" => Scalar::U8,
+            b"short" | b"int16" => Scalar::I16,
+            b"ushort" | b"uint16" => Scalar::U16,
+            b"int" | b"int32" => Scalar::I32,
+            b"uint" | b"uint32" => Scalar::U32,
+            b"float" | b"float32" => Scalar::F32,
+            b"double" | b"float64" => Scalar::F64,
+            _ => return None,
+        })
+    }
+
+    fn size(self) -> usize {
+        match self {
+            Scalar::I8 | Scalar::U8 => 1,
+            Scalar::I16 | Scalar::U16 => 2,
+            Scalar::I32 | Scalar::U32 | Scalar::F32 => 4,
+            Scalar::F64 => 8,
+        }
+    }
+
+    fn is_float(self) -> bool {
+        matches!(self, Scalar::F32 | Scalar::F64)
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            Scalar::I8 => "char",
+            Scalar::U8 => "uchar",
+            Scalar::I16 => "short",
+            Scalar::U16 => "ushort",
+            Scalar::I32 => "int",
+            Scalar::U32 => "uint",
+            Scalar::F32 => "float",
+            Scalar::F64 => "double",
+        }
+    }
+
+    /// An ascii value of this type, as `f64` (exact for every type; `float` goes through `f32`).
+    fn parse_ascii(self, tok: &[u8]) -> Option<f64> {
+        let t = std::str::from_utf8(tok).ok()?;
+        Some(match self {
+            Scalar::I8 => t.parse::<i8>().ok()?.into(),
+            Scalar::U8 => t.parse::<u8>().ok()?.into(),
+            Scalar::I16 => t.parse::<i16>().ok()?.into(),
+            Scalar::U16 => t.parse::<u16>().ok()?.into(),
+            Scalar::I32 => t.parse::<i32>().ok()?.into(),
+            Scalar::U32 => t.parse::<u32>().ok()?.into(),
+            Scalar::F32 => t.parse::<f32>().ok()?.into(),
+            Scalar::F64 => t.parse::<f64>().ok()?,
+        })
+    }
+
+    /// A binary value of this type from exactly `self.size()` bytes.
+    fn from_bytes(self, b: &[u8], big_endian: bool) -> f64 {
+        macro_rules! get {
+            ($t:ty) => {{
+                let a = b.try_into().expect("caller passes size() bytes");
+                if big_endian {
+                    <$t>::from_be_bytes(a)
+                } else {
+                    <$t>::from_le_bytes(a)
+                }
+            }};
+        }
+        match self {
+            Scalar::I8 => (b[0] as i8).into(),
+            Scalar::U8 => b[0].into(),
+            Scalar::I16 => get!(i16).into(),
+            Scalar::U16 => get!(u16).into(),
+            Scalar::I32 => get!(i32).into(),
+            Scalar::U32 => get!(u32).into(),
+            Scalar::F32 => get!(f32).into(),
+            Scalar::F64 => get!(f64),
+        }
     }
 }
 
-fn read_checked(data: &[u8]) -> Result<Parsed, Fail> {
-    let mut reader: &[u8] = data;
-    let header = Parser::<Skip>::new()
-        .read_header(&mut reader)
-        .map_err(|e| fail(format!("bad PLY header: {}", one_line(&e))))?;
-    check_counts(&header, reader.len())?;
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Kind {
+    Scalar(Scalar),
+    List { count: Scalar, item: Scalar },
+}
 
-    let vertex_def = header
-        .elements
-        .get("vertex")
-        .ok_or_else(|| fail("PLY header has no vertex element"))?;
-    for axis in ["x", "y", "z"] {
-        match vertex_def.properties.get(axis).map(|p| &p.data_type) {
-            Some(PropertyType::Scalar(_)) => {}
-            Some(PropertyType::List(..)) => return Err(fail(format!("vertex property {axis} is a list"))),
-            None => return Err(fail(format!("vertex element has no {axis} property"))),
+#[derive(Clone, Debug)]
+struct PropertyDef {
+    name: String,
+    kind: Kind,
+}
+
+#[derive(Clone, Debug)]
+struct ElementDef {
+    name: String,
+    count: u64,
+    properties: Vec<PropertyDef>,
+}
+
+impl ElementDef {
+    fn property(&self, name: &str) -> Option<(usize, &PropertyDef)> {
+        self.properties.iter().enumerate().find(|(_, p)| p.name == name)
+    }
+
+    /// The fewest bytes one record can take.
+    fn min_record_bytes(&self, encoding: Encoding) -> u64 {
+        match encoding {
+            // One line per record; a value needs at least one digit and a separator.
+            Encoding::Ascii => 2 * self.properties.len() as u64,
+            Encoding::BinaryBigEndian | Encoding::BinaryLittleEndian => self
+                .properties
+                .iter()
+                .map(|p| match p.kind {
+                    Kind::Scalar(s) => s.size() as u64,
+                    Kind::List { count, .. } => count.size() as u64,
+                })
+                .sum(),
         }
     }
-    let has_colors = COLORS.iter().all(|names| {
-        names
-            .iter()
-            .any(|n| matches!(vertex_def.properties.get(*n), Some(p) if matches!(p.data_type, PropertyType::Scalar(_))))
-    });
-    if vertex_def.count as u64 > MAX_VERTICES {
-        return Err(Fail::Unsupported(format!(
-            "{} vertices (at most {MAX_VERTICES})",
-            vertex_def.count
-        )));
+}
+
+#[derive(Clone, Debug)]
+struct Header {
+    encoding: Encoding,
+    elements: Vec<ElementDef>,
+}
+
+/// Checks the magic line at the start of `data`: `ply`, optional blanks, and a line end. Returns
+/// the magic line's length, or `None` if `data` is a prefix of a valid magic line (more is needed).
+pub(super) fn magic_len(data: &[u8]) -> Result<Option<usize>, Fail> {
+    let bad = || fail("does not start with the PLY magic line \"ply\"");
+    for (i, &b) in data.iter().enumerate() {
+        match i {
+            0..=2 if b != b"ply"[i] => return Err(bad()),
+            0..=2 => {}
+            _ => match b {
+                b'\n' => return Ok(Some(i + 1)),
+                b' ' | b'\t' | b'\r' => {}
+                _ => return Err(bad()),
+            },
+        }
     }
-    if let Some(face_def) = header.elements.get("face") {
-        let list = face_def
-            .properties
-            .iter()
-            .find(|(name, _)| FACE_LISTS.contains(&name.as_str()));
-        match list.map(|(_, p)| &p.data_type) {
-            Some(PropertyType::List(_, ScalarType::Float | ScalarType::Double)) => {
-                return Err(fail("face vertex indices are floating-point"))
+    Ok(None)
+}
+
+/// Reads a PLY header one line at a time (the incremental reader feeds it as lines arrive).
+#[derive(Debug, Default)]
+pub(super) struct HeaderParser {
+    /// Lines seen, the magic line included.
+    lines: usize,
+    encoding: Option<Encoding>,
+    elements: Vec<ElementDef>,
+    done: bool,
+}
+
+impl HeaderParser {
+    /// Starts after the magic line.
+    pub(super) fn new() -> Self {
+        HeaderParser {
+            lines: 1,
+            ..Default::default()
+        }
+    }
+
+    /// Whether `end_header` has been seen.
+    pub(super) fn done(&self) -> bool {
+        self.done
+    }
+
+    /// Whether the header declares an ascii body (known once the `format` line is read).
+    pub(super) fn is_ascii(&self) -> bool {
+        self.encoding == Some(Encoding::Ascii)
+    }
+
+    /// Parses one header line (without its `\n`).
+    pub(super) fn line(&mut self, line: &[u8]) -> Result<(), Fail> {
+        self.lines += 1;
+        let n = self.lines;
+        if self.done {
+            return Err(fail(format!("line {n}: header line after end_header")));
+        }
+        if let Some(i) = super::first_binary(line) {
+            return Err(fail(format!(
+                "binary data in line {n} of the PLY header (byte {i} of the line)"
+            )));
+        }
+        // Small: the keyword and at most 5 tokens are looked at.
+        let mut toks = lex::tokens(line);
+        let keyword = toks.next();
+        let mut rest = [None; 5];
+        let mut extra = 0;
+        for t in toks {
+            if extra < rest.len() {
+                rest[extra] = Some(t);
             }
-            Some(PropertyType::List(..)) => {}
-            _ => return Err(fail("face element has no vertex_indices list")),
+            extra += 1;
         }
-    }
-
-    let mut vertices: Option<Vec<VertexRecord>> = None;
-    let mut faces: Option<Vec<FaceRecord>> = None;
-    let face_wanted = header.elements.contains_key("face");
-    for (name, def) in &header.elements {
-        if vertices.is_some() && (faces.is_some() || !face_wanted) {
-            break;
-        }
-        // ply-rs numbers payload lines from 0 within each element: say "record".
-        let what = |e: io::Error| {
-            let msg = one_line(&e);
-            let msg = msg.strip_prefix("Line ").map_or(msg.clone(), |r| format!("record {r}"));
-            fail(format!("in {name} data: {msg}"))
+        let bad = |what: &str| fail(format!("line {n} of the PLY header: {what}"));
+        let exactly = |k: usize, what: &str| -> Result<(), Fail> {
+            if extra == k {
+                Ok(())
+            } else {
+                Err(bad(&format!("expected {what}")))
+            }
         };
-        match name.as_str() {
-            "vertex" => {
-                vertices = Some(
-                    Parser::<VertexRecord>::new()
-                        .read_payload_for_element(&mut reader, def, &header)
-                        .map_err(what)?,
-                )
-            }
-            "face" => {
-                faces = Some(
-                    Parser::<FaceRecord>::new()
-                        .read_payload_for_element(&mut reader, def, &header)
-                        .map_err(what)?,
-                )
-            }
-            _ => {
-                Parser::<Skip>::new()
-                    .read_payload_for_element(&mut reader, def, &header)
-                    .map_err(what)?;
-            }
-        }
-    }
-
-    let vertices = vertices.unwrap_or_default();
-    let positions: Vec<[f64; 3]> = vertices.iter().map(|v| v.xyz).collect();
-    check_finite(&positions)?;
-    let colors = has_colors.then(|| vertices.iter().map(|v| v.rgb).collect());
-    drop(vertices);
-
-    let nv = positions.len();
-    let faces_in = faces.unwrap_or_default();
-    let mut faces = FaceSink::with_capacity(faces_in.len());
-    let mut poly: Vec<u32> = Vec::new();
-    for (f, rec) in faces_in.iter().enumerate() {
-        poly.clear();
-        let ok = match &rec.indices {
-            Some(Property::ListChar(l)) => push_checked(&mut poly, l.iter().map(|&v| i64::from(v)), nv),
-            Some(Property::ListUChar(l)) => push_checked(&mut poly, l.iter().map(|&v| i64::from(v)), nv),
-            Some(Property::ListShort(l)) => push_checked(&mut poly, l.iter().map(|&v| i64::from(v)), nv),
-            Some(Property::ListUShort(l)) => push_checked(&mut poly, l.iter().map(|&v| i64::from(v)), nv),
-            Some(Property::ListInt(l)) => push_checked(&mut poly, l.iter().map(|&v| i64::from(v)), nv),
-            Some(Property::ListUInt(l)) => push_checked(&mut poly, l.iter().map(|&v| i64::from(v)), nv),
-            _ => return Err(fail(format!("face {f} has no integer vertex index list"))),
-        };
-        if let Err(vertex) = ok {
-            return Err(Fail::FaceIndex {
-                face: f,
-                vertex,
-                vertex_count: nv,
-            });
-        }
-        faces.push(&poly);
-    }
-    Ok(Parsed {
-        positions,
-        colors,
-        faces,
-    })
-}
-
-/// Appends indices to `poly`, or returns the first one outside `0..nv`.
-fn push_checked(poly: &mut Vec<u32>, indices: impl Iterator<Item = i64>, nv: usize) -> Result<(), i64> {
-    for v in indices {
-        if v < 0 || v as u64 >= nv as u64 {
-            return Err(v);
-        }
-        poly.push(v as u32);
-    }
-    Ok(())
-}
-
-/// ply-rs errors span several lines (with the offending line quoted); keep them on one.
-fn one_line(e: &io::Error) -> String {
-    let s = e.to_string();
-    let s: Vec<&str> = s.lines().map(str::trim).filter(|l| !l.is_empty()).collect();
-    let s = s.join("; ");
-    if s.len() > 300 {
-        let mut end = 300;
-        while !s.is_char_boundary(end) {
-            end -= 1;
-        }
-        format!("{}...", &s[..end])
-    } else {
-        s
-    }
-}
-
-/// Checks what ply-rs-bw would choke on in the header: the magic line, and numbers in `element`
-/// and `format` lines that do not fit in `u64` (its grammar unwraps the parse).
-fn precheck_header(data: &[u8]) -> Result<(), Fail> {
-    let magic_ok = data
-        .strip_prefix(b"ply")
-        .is_some_and(|r| r.first().is_some_and(|&b| matches!(b, b'\n' | b'\r' | b' ' | b'\t')));
-    if !magic_ok {
-        return Err(fail("does not start with the PLY magic line \"ply\""));
-    }
-    for line in data.split(|&b| b == b'\n') {
-        let line = line.trim_ascii();
-        if line == b"end_header" {
-            return Ok(());
-        }
-        if line.starts_with(b"element") || line.starts_with(b"format") {
-            for run in line.split(|b| !b.is_ascii_digit()).filter(|r| !r.is_empty()) {
-                if super::lex::parse_u64(run).is_none() {
-                    return Err(fail(format!(
-                        "PLY header number {} is too large",
-                        super::lex::show(run)
+        match keyword {
+            None => return Err(bad("empty line")),
+            Some(b"comment" | b"obj_info") => {}
+            Some(b"format") => {
+                exactly(2, "format <ascii|binary_little_endian|binary_big_endian> 1.0")?;
+                if self.encoding.is_some() {
+                    return Err(bad("a second format line"));
+                }
+                let encoding = match rest[0].unwrap_or_default() {
+                    b"ascii" => Encoding::Ascii,
+                    b"binary_little_endian" => Encoding::BinaryLittleEndian,
+                    b"binary_big_endian" => Encoding::BinaryBigEndian,
+                    other => return Err(bad(&format!("unknown format {:?}", lex::show(other)))),
+                };
+                let version = rest[1].unwrap_or_default();
+                if version != b"1.0" {
+                    return Err(Fail::Unsupported(format!(
+                        "PLY version {:?} (only 1.0)",
+                        lex::show(version)
                     )));
                 }
+                self.encoding = Some(encoding);
             }
+            Some(b"element") => {
+                exactly(2, "element <name> <count>")?;
+                let name = rest[0].unwrap_or_default();
+                let count = rest[1].unwrap_or_default();
+                let count = lex::parse_u64(count).ok_or_else(|| {
+                    if !count.is_empty() && count.iter().all(u8::is_ascii_digit) {
+                        fail(format!("PLY header number {} is too large", lex::show(count)))
+                    } else {
+                        bad(&format!("bad element count {:?}", lex::show(count)))
+                    }
+                })?;
+                let name = ident(name).ok_or_else(|| bad("bad element name"))?;
+                if self.elements.iter().any(|e| e.name == name) {
+                    return Err(bad(&format!("a second element {name:?}")));
+                }
+                self.elements.push(ElementDef {
+                    name,
+                    count,
+                    properties: Vec::new(),
+                });
+            }
+            Some(b"property") => {
+                let element = self
+                    .elements
+                    .last_mut()
+                    .ok_or_else(|| bad("property before any element"))?;
+                let scalar = |t: Option<&[u8]>| {
+                    let t = t.unwrap_or_default();
+                    Scalar::from_name(t).ok_or_else(|| bad(&format!("unknown type {:?}", lex::show(t))))
+                };
+                let (kind, name) = if rest[0] == Some(b"list") {
+                    exactly(4, "property list <count type> <item type> <name>")?;
+                    let count = scalar(rest[1])?;
+                    if count.is_float() {
+                        return Err(bad("a list count must have an integer type"));
+                    }
+                    (
+                        Kind::List {
+                            count,
+                            item: scalar(rest[2])?,
+                        },
+                        rest[3],
+                    )
+                } else {
+                    exactly(2, "property <type> <name>")?;
+                    (Kind::Scalar(scalar(rest[0])?), rest[1])
+                };
+                let name = ident(name.unwrap_or_default()).ok_or_else(|| bad("bad property name"))?;
+                if element.property(&name).is_some() {
+                    return Err(bad(&format!("a second property {name:?} in element {:?}", element.name)));
+                }
+                element.properties.push(PropertyDef { name, kind });
+            }
+            Some(b"end_header") => {
+                exactly(0, "end_header alone")?;
+                if self.encoding.is_none() {
+                    return Err(fail("PLY header has no format line"));
+                }
+                self.done = true;
+            }
+            Some(b"ply") => return Err(bad("a second magic line")),
+            Some(other) => return Err(bad(&format!("unknown keyword {:?}", lex::show(other)))),
+        }
+        Ok(())
+    }
+
+    fn finish(self) -> Result<Header, Fail> {
+        match (self.done, self.encoding) {
+            (true, Some(encoding)) => Ok(Header {
+                encoding,
+                elements: self.elements,
+            }),
+            _ => Err(fail("PLY header has no end_header line")),
         }
     }
-    Err(fail("PLY header has no end_header line"))
+}
+
+/// A PLY name: printable ASCII without blanks.
+fn ident(tok: &[u8]) -> Option<String> {
+    (!tok.is_empty() && tok.iter().all(u8::is_ascii_graphic)).then(|| String::from_utf8_lossy(tok).into_owned())
+}
+
+/// The header and the offset of the body.
+fn parse_header(data: &[u8]) -> Result<(Header, usize), Fail> {
+    let mut at = magic_len(data)?.ok_or_else(|| fail("PLY header has no end_header line"))?;
+    let mut parser = HeaderParser::new();
+    while !parser.done() {
+        let Some(len) = data[at..].iter().position(|&b| b == b'\n') else {
+            // The last line has no line end: only an error can come of it.
+            parser.line(&data[at..])?;
+            return Err(fail("PLY header has no end_header line"));
+        };
+        parser.line(&data[at..at + len])?;
+        at += len + 1;
+    }
+    Ok((parser.finish()?, at))
 }
 
 /// Checks that the elements the header declares can fit in the `body_len` bytes after it, so the
-/// parser never loops over a count that the input cannot back.
+/// reader never loops over a count that the input cannot back.
 fn check_counts(header: &Header, body_len: usize) -> Result<(), Fail> {
     let mut need: u128 = 0;
-    for (name, def) in &header.elements {
-        let per = min_record_bytes(def, header.encoding).max(1);
+    for def in &header.elements {
+        let per = def.min_record_bytes(header.encoding).max(1);
         let this = def.count as u128 * per as u128;
         need += this;
         // +1: the last ascii record may lack its newline.
         if need > body_len as u128 + 1 {
             return Err(fail(format!(
-                "header declares {} {name} elements (at least {this} bytes) but only {body_len} bytes follow the header",
-                def.count
+                "header declares {} {} elements (at least {this} bytes) but only {body_len} bytes follow the header",
+                def.count, def.name
             )));
         }
     }
     Ok(())
 }
 
-/// The fewest bytes one record of `def` can take.
-fn min_record_bytes(def: &ElementDef, encoding: Encoding) -> u64 {
-    match encoding {
-        // One line per record; a property needs at least one digit and a separator.
-        Encoding::Ascii => 2 * def.properties.len() as u64,
-        Encoding::BinaryBigEndian | Encoding::BinaryLittleEndian => def
-            .properties
-            .values()
-            .map(|p| match &p.data_type {
-                PropertyType::Scalar(s) => scalar_size(s),
-                PropertyType::List(count, _) => scalar_size(count),
-            })
-            .sum(),
+/// What a property's values are used for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Role {
+    Ignore,
+    Coord(usize),
+    Color(usize, bool),
+    Indices,
+}
+
+/// Reads the body's values one at a time, in either encoding.
+struct Body<'a> {
+    data: &'a [u8],
+    at: usize,
+    encoding: Encoding,
+    /// Ascii: the unread part of the current record's line, and the line's number in the file.
+    line: &'a [u8],
+    line_no: usize,
+}
+
+impl<'a> Body<'a> {
+    /// Starts a record: ascii moves to the next line.
+    fn begin(&mut self, element: &str, i: u64, count: u64) -> Result<(), Fail> {
+        if self.encoding != Encoding::Ascii {
+            return Ok(());
+        }
+        if self.at >= self.data.len() {
+            return Err(fail(format!("file ends before {element} {i} of {count}")));
+        }
+        let rest = &self.data[self.at..];
+        let len = rest.iter().position(|&b| b == b'\n').unwrap_or(rest.len());
+        self.line = &rest[..len];
+        self.at += (len + 1).min(rest.len());
+        self.line_no += 1;
+        Ok(())
     }
-}
 
-fn scalar_size(s: &ScalarType) -> u64 {
-    match s {
-        ScalarType::Char | ScalarType::UChar => 1,
-        ScalarType::Short | ScalarType::UShort => 2,
-        ScalarType::Int | ScalarType::UInt | ScalarType::Float => 4,
-        ScalarType::Double => 8,
+    /// Ends a record: an ascii line must hold nothing more.
+    fn end(&mut self, element: &str, i: u64) -> Result<(), Fail> {
+        if self.encoding == Encoding::Ascii && self.line.iter().any(|b| !b.is_ascii_whitespace()) {
+            return Err(fail(format!(
+                "line {}: {element} {i} has more values than the header declares",
+                self.line_no
+            )));
+        }
+        Ok(())
     }
-}
 
-/// An element whose data is read past and dropped.
-struct Skip;
-
-impl PropertyAccess for Skip {
-    fn new() -> Self {
-        Skip
-    }
-}
-
-struct VertexRecord {
-    xyz: [f64; 3],
-    rgb: [u8; 3],
-}
-
-impl PropertyAccess for VertexRecord {
-    fn new() -> Self {
-        VertexRecord {
-            xyz: [0.0; 3],
-            rgb: [0; 3],
+    fn value(&mut self, s: Scalar, element: &str, i: u64) -> Result<f64, Fail> {
+        match self.encoding {
+            Encoding::Ascii => {
+                let start = self.line.iter().position(|b| !b.is_ascii_whitespace()).ok_or_else(|| {
+                    fail(format!(
+                        "line {}: {element} {i} has fewer values than the header declares",
+                        self.line_no
+                    ))
+                })?;
+                let line = &self.line[start..];
+                let end = line.iter().position(|b| b.is_ascii_whitespace()).unwrap_or(line.len());
+                let tok = &line[..end];
+                self.line = &line[end..];
+                s.parse_ascii(tok).ok_or_else(|| {
+                    fail(format!(
+                        "line {}: {element} {i}: bad {} value {:?}",
+                        self.line_no,
+                        s.name(),
+                        lex::show(tok)
+                    ))
+                })
+            }
+            Encoding::BinaryLittleEndian | Encoding::BinaryBigEndian => {
+                let n = s.size();
+                let b = self
+                    .data
+                    .get(self.at..self.at + n)
+                    .ok_or_else(|| fail(format!("file ends in {element} {i}")))?;
+                self.at += n;
+                Ok(s.from_bytes(b, self.encoding == Encoding::BinaryBigEndian))
+            }
         }
     }
 
-    fn set_property(&mut self, name: String, property: Property) {
-        match name.as_str() {
-            "x" => self.xyz[0] = scalar_f64(&property),
-            "y" => self.xyz[1] = scalar_f64(&property),
-            "z" => self.xyz[2] = scalar_f64(&property),
-            "red" | "diffuse_red" => self.rgb[0] = color_u8(&property),
-            "green" | "diffuse_green" => self.rgb[1] = color_u8(&property),
-            "blue" | "diffuse_blue" => self.rgb[2] = color_u8(&property),
+    /// A list's count, checked against what is left of the input.
+    fn list_count(&mut self, count: Scalar, item: Scalar, element: &str, i: u64) -> Result<u64, Fail> {
+        let v = self.value(count, element, i)?;
+        if v < 0.0 {
+            return Err(fail(format!("{element} {i}: negative list length {v}")));
+        }
+        let n = v as u64;
+        let left = match self.encoding {
+            // Each ascii value takes at least 2 bytes of the line (a digit and a separator).
+            Encoding::Ascii => (self.line.len() as u64 + 1) / 2,
+            _ => (self.data.len() - self.at) as u64 / item.size() as u64,
+        };
+        if n > left {
+            return Err(fail(format!(
+                "{element} {i}: list of {n} values but the file ends sooner"
+            )));
+        }
+        Ok(n)
+    }
+
+    /// Checks what follows the last record.
+    fn finish(&self) -> Result<(), Fail> {
+        let rest = &self.data[self.at.min(self.data.len())..];
+        match self.encoding {
+            Encoding::Ascii => match rest.iter().position(|b| !b.is_ascii_whitespace()) {
+                None => Ok(()),
+                Some(p) => {
+                    let line = self.line_no + 1 + rest[..p].iter().filter(|&&b| b == b'\n').count();
+                    Err(fail(format!(
+                        "line {line}: data after the last element the header declares"
+                    )))
+                }
+            },
+            _ if rest.is_empty() || rest == b"\n" || rest == b"\r\n" => Ok(()),
+            _ => Err(fail(format!(
+                "{} bytes after the last element the header declares",
+                rest.len()
+            ))),
+        }
+    }
+}
+
+pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
+    let (header, body_at) = parse_header(data)?;
+    let body_len = data.len() - body_at;
+    check_counts(&header, body_len)?;
+
+    let vertex_def = header
+        .elements
+        .iter()
+        .find(|e| e.name == "vertex")
+        .ok_or_else(|| fail("PLY header has no vertex element"))?;
+    for axis in ["x", "y", "z"] {
+        match vertex_def.property(axis).map(|(_, p)| p.kind) {
+            Some(Kind::Scalar(_)) => {}
+            Some(Kind::List { .. }) => return Err(fail(format!("vertex property {axis} is a list"))),
+            None => return Err(fail(format!("vertex element has no {axis} property"))),
+        }
+    }
+    let nv = vertex_def.count;
+    if nv > MAX_VERTICES {
+        return Err(Fail::Unsupported(format!("{nv} vertices (at most {MAX_VERTICES})")));
+    }
+    // A colour channel: the first of its names that is a scalar property.
+    let channels: Vec<Option<usize>> = COLORS
+        .iter()
+        .map(|names| {
+            names.iter().find_map(|n| match vertex_def.property(n) {
+                Some((k, p)) if matches!(p.kind, Kind::Scalar(_)) => Some(k),
+                _ => None,
+            })
+        })
+        .collect();
+    let has_colors = channels.iter().all(Option::is_some);
+    let mut roles: Vec<Vec<Role>> = Vec::with_capacity(header.elements.len());
+    for def in &header.elements {
+        let mut r = vec![Role::Ignore; def.properties.len()];
+        match def.name.as_str() {
+            "vertex" => {
+                for (axis, name) in ["x", "y", "z"].iter().enumerate() {
+                    r[def.property(name).expect("checked above").0] = Role::Coord(axis);
+                }
+                if has_colors {
+                    for (c, k) in channels.iter().enumerate() {
+                        let k = k.expect("has_colors");
+                        let float = matches!(def.properties[k].kind, Kind::Scalar(s) if s.is_float());
+                        r[k] = Role::Color(c, float);
+                    }
+                }
+            }
+            "face" => {
+                let (k, p) = FACE_LISTS
+                    .iter()
+                    .find_map(|n| def.property(n))
+                    .ok_or_else(|| fail("face element has no vertex_indices list"))?;
+                match p.kind {
+                    Kind::List { item, .. } if item.is_float() => {
+                        return Err(fail("face vertex indices are floating-point"))
+                    }
+                    Kind::List { .. } => r[k] = Role::Indices,
+                    Kind::Scalar(_) => return Err(fail("face element has no vertex_indices list")),
+                }
+            }
             _ => {}
         }
-    }
-}
-
-struct FaceRecord {
-    indices: Option<Property>,
-}
-
-impl PropertyAccess for FaceRecord {
-    fn new() -> Self {
-        FaceRecord { indices: None }
+        roles.push(r);
     }
 
-    fn set_property(&mut self, name: String, property: Property) {
-        if FACE_LISTS.contains(&name.as_str()) {
-            self.indices = Some(property);
+    // Sized by what the body can hold, not by the header alone (checked above anyway).
+    let cap = |count: u64, def: &ElementDef| {
+        count.min(body_len as u64 / def.min_record_bytes(header.encoding).max(1)) as usize
+    };
+    let mut positions: Vec<[f64; 3]> = Vec::with_capacity(cap(nv, vertex_def));
+    let mut colors: Option<Vec<[u8; 3]>> = has_colors.then(|| Vec::with_capacity(cap(nv, vertex_def)));
+    let mut faces = FaceSink::default();
+    let mut poly: Vec<u32> = Vec::new();
+    let mut body = Body {
+        data: &data[body_at..],
+        at: 0,
+        encoding: header.encoding,
+        line: &[],
+        line_no: data[..body_at].iter().filter(|&&b| b == b'\n').count(),
+    };
+
+    for (def, roles) in header.elements.iter().zip(&roles) {
+        let name = def.name.as_str();
+        for i in 0..def.count {
+            body.begin(name, i, def.count)?;
+            let mut xyz = [0.0f64; 3];
+            let mut rgb = [0u8; 3];
+            for (p, &role) in def.properties.iter().zip(roles) {
+                match p.kind {
+                    Kind::Scalar(s) => {
+                        let v = body.value(s, name, i)?;
+                        match role {
+                            Role::Coord(axis) => xyz[axis] = v,
+                            Role::Color(c, float) => rgb[c] = color_u8(v, float),
+                            _ => {}
+                        }
+                    }
+                    Kind::List { count, item } => {
+                        let n = body.list_count(count, item, name, i)?;
+                        if role == Role::Indices {
+                            poly.clear();
+                            let face = faces.next_face();
+                            for _ in 0..n {
+                                let v = body.value(item, name, i)?;
+                                if v < 0.0 || v >= nv as f64 {
+                                    return Err(Fail::FaceIndex {
+                                        face,
+                                        vertex: v as i64,
+                                        vertex_count: nv as usize,
+                                    });
+                                }
+                                poly.push(v as u32);
+                            }
+                        } else {
+                            for _ in 0..n {
+                                body.value(item, name, i)?;
+                            }
+                        }
+                    }
+                }
+            }
+            body.end(name, i)?;
+            match name {
+                "vertex" => {
+                    if !xyz.iter().all(|c| c.is_finite()) {
+                        return Err(fail(format!("vertex {i} has a non-finite coordinate {xyz:?}")));
+                    }
+                    positions.push(xyz);
+                    if let Some(c) = &mut colors {
+                        c.push(rgb);
+                    }
+                }
+                "face" => faces.push(&poly),
+                _ => {}
+            }
         }
     }
-}
-
-/// A scalar property as `f64`; lists (rejected by the header check) give NaN.
-fn scalar_f64(p: &Property) -> f64 {
-    match *p {
-        Property::Char(v) => v.into(),
-        Property::UChar(v) => v.into(),
-        Property::Short(v) => v.into(),
-        Property::UShort(v) => v.into(),
-        Property::Int(v) => v.into(),
-        Property::UInt(v) => v.into(),
-        Property::Float(v) => v.into(),
-        Property::Double(v) => v,
-        _ => f64::NAN,
-    }
+    body.finish()?;
+    Ok(Parsed {
+        positions,
+        colors,
+        faces,
+        statements_skipped: 0,
+        first_skipped: None,
+    })
 }
 
 /// A colour channel: integers as 0..255 (clamped), floating point as 0..1.
-fn color_u8(p: &Property) -> u8 {
-    let v = match *p {
-        Property::Float(v) => f64::from(v) * 255.0,
-        Property::Double(v) => v * 255.0,
-        _ => scalar_f64(p),
-    };
+fn color_u8(v: f64, float: bool) -> u8 {
+    let v = if float { v * 255.0 } else { v };
     // NaN clamps to NaN, which `as` turns into 0.
     v.round().clamp(0.0, 255.0) as u8
 }
@@ -374,4 +724,49 @@ pub fn write_ply(mesh: &Mesh, out: &mut impl Write) -> io::Result<()> {
         w.write_all(&rec)?;
     }
     w.flush()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn magic_line() {
+        assert_eq!(magic_len(b"pl").unwrap(), None);
+        assert_eq!(magic_len(b"ply").unwrap(), None);
+        assert_eq!(magic_len(b"ply\nformat").unwrap(), Some(4));
+        assert_eq!(magic_len(b"ply \r\n").unwrap(), Some(6));
+        assert!(magic_len(b"plx").is_err());
+        assert!(magic_len(b"ply x\n").is_err());
+        assert!(magic_len(b"\nply\n").is_err());
+    }
+
+    #[test]
+    fn header_lines() {
+        let mut p = HeaderParser::new();
+        p.line(b"format ascii 1.0\r").unwrap();
+        assert!(p.is_ascii());
+        p.line(b"comment anything \xe9 goes").unwrap();
+        p.line(b"element vertex 3").unwrap();
+        p.line(b"property float32 x").unwrap();
+        p.line(b"property list uint8 int vertex_indices").unwrap();
+        for bad in [
+            &b"property float x"[..],
+            b"property list float int q",
+            b"property float y z",
+            b"property quad y",
+            b"element vertex 2",
+            b"element e -1",
+            b"format ascii 1.0",
+            b"",
+            b"vertex 3",
+            b"comment \x00",
+        ] {
+            assert!(p.line(bad).is_err(), "{:?}", String::from_utf8_lossy(bad));
+        }
+        assert!(!p.done());
+        p.line(b"end_header").unwrap();
+        assert!(p.done());
+        assert!(p.line(b"comment late").is_err());
+    }
 }
