@@ -44,6 +44,39 @@ pub enum EncodeError {
     NonFinite { vertex: usize },
     #[error("{what} {count} exceeds the format's limit")]
     TooLarge { what: &'static str, count: u64 },
+    /// The box's extent on `axis` (0 = x) is beyond `f64`: the stream could not hold it.
+    #[error(
+        "the bounding box's extent overflows f64: on the {} axis it spans {min:e} to {max:e}",
+        AXES[*.axis]
+    )]
+    ExtentOverflow { axis: usize, min: f64, max: f64 },
+    /// The quantization grid on `axis` (which spans the largest extent from the axis's minimum)
+    /// would end beyond `f64`, so the largest quantized values would decode to infinity.
+    #[error(
+        "the quantization grid overflows f64: on the {} axis it would span {extent:e} (the largest extent) from {min:e}",
+        AXES[*.axis]
+    )]
+    GridOverflow { axis: usize, min: f64, extent: f64 },
+}
+
+const AXES: [char; 3] = ['x', 'y', 'z'];
+
+/// Checks that the quantization grid on the box `lo`..`hi` can be coded: the largest extent is
+/// finite and on every axis the grid's last point, `min + (2^bits - 1) * step` (the step is the
+/// largest extent over `2^bits - 1`, as [`Header::step`] computes it), is finite. Every quantized
+/// value then decodes to a finite coordinate ([`format::dequantize`] is monotonic in `q`), also the
+/// ones an editor may write anywhere in the box. Returns the step.
+fn check_grid(lo: [f64; 3], hi: [f64; 3], bits: u8) -> Result<f64, EncodeError> {
+    let max_q = (1u32 << bits) - 1;
+    if let Some(axis) = (0..3).find(|&i| !(hi[i] - lo[i]).is_finite()) {
+        return Err(EncodeError::ExtentOverflow { axis, min: lo[axis], max: hi[axis] });
+    }
+    let extent = (0..3).map(|i| hi[i] - lo[i]).fold(0.0, f64::max);
+    let step = extent / max_q as f64;
+    if let Some(axis) = (0..3).find(|&i| !format::dequantize(max_q, lo[i], step).is_finite()) {
+        return Err(EncodeError::GridOverflow { axis, min: lo[axis], extent });
+    }
+    Ok(step)
 }
 
 /// Statistics of one compression.
@@ -210,6 +243,7 @@ pub fn compress_on_grid(mesh: &Mesh, opts: &EncodeOptions, grid: Option<([f64; 3
         lo = gmin;
         hi = gmax;
     }
+    let grid_step = check_grid(lo, hi, opts.quant_bits)?;
 
     let ctx = CodeContext { status_bits: opts.status_bits, vertex_id_bits: format::id_bits((nv as u32).max(1)) };
     let mut traversal = traverse(nv, &tris, opts.max_frontier, &mut stats);
@@ -247,6 +281,7 @@ pub fn compress_on_grid(mesh: &Mesh, opts: &EncodeOptions, grid: Option<([f64; 3
         command_bits: cmd_bits,
     };
     let step = header.step();
+    debug_assert_eq!(step.to_bits(), grid_step.to_bits(), "check_grid computes the header's step");
     let mut vw = BitWriter::new();
     for &v in &traversal.order {
         let p = mesh.positions[v as usize];
