@@ -592,3 +592,32 @@ fn a_mesh_without_faces_needs_allow_empty() {
         assert_eq!(read_mesh_bytes(name, data).unwrap().mesh, m.mesh);
     }
 }
+
+/// The `read_mesh` fuzz target's hand seeds (fuzz/corpus/read_mesh/seed-*) are meshes its first
+/// byte's settings accept, so the fuzzer starts from inputs that reach every reader's end.
+#[test]
+fn fuzz_seeds_are_accepted() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../fuzz/corpus/read_mesh");
+    let Ok(entries) = std::fs::read_dir(&dir) else { return };
+    let mut seen = 0;
+    for e in entries {
+        let path = e.unwrap().path();
+        if !path.file_name().unwrap().to_string_lossy().starts_with("seed-") {
+            continue;
+        }
+        let input = std::fs::read(&path).unwrap();
+        let (&p, rest) = input.split_first().unwrap();
+        // The target's first byte: format, .gz, raw, (chunking), allow_empty, small cap.
+        let ext = ["ply", "obj", "off", "ply"][(p & 3) as usize];
+        let named_gz = p & 4 != 0;
+        let data = if named_gz && p & 8 == 0 { gzip(rest) } else { rest.to_vec() };
+        let name = format!("seed.{ext}{}", if named_gz { ".gz" } else { "" });
+        let limits = ReadLimits {
+            max_bytes: if p & 0x80 != 0 { 4 << 10 } else { 1 << 20 },
+            allow_empty: p & 0x40 != 0,
+        };
+        read_mesh_bytes_with(&name, &data, &limits).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        seen += 1;
+    }
+    assert!(seen >= 10, "{seen} seeds in {}", dir.display());
+}
