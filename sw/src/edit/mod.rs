@@ -8,6 +8,7 @@
 
 pub mod generic;
 pub mod halfedge;
+mod instances;
 pub mod script;
 
 use crate::bits::BitWriter;
@@ -18,6 +19,7 @@ use crate::format::{self, Header, StreamError, CRC_LEN, FLAG_STATUS_BITS};
 use crate::frontier::{DummyBuffer, Frontier, UNKNOWN};
 use crate::mesh::Mesh;
 use bitvec::vec::BitVec;
+use instances::{AppendedRegion, InstanceTable};
 pub use script::EditOp;
 use thiserror::Error;
 
@@ -128,7 +130,12 @@ pub enum EditError {
     RepeatedVertex { v0: u32, v1: u32, v2: u32 },
     #[error("face ({v0}, {v1}, {v2}) is already live with that orientation")]
     DuplicateFace { v0: u32, v1: u32, v2: u32 },
-    #[error("position ({x}, {y}, {z}) lies outside the stream's quantization box {min:?}..{max:?}")]
+    #[error(
+        "position ({}, {}, {}) lies outside the stream's quantization box ({}, {}, {})..({}, {}, {})",
+        script::Coord(*x), script::Coord(*y), script::Coord(*z),
+        script::Coord(min[0]), script::Coord(min[1]), script::Coord(min[2]),
+        script::Coord(max[0]), script::Coord(max[1]), script::Coord(max[2])
+    )]
     OutsideBox { x: f64, y: f64, z: f64, min: [f64; 3], max: [f64; 3] },
     #[error("stream: {0}")]
     Stream(#[from] StreamError),
@@ -199,6 +206,10 @@ struct JumpScratch {
     spans: Vec<(u64, u64, u64)>,
     /// REF commands already decoded.
     ref_done: Vec<u64>,
+    /// Known entries none of whose REFs is pending any more.
+    ref_clean: Vec<u64>,
+    /// Instances in appended components (START command indices).
+    appended: Vec<u64>,
     planted: Vec<u64>,
     /// (entry, command since which the current window knows it).
     since: Vec<(u64, u64)>,
@@ -212,6 +223,8 @@ impl JumpScratch {
         self.pop_done.clear();
         self.spans.clear();
         self.ref_done.clear();
+        self.ref_clean.clear();
+        self.appended.clear();
     }
 }
 
@@ -238,6 +251,17 @@ struct Met {
     deleted: bool,
     /// Absolute position of the status bit in the command stream.
     status_bit: u64,
+    /// `next_vertex` where the window resumed: an unknown corner is a vertex of its dummy frontier,
+    /// introduced before that point, so by NEW (an id below this) or by an explicit instance (which
+    /// names an id below it too, or one of the faceless range at `traversed_vertices` and above).
+    unknown_below: u32,
+}
+
+impl Met {
+    /// Whether stream vertex `o` may be one of the face's corners.
+    fn may_hold(&self, o: u32, traversed: u32) -> bool {
+        self.v.contains(&o) || (self.v.contains(&UNKNOWN) && (o < self.unknown_below || o >= traversed))
+    }
 }
 
 /// Counters of what the session did, for measurements.
@@ -261,9 +285,10 @@ pub struct Session {
     fine_per: usize,
     /// Bit p: dead flag of the frontier entry with push number p when it left the frontier.
     exit_dead: BitVec<u64>,
-    /// Vertex instance table: (stream vertex id, command index) of every explicit instance beyond the
-    /// first (OLD commands and OLD corners of START), sorted by vertex id.
-    instances: Vec<(u32, u64)>,
+    /// Vertex instance table: every explicit instance of a vertex beyond its first.
+    instances: InstanceTable,
+    /// The components appended since the indexing pass, with their (computed) location entries.
+    tail: AppendedRegion,
     /// Side index of the targets positions cannot foresee: (push number of the entry a REF names,
     /// command index of the REF), sorted.
     refs: Vec<(u64, u64)>,
@@ -280,7 +305,6 @@ pub struct Session {
     to_stream: Option<Vec<u32>>,
     to_session: Option<Vec<u32>>,
     deleted_faces: u64,
-    appended: u64,
     epoch: u32,
     undo: Vec<Undo>,
     /// A frontier buffer kept between resumes.
@@ -355,7 +379,8 @@ impl Session {
             fine_interval: 0,
             fine_per: 0,
             exit_dead: BitVec::new(),
-            instances: Vec::new(),
+            instances: InstanceTable::default(),
+            tail: AppendedRegion::default(),
             refs: Vec::new(),
             prefix_crc: 0,
             prefix_len: 0,
@@ -365,7 +390,6 @@ impl Session {
             to_stream: None,
             to_session: None,
             deleted_faces: 0,
-            appended: 0,
             epoch: 0,
             undo: Vec::new(),
             spare: DummyBuffer::new(),
@@ -388,6 +412,7 @@ impl Session {
         let mut instances = Vec::new();
         let mut deleted = 0;
         let end_bit;
+        let end_state;
         let mut component_start = 0;
         let mut refs = Vec::new();
         let ctx = CodeContext { status_bits: true, vertex_id_bits: self.header.vertex_id_bits() };
@@ -434,6 +459,8 @@ impl Session {
                 }
                 Event::Finished => {
                     end_bit = p.bit;
+                    let f = d.frontier();
+                    end_state = (p, !f.is_empty() && f.tail_dead());
                     break;
                 }
                 Event::NullEdge { .. } => {}
@@ -446,7 +473,6 @@ impl Session {
         }
         let (base, log) = f.take_pop_log().expect("pop log enabled above");
         debug_assert_eq!(base, 0);
-        instances.sort_unstable();
         refs.sort_unstable();
         self.refs = refs;
         self.map = map;
@@ -454,7 +480,8 @@ impl Session {
         self.fine_interval = fine_interval;
         self.fine_per = (k / fine_interval) as usize - 1;
         self.exit_dead = log;
-        self.instances = instances;
+        self.instances = InstanceTable::indexed(instances);
+        self.tail = AppendedRegion::new(end_state.0, end_state.1);
         self.deleted_faces = deleted;
         self.end_bit = end_bit;
         self.prefix_len = self.header.command_offset() + (end_bit / 8) as usize;
@@ -486,8 +513,9 @@ impl Session {
     pub fn deleted_faces(&self) -> u64 {
         self.deleted_faces
     }
+    /// Components appended since the stream was opened or last recompressed.
     pub fn appended_components(&self) -> u64 {
-        self.appended
+        self.tail.count()
     }
 
     /// Bytes of editor data beyond the stream: location map, exit flags, instance table, id maps.
@@ -496,7 +524,7 @@ impl Session {
             + self.fine.len() * std::mem::size_of::<FineEntry>()
             + self.spare.bytes()
             + self.exit_dead.as_raw_slice().len() * 8
-            + self.instances.len() * std::mem::size_of::<(u32, u64)>()
+            + self.instances.bytes()
             + self.refs.len() * std::mem::size_of::<(u64, u64)>()
             + self.to_stream.as_ref().map_or(0, |m| m.len() * 8)
     }
@@ -504,7 +532,7 @@ impl Session {
     /// Share of face commands that are deleted or appended.
     pub fn overhead(&self) -> f64 {
         let faces = self.header.triangle_count.max(1) as f64;
-        (self.deleted_faces + self.appended) as f64 / faces
+        (self.deleted_faces + self.tail.count()) as f64 / faces
     }
 
     fn stream_id(&self, v: u32) -> Result<u32, EditError> {
@@ -522,9 +550,32 @@ impl Session {
 
     // ---- incremental decompression ---------------------------------------------------------------
 
-    /// A decoder resumed at location-map entry `j` on a dummy frontier with the right dead flags.
+    /// Location entries: the location map's (one per `map_interval` commands of the indexed stream),
+    /// then one per appended component (computed, see [`AppendedRegion`]).
+    fn entries(&self) -> usize {
+        self.map.len() + self.tail.count() as usize
+    }
+
+    /// Location entry `j` (see [`Self::entries`]).
+    fn entry(&self, j: usize) -> MapEntry {
+        match j.checked_sub(self.map.len()) {
+            None => self.map[j],
+            Some(i) => self.tail.entry(i as u64),
+        }
+    }
+
+    /// The last location entry that `pred` accepts (`pred` monotone over the entries: true up to some
+    /// entry, false after it), entry 0 when none does.
+    fn last_entry_where(&self, pred: impl Fn(&MapEntry) -> bool) -> usize {
+        match self.tail.last_where(&pred) {
+            Some(i) => self.map.len() + i as usize,
+            None => self.map.partition_point(|e| pred(e)).saturating_sub(1),
+        }
+    }
+
+    /// A decoder resumed at location entry `j` on a dummy frontier with the right dead flags.
     fn resume_at(&self, j: usize, buf: DummyBuffer) -> Result<Decoder<'_>, EditError> {
-        let e = self.map[j];
+        let e = self.entry(j);
         let p = e.point;
         let f = Frontier::dummy_from_bits(p.pops, p.frontier_len as usize, self.exit_dead.as_raw_slice(), e.tail_dead, buf);
         Decoder::resume(&self.bytes, &p, f).map_err(|e| EditError::Stream(e.into()))
@@ -537,8 +588,11 @@ impl Session {
         Decoder::resume(&self.bytes, &p, f).map_err(|e| EditError::Stream(e.into()))
     }
 
-    /// Fine point `i` (1-based) after location-map entry `j`, if stored.
+    /// Fine point `i` (1-based) after location-map entry `j`, if stored (never in the appended region).
     fn fine_point(&self, j: usize, i: usize) -> Option<Checkpoint> {
+        if j >= self.map.len() {
+            return None;
+        }
         let f = *self.fine.get(j * self.fine_per + i - 1)?;
         if f.flags & FINE_ABSENT != 0 {
             return None;
@@ -557,17 +611,19 @@ impl Session {
         })
     }
 
-    /// The latest checkpoint at or after location-map entry `j` (and before entry `j + 1`) that `ok`
+    /// The latest checkpoint at or after location entry `j` (and before entry `j + 1`) that `ok`
     /// accepts, the entry itself when no fine point does.
     fn latest_checkpoint(&self, j: usize, ok: impl Fn(&ResumePoint) -> bool) -> Checkpoint {
-        for i in (1..=self.fine_per).rev() {
-            if let Some(cp) = self.fine_point(j, i) {
-                if ok(&cp.point) {
-                    return cp;
+        if j < self.map.len() {
+            for i in (1..=self.fine_per).rev() {
+                if let Some(cp) = self.fine_point(j, i) {
+                    if ok(&cp.point) {
+                        return cp;
+                    }
                 }
             }
         }
-        let e = self.map[j];
+        let e = self.entry(j);
         Checkpoint { point: e.point, tail_dead: e.tail_dead }
     }
 
@@ -584,17 +640,19 @@ impl Session {
     /// The latest checkpoint from which the entry with push number `e` and the two before it all reach
     /// the head (pops + 2 <= e).
     fn checkpoint_before_head(&self, e: u64) -> Checkpoint {
-        let j = self.map.partition_point(|m| m.point.pops + 2 <= e).saturating_sub(1);
+        let j = self.last_entry_where(|m| m.point.pops + 2 <= e);
         self.latest_checkpoint(j, |p| p.pops + 2 <= e)
     }
 
-    /// Location-map entry of the substream holding stream vertex `s`'s first appearance.
+    /// Location-map entry of the substream holding stream vertex `s`'s first appearance (`s` below
+    /// the traversed vertices, so never in the appended region, which introduces no vertex).
     fn entry_of_vertex(&self, s: u32) -> usize {
         self.map.partition_point(|e| e.point.next_vertex <= s).saturating_sub(1)
     }
 
+    /// Location entry of the substream (or appended component) holding command `c`.
     fn entry_of_command(&self, c: u64) -> usize {
-        self.map.partition_point(|e| e.point.command <= c).saturating_sub(1)
+        self.last_entry_where(|e| e.point.command <= c)
     }
 
     /// Every face that uses stream vertex `s` (live and deleted), by incremental decompression: from
@@ -636,9 +694,14 @@ impl Session {
         if s < self.header.traversed_vertices() {
             js.starts.push((self.checkpoint_of_vertex(s), 0));
         }
-        let lo = self.instances.partition_point(|&(v, _)| v < s);
-        for &(_, c) in self.instances[lo..].iter().take_while(|&&(v, _)| v == s) {
-            js.starts.push((self.checkpoint_of_command(c), c));
+        // An instance in an appended component is that component's one face, read from its START
+        // without decoding (its frontier entries take part in no other face).
+        for c in self.instances.of(s) {
+            if self.tail.start_bit(c).is_some() {
+                js.appended.push(c);
+            } else {
+                js.starts.push((self.checkpoint_of_command(c), c));
+            }
         }
         // Appearance windows: until the command that introduces s has run.
         for i in 0..js.starts.len() {
@@ -657,8 +720,13 @@ impl Session {
                 js.pop_done.push(e);
                 continue;
             }
+            // An entry found with no pending REF stays so (REFs done and spans only grow), so each
+            // entry's REFs are looked up in the side index until then only.
             let mut pending = None;
             'find: for &e in &js.known {
+                if js.ref_clean.contains(&e) {
+                    continue;
+                }
                 let lo = self.refs.partition_point(|&(t, _)| t < e);
                 for &(_, c) in self.refs[lo..].iter().take_while(|&&(t, _)| t == e) {
                     if !js.ref_done.contains(&c) && !js.spans.iter().any(|&(x, a, b)| x == e && a <= c && c < b) {
@@ -666,13 +734,38 @@ impl Session {
                         break 'find;
                     }
                 }
+                js.ref_clean.push(e);
             }
             let Some(c) = pending else { break };
             js.ref_done.push(c);
             let cp = self.checkpoint_of_command(c);
             self.jump_window(s, &cp, JumpStop::Command(c), js, &mut out)?;
         }
+        for &c in &js.appended {
+            if !out.iter().any(|o| o.command == c) {
+                out.push(self.appended_face(c)?);
+            }
+        }
         Ok(out)
+    }
+
+    /// The face of the appended component whose START is command `c` (in the appended region), read
+    /// from the START's corners.
+    fn appended_face(&self, c: u64) -> Result<Met, EditError> {
+        let bit = self.tail.start_bit(c).ok_or_else(|| corrupt(format!("command {c} starts no appended component")))?;
+        let ctx = CodeContext { status_bits: true, vertex_id_bits: self.header.vertex_id_bits() };
+        let mut r = crate::bits::BitReader::at(self.command_bytes(), self.header.command_bits, bit);
+        match parse_command(&mut r, &ctx) {
+            Ok(Command::Start { status, corners: [Corner::Old(a), Corner::Old(b), Corner::Old(d)] }) => Ok(Met {
+                v: [a, b, d],
+                command: c,
+                from_instance: true,
+                deleted: status,
+                status_bit: bit + Opcode::Start.code_len() as u64,
+                unknown_below: 0,
+            }),
+            other => Err(corrupt(format!("appended component at command {c} does not start with START(OLD, OLD, OLD): {other:?}"))),
+        }
     }
 
     /// One resumed window of the jump method; see [`Self::faces_of_jump`].
@@ -725,7 +818,14 @@ impl Session {
             decoded += 1;
             if let Event::Triangle { v, deleted, op, bit, command } = ev {
                 if v.contains(&s) && !out.iter().any(|o| o.command == command) {
-                    out.push(Met { v, command, deleted, status_bit: bit + op.code_len() as u64, from_instance: false });
+                    out.push(Met {
+                        v,
+                        command,
+                        deleted,
+                        status_bit: bit + op.code_len() as u64,
+                        from_instance: false,
+                        unknown_below: p.next_vertex,
+                    });
                 }
             }
             let f = d.frontier();
@@ -778,27 +878,34 @@ impl Session {
         // Sites: (location-map entry to resume at, command the window must get past): the first
         // appearance, and every explicit instance.
         let mut sites: Vec<(usize, u64)> = Vec::new();
+        // Instances in appended components: their one face each, read without decoding.
+        let mut appended: Vec<u64> = Vec::new();
         let traversed = self.header.traversed_vertices();
         for &s in targets {
             if s < traversed {
                 sites.push((self.entry_of_vertex(s), 0));
             }
-            let lo = self.instances.partition_point(|&(v, _)| v < s);
-            for &(_, c) in self.instances[lo..].iter().take_while(|&&(v, _)| v == s) {
-                sites.push((self.entry_of_command(c), c));
+            for c in self.instances.of(s) {
+                if self.tail.start_bit(c).is_some() {
+                    appended.push(c);
+                } else {
+                    sites.push((self.entry_of_command(c), c));
+                }
             }
         }
         sites.sort_unstable();
+        appended.sort_unstable();
+        appended.dedup();
         // Merge sites that lie close together into one window (a batch over a region shares one
         // decompression). A window must get past every merged site: an instance's command, or the end
         // of the substream holding a first appearance.
-        let end_of = |j: usize| self.map.get(j + 1).map_or(u64::MAX, |m| m.point.command);
+        let end_of = |j: usize| if j + 1 < self.entries() { self.entry(j + 1).point.command } else { u64::MAX };
         let gap = 4 * self.opts.map_interval.max(1) as u64;
         let mut windows: Vec<(usize, u64, bool)> = Vec::new();
         for &(j, c) in &sites {
             let (until, instance) = if c == 0 { (end_of(j), false) } else { (c, true) };
             match windows.last_mut() {
-                Some(w) if self.map[j].point.command <= w.1.saturating_add(gap) => {
+                Some(w) if self.entry(j).point.command <= w.1.saturating_add(gap) => {
                     w.1 = w.1.max(until);
                     w.2 |= instance;
                 }
@@ -814,6 +921,12 @@ impl Session {
                 }
             }
         }
+        for c in appended {
+            let m = self.appended_face(c)?;
+            if !out.iter().any(|o| o.status_bit == m.status_bit) {
+                out.push(m);
+            }
+        }
         Ok(out)
     }
 
@@ -821,6 +934,7 @@ impl Session {
     /// the frontier again. Returns the faces using any target and the command index where it stopped.
     fn window(&mut self, j: usize, targets: &[u32], until: u64, instance: bool) -> Result<Vec<Met>, EditError> {
         let buf = std::mem::take(&mut self.spare);
+        let unknown_below = self.entry(j).point.next_vertex;
         let mut d = self.resume_at(j, buf)?;
         d.frontier_mut().set_watch(targets.to_vec());
         let mut met = Vec::new();
@@ -833,7 +947,14 @@ impl Session {
                 Event::Triangle { v, deleted, op, bit, command } => {
                     if v.iter().any(|x| targets.contains(x)) {
                         appeared = true;
-                        met.push(Met { v, command, deleted, status_bit: bit + op.code_len() as u64, from_instance: instance });
+                        met.push(Met {
+                            v,
+                            command,
+                            deleted,
+                            status_bit: bit + op.code_len() as u64,
+                            from_instance: instance,
+                            unknown_below,
+                        });
                     }
                 }
                 Event::NullEdge { .. } => {}
@@ -857,7 +978,7 @@ impl Session {
     /// start of their component (where the frontier is empty, so every vertex is known).
     fn resolve(&mut self, met: &mut [Met]) -> Result<(), EditError> {
         for m in met.iter_mut().filter(|m| m.from_instance && m.v.contains(&UNKNOWN)) {
-            let cs = self.map[self.entry_of_command(m.command)].component_start;
+            let cs = self.entry(self.entry_of_command(m.command)).component_start;
             let mut d = self.resume_at(self.entry_of_command(cs), DummyBuffer::new())?;
             let mut decoded = 0;
             loop {
@@ -894,6 +1015,14 @@ impl Session {
         let mut others: Vec<u32> = all.iter().copied().filter(|&x| x != target).collect();
         others.sort_unstable();
         others.dedup();
+        // A face that cannot hold one of the others is not among that vertex's faces; when every face
+        // left holds all of them as known corners, their lookups would change nothing. (So a duplicate
+        // check of a face of three unrelated vertices pays one lookup, not three.)
+        let traversed = self.header.traversed_vertices();
+        met.retain(|m| others.iter().all(|&o| m.may_hold(o, traversed)));
+        if met.iter().all(|m| !m.v.contains(&UNKNOWN)) {
+            return Ok(met);
+        }
         for o in others {
             let theirs = self.faces_of(&[o])?;
             met.retain_mut(|m| match theirs.iter().find(|t| t.command == m.command) {
@@ -1122,6 +1251,10 @@ impl Session {
             write_command(&mut w, &ctx, &Command::Null);
         }
         let new_end = e + w.bit_len() - keep as u64;
+        let width = new_end - e;
+        if !self.tail.fits(width) {
+            return Err(corrupt("appended components differ in length"));
+        }
         write_command(&mut w, &ctx, &Command::End);
         let (tail, _) = w.finish();
         let status_bit = e + Opcode::Start.code_len() as u64;
@@ -1148,13 +1281,18 @@ impl Session {
         self.end_bit = new_end;
         self.retail();
         self.write_crc();
-        // The appended START is a new instance of each corner.
+        // The appended START is a new instance of each corner, and a new location entry.
+        let c = (h.command_count - 1) as u64; // the START took END's index
+        debug_assert_eq!(self.tail.entry(self.tail.count()).point.command, c);
+        debug_assert_eq!(self.tail.entry(self.tail.count()).point.bit, e);
         for v in t {
-            let c = (h.command_count - 1) as u64; // the START took END's index
-            let pos = self.instances.partition_point(|&x| x < (v, c));
-            self.instances.insert(pos, (v, c));
+            self.instances.insert_appended(v, c);
         }
-        self.appended += 1;
+        // Exit flags of its six entries (the seed's three leave live under the NULLs, which push them
+        // back dead), so that a dummy frontier at a later START reads them.
+        debug_assert_eq!(self.exit_dead.len() as u64, self.tail.pushes_at_end());
+        self.exit_dead.extend([false, false, false, true, true, true]);
+        self.tail.push(width);
         Ok(status_bit)
     }
 
@@ -1327,7 +1465,6 @@ impl Session {
         self.header = Header::parse(&self.bytes).map_err(|e| EditError::Stream(e.into()))?;
         self.to_stream = (!identity).then_some(to_stream);
         self.to_session = (!identity).then_some(to_session);
-        self.appended = 0;
         self.epoch += 1;
         self.stats.recompressions += 1;
         self.index().map_err(EditError::Stream)?;
@@ -1354,4 +1491,5 @@ impl Session {
         Ok((enc.bytes, enc.index_map))
     }
 }
+
 
