@@ -148,7 +148,7 @@ pub enum MeshIoError {
 
 /// A cap for a message: in MiB when it is a whole number of them.
 fn show_cap(bytes: u64) -> String {
-    if bytes % (1 << 20) == 0 {
+    if bytes.is_multiple_of(1 << 20) {
         format!("{} MiB", bytes >> 20)
     } else {
         format!("{bytes}-byte")

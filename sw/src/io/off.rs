@@ -93,11 +93,7 @@ pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
         positions.push([xyz[0], xyz[1], xyz[2]]);
         rest_of_line(&mut cur, &mut rest);
         let colour_len = rest.len().wrapping_sub(texture);
-        let allowed = match (has_colors, colour_len) {
-            (_, 0) => true,
-            (true, 3 | 4) => true,
-            _ => false,
-        };
+        let allowed = matches!((has_colors, colour_len), (_, 0) | (true, 3 | 4));
         if !allowed || rest.len() < texture {
             let expected = match (has_colors, has_texture) {
                 (false, false) => "nothing",

@@ -109,7 +109,7 @@ impl Scalar {
     }
 
     /// A binary value of this type from exactly `self.size()` bytes.
-    fn from_bytes(self, b: &[u8], big_endian: bool) -> f64 {
+    fn decode(self, b: &[u8], big_endian: bool) -> f64 {
         macro_rules! get {
             ($t:ty) => {{
                 let a = b.try_into().expect("caller passes size() bytes");
@@ -474,7 +474,7 @@ impl<'a> Body<'a> {
                     .get(self.at..self.at + n)
                     .ok_or_else(|| fail(format!("file ends in {element} {i}")))?;
                 self.at += n;
-                Ok(s.from_bytes(b, self.encoding == Encoding::BinaryBigEndian))
+                Ok(s.decode(b, self.encoding == Encoding::BinaryBigEndian))
             }
         }
     }
@@ -488,7 +488,7 @@ impl<'a> Body<'a> {
         let n = v as u64;
         let left = match self.encoding {
             // Each ascii value takes at least 2 bytes of the line (a digit and a separator).
-            Encoding::Ascii => (self.line.len() as u64 + 1) / 2,
+            Encoding::Ascii => (self.line.len() as u64).div_ceil(2),
             _ => (self.data.len() - self.at) as u64 / item.size() as u64,
         };
         if n > left {
