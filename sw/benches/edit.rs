@@ -11,11 +11,18 @@
 //! the stream bit for bit; undoing an add-face leaves the appended component behind with its status bit
 //! set, so the add-face bench restarts from a clone of the opened session (outside the timing) after
 //! every pass over the targets.
+//!
+//! `addface_scale/dragon_vrip` (issue 11 item 7): the per-op time of add-face at 1k and at 100k
+//! appended faces. 100,000 random add-face ops (`script::random_add_faces`, fixed seed) are drawn; the
+//! last 1,000 are the measured batch, applied (without undo) to a clone of either the opened session
+//! (`appended_0`: 0 to 1,000 components appended during the batch) or the session after the first
+//! 99,000 (`appended_99000`), a fresh clone (untimed) per 1,000 ops. The two per-op times should be
+//! within 1.5x of each other. `cargo bench -p cde-sw --bench edit -- addface_scale`.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
-use sw::edit::{EditOp, EditOptions, Locate, Session};
+use sw::edit::{script, EditOp, EditOptions, Locate, Session};
 use sw::generate::SplitMix64;
 
 const MESHES: [(&str, &str); 2] = [
@@ -130,5 +137,45 @@ fn benches(c: &mut Criterion) {
     }
 }
 
-criterion_group!(edit, benches);
+/// Add-face per-op time on a session holding 0 vs 99,000 appended components (see the module doc).
+fn addface_scale(c: &mut Criterion) {
+    let Some(cases) = load_cases() else { return };
+    let Some(case) = cases.iter().find(|c| c.name == "dragon_vrip") else { return };
+    const OPS: usize = 100_000;
+    const BATCH: usize = 1_000;
+    let ops = script::random_add_faces(case.positions.len() as u32, &case.faces, OPS, 0xadd_0011_0007);
+    let opened = Session::open(&case.stream, EditOptions::default()).expect("open");
+    let mut grown = opened.clone();
+    for op in &ops[..OPS - BATCH] {
+        grown.apply(op).unwrap_or_else(|e| panic!("{op:?}: {e}"));
+    }
+    assert_eq!(grown.appended_components(), (OPS - BATCH) as u64);
+    let batch = &ops[OPS - BATCH..];
+    let mut g = c.benchmark_group(format!("addface_scale/{}", case.name));
+    g.sample_size(10).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(3));
+    g.throughput(Throughput::Elements(1));
+    for (label, base) in [("appended_0", &opened), ("appended_99000", &grown)] {
+        g.bench_function(label, |b| {
+            b.iter_custom(|iters| {
+                let mut spent = Duration::ZERO;
+                let mut i = 0u64;
+                while i < iters {
+                    let n = (iters - i).min(BATCH as u64) as usize;
+                    let mut s = base.clone(); // untimed
+                    let t = Instant::now();
+                    for op in &batch[..n] {
+                        s.apply(black_box(op)).unwrap();
+                    }
+                    spent += t.elapsed();
+                    black_box(s.bytes().len());
+                    i += n as u64;
+                }
+                spent
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(edit, benches, addface_scale);
 criterion_main!(edit);

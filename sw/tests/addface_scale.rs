@@ -4,32 +4,14 @@
 //! instance table) must resume at that component instead of decoding every appended component before
 //! it. The bound is checked with the session's work counters (commands decoded), not with a clock.
 
-use std::collections::HashSet;
 use sw::edit::generic::GenericEditor;
 use sw::edit::{EditError, EditOp, EditOptions, Locate, Session};
 use sw::generate::{self, SplitMix64};
 use sw::verify::triangle_multiset;
 use sw::{compress, decode_all, EncodeOptions, Mesh};
 
-fn canonical(t: [u32; 3]) -> [u32; 3] {
-    let i = (0..3).min_by_key(|&i| t[i]).unwrap();
-    [t[i], t[(i + 1) % 3], t[(i + 2) % 3]]
-}
-
-/// `n` add-face ops of random distinct triples of `nv` vertices, none an existing face of `faces` or
-/// of an earlier op (so every one applies).
 fn random_adds(nv: u32, faces: &[[u32; 3]], n: usize, seed: u64) -> Vec<EditOp> {
-    let mut seen: HashSet<[u32; 3]> = faces.iter().map(|&t| canonical(t)).collect();
-    let mut rng = SplitMix64(seed);
-    let mut ops = Vec::with_capacity(n);
-    while ops.len() < n {
-        let t = [0; 3].map(|_| rng.below(nv as u64) as u32);
-        if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] || !seen.insert(canonical(t)) {
-            continue;
-        }
-        ops.push(EditOp::AddFace { v0: t[0], v1: t[1], v2: t[2] });
-    }
-    ops
+    sw::edit::script::random_add_faces(nv, faces, n, seed)
 }
 
 fn stream_of(mesh: &Mesh) -> (Vec<u8>, Mesh) {

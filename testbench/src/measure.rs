@@ -427,3 +427,83 @@ pub fn markdown(rows: &[Row], stride: usize, regions: usize, locate: Locate) -> 
     pl!(s, "\n- load at end: `{}`", uptime());
     s
 }
+
+/// Add-face at scale (issue 11 item 7): `ops` random add-faces applied in order to one session with the
+/// default options (as `cde edit` applies a script), timed batch by batch.
+pub struct AddFaceScale {
+    pub name: String,
+    pub ops: usize,
+    pub batch: usize,
+    /// Seconds for all the ops.
+    pub total_s: f64,
+    /// µs per op of the first batch (0 to `batch` components appended) and of the last.
+    pub first_us: f64,
+    pub last_us: f64,
+    /// Commands decoded per op in the first and the last batch.
+    pub first_commands: f64,
+    pub last_commands: f64,
+    pub recompressions: u64,
+}
+
+pub fn addface_scale(name: &str, path: &Path, ops: usize, batch: usize) -> AddFaceScale {
+    let input = sw::io::read_mesh_file(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())).mesh;
+    let enc = sw::compress(&input, &Default::default()).expect("compress");
+    let mesh = sw::decode_all(&enc.bytes).expect("decode").mesh;
+    let all = sw::edit::script::random_add_faces(mesh.positions.len() as u32, &mesh.triangles, ops, 0xadd_0011_0007);
+    let mut s = Session::open(&enc.bytes, EditOptions::default()).expect("open");
+    let mut per_batch = Vec::new();
+    let t0 = Instant::now();
+    for chunk in all.chunks(batch.max(1)) {
+        let c0 = s.stats.commands_decoded;
+        let t = Instant::now();
+        for op in chunk {
+            s.apply(op).expect("a random add-face applies");
+        }
+        per_batch.push((t.elapsed().as_secs_f64() * 1e6 / chunk.len() as f64, (s.stats.commands_decoded - c0) as f64 / chunk.len() as f64));
+    }
+    let total_s = t0.elapsed().as_secs_f64();
+    let (first, last) = (per_batch[0], per_batch[per_batch.len() - 1]);
+    AddFaceScale {
+        name: name.to_string(),
+        ops,
+        batch,
+        total_s,
+        first_us: first.0,
+        last_us: last.0,
+        first_commands: first.1,
+        last_commands: last.1,
+        recompressions: s.stats.recompressions,
+    }
+}
+
+/// The add-face rows (targets: all the ops in <= 3 s; the last batch's per-op time within 1.5x of the
+/// first's).
+pub fn addface_markdown(rows: &[AddFaceScale]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "| mesh | add-face ops | total s (target <= 3) | µs/op, first batch | µs/op, last batch | last / first (target <= 1.5) | commands decoded/op, first / last batch | recompressions |");
+    let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---|---:|");
+    for r in rows {
+        let ratio = r.last_us / r.first_us;
+        let met = |ok: bool| if ok { "(met)" } else { "(NOT met)" };
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.2} {} | {:.1} | {:.1} | {:.2} {} | {:.1} / {:.1} | {} |",
+            r.name,
+            r.ops,
+            r.total_s,
+            met(r.total_s <= 3.0),
+            r.first_us,
+            r.last_us,
+            ratio,
+            met(ratio <= 1.5),
+            r.first_commands,
+            r.last_commands,
+            r.recompressions
+        );
+    }
+    let b = rows.first().map_or(0, |r| r.batch);
+    let _ = writeln!(s, "
+Random triples of distinct vertices (`script::random_add_faces`, fixed seed; none an existing face), applied in order with `Session::apply` and the default options (as `cde edit` does), timed per batch of {b}: the first batch runs with 0 to {b} components appended, the last with the rest. The criterion bench `cargo bench -p cde-sw --bench edit -- addface_scale` measures the two ends with statistics.");
+    s
+}
+

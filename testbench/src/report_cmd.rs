@@ -390,6 +390,12 @@ pub fn cmd_report(a: &ReportArgs) -> Result<ExitCode> {
         let pct = 100.0 * d.mem.cde_peak as f64 / d.mem.adj_peak as f64;
         let _ = writeln!(md, "CDE peak data on dragon_vrip: {pct:.1}% of the adjacency editor's (target <= 15%; the paper's 14.6%).");
     }
+    // Target of issue 11 item 7.
+    if let Some((name, p)) = paths.iter().find(|p| p.0 == "dragon_vrip") {
+        let r = with_spinner(format!("add-face at scale on {name}"), || measure::addface_scale(name, p, 100_000, 1_000));
+        let _ = writeln!(md, "\n#### Add-face at scale (with jumps)\n");
+        md.push_str(&measure::addface_markdown(&[r]));
+    }
     // Figure 5 plot: CDF of delete-vertex latency.
     let series: Vec<(String, Vec<(f64, f64)>)> = jump_rows
         .iter()

@@ -7,11 +7,11 @@
 //! it resumes right at the component it needs (no decoding of the components before it).
 //!
 //! The instance table keeps the explicit instances found by the indexing pass in a sorted vector and
-//! those added since in a B-tree, so an add-face updates it in O(log n).
+//! those added since in per-vertex lists behind a hash table, so an add-face updates it in O(1).
 
 use super::MapEntry;
 use crate::decode::ResumePoint;
-use std::collections::BTreeSet;
+use std::collections::HashMap;
 
 /// Vertex instance table: (stream vertex id, command index) of every explicit instance beyond the
 /// first (OLD commands and OLD corners of START).
@@ -19,34 +19,49 @@ use std::collections::BTreeSet;
 pub(super) struct InstanceTable {
     /// Found by the indexing pass, sorted.
     indexed: Vec<(u32, u64)>,
-    /// The corners of components appended since; their commands come after every indexed one.
-    appended: BTreeSet<(u32, u64)>,
+    /// The corners of components appended since (their commands come after every indexed one), as
+    /// one list per vertex threaded through `chain`: the vertex's newest instance.
+    heads: HashMap<u32, u32>,
+    /// (command, index of the same vertex's previous instance or NONE), in the order appended.
+    chain: Vec<(u64, u32)>,
 }
+
+const NONE: u32 = u32::MAX;
 
 impl InstanceTable {
     /// A table of the instances found by the indexing pass (sorted here).
     pub(super) fn indexed(mut found: Vec<(u32, u64)>) -> Self {
         found.sort_unstable();
-        InstanceTable { indexed: found, appended: BTreeSet::new() }
+        InstanceTable { indexed: found, heads: HashMap::new(), chain: Vec::new() }
     }
 
     /// Records an instance of `v` in an appended component starting at command `c`.
+    /// (Commands grow from one append to the next, so each vertex's list is in stream order, newest
+    /// first.)
     pub(super) fn insert_appended(&mut self, v: u32, c: u64) {
-        self.appended.insert((v, c));
+        let i = u32::try_from(self.chain.len()).ok().filter(|&i| i != NONE).expect("fewer than 2^32 - 1 appended corners");
+        let prev = self.heads.insert(v, i).unwrap_or(NONE);
+        self.chain.push((c, prev));
     }
 
-    /// Command indices of the explicit instances of stream vertex `s`, in stream order.
+    /// Command indices of the explicit instances of stream vertex `s`: those found by the indexing
+    /// pass in stream order, then the appended ones, newest first.
     pub(super) fn of(&self, s: u32) -> impl Iterator<Item = u64> + '_ {
         let lo = self.indexed.partition_point(|&(v, _)| v < s);
         let indexed = self.indexed[lo..].iter().take_while(move |&&(v, _)| v == s).map(|&(_, c)| c);
-        indexed.chain(self.appended.range((s, 0)..=(s, u64::MAX)).map(|&(_, c)| c))
+        let mut next = self.heads.get(&s).copied().unwrap_or(NONE);
+        let appended = std::iter::from_fn(move || {
+            let (c, prev) = *self.chain.get(next as usize)?;
+            next = prev;
+            Some(c)
+        });
+        indexed.chain(appended)
     }
 
-    /// Bytes held: 16 per indexed instance; for the B-tree, 16 per instance plus about half again for
-    /// its nodes.
+    /// Bytes held: 16 per instance, and about 10 per vertex with appended ones for the hash table.
     pub(super) fn bytes(&self) -> usize {
         let e = std::mem::size_of::<(u32, u64)>();
-        self.indexed.len() * e + self.appended.len() * e * 3 / 2
+        self.indexed.len() * e + self.chain.len() * e + self.heads.capacity() * 9
     }
 }
 

@@ -741,6 +741,7 @@ impl Session {
             let cp = self.checkpoint_of_command(c);
             self.jump_window(s, &cp, JumpStop::Command(c), js, &mut out)?;
         }
+        js.appended.sort_unstable();
         for &c in &js.appended {
             if !out.iter().any(|o| o.command == c) {
                 out.push(self.appended_face(c)?);

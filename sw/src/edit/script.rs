@@ -77,6 +77,29 @@ pub fn to_ron(ops: &[EditOp]) -> String {
     s
 }
 
+/// `n` add-face ops of random triples of distinct vertices among `vertices` (fixed `seed`), none a face
+/// of `existing` with the same orientation nor a repeat of an earlier one: on a session whose live
+/// faces are `existing` (session ids), every op applies. For measurements and tests of add-face at
+/// scale.
+pub fn random_add_faces(vertices: u32, existing: &[[u32; 3]], n: usize, seed: u64) -> Vec<EditOp> {
+    assert!(vertices >= 3, "a face needs three vertices");
+    // Same face, same orientation: the rotation that puts the smallest id first.
+    let key = |t: [u32; 3]| {
+        let i = (0..3).min_by_key(|&i| t[i]).unwrap_or(0);
+        [t[i], t[(i + 1) % 3], t[(i + 2) % 3]]
+    };
+    let mut seen: std::collections::HashSet<[u32; 3]> = existing.iter().map(|&t| key(t)).collect();
+    let mut rng = crate::generate::SplitMix64(seed);
+    let mut ops = Vec::with_capacity(n);
+    while ops.len() < n {
+        let t = [0; 3].map(|_| rng.below(vertices as u64) as u32);
+        if t[0] != t[1] && t[1] != t[2] && t[0] != t[2] && seen.insert(key(t)) {
+            ops.push(EditOp::AddFace { v0: t[0], v1: t[1], v2: t[2] });
+        }
+    }
+    ops
+}
+
 impl super::Session {
     /// Applies a script whole or not at all: on the first failing op the session is left exactly as it
     /// was before the script, and the error names the op.
