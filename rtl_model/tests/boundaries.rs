@@ -731,3 +731,40 @@ fn small_pure_functions() {
         assert_eq!((i.rst, i.tri_ready, i.vtx_ready, i.mem_ready), (false, t, v, mm));
     }
 }
+
+#[test]
+fn closes_and_old_at_their_limits() {
+    let cfg = Config::default();
+    // CLOSE_RIGHT and CLOSE_LEFT on exactly three entries are fine; on two they underflow.
+    for c in [C::cr(), C::cl()] {
+        let s = build(&Spec::plain(3), &[C::start(), c, C::Null, C::Null, C::End]);
+        assert_eq!(outcome(&cfg, &s), Ok(2), "{c:?}");
+        let s = build(&Spec::plain(3), &[C::start(), C::cr(), c, C::End]);
+        assert_eq!(outcome(&cfg, &s), Err((ErrorCode::FrontierUnderflow, 2)), "{c:?}");
+    }
+    // OLD on a frontier well below its limit, and at it.
+    let mut cmds = vec![C::start(), C::new(), C::cl(), C::cb()];
+    cmds.push(C::Start { corners: [Some(0), Some(1), None], st: false });
+    cmds.push(C::Old { id: 2, st: false });
+    cmds.extend(std::iter::repeat_n(C::Null, 4));
+    cmds.push(C::End);
+    for (mf, want) in [(Some(10), Ok(6)), (None, Ok(6)), (Some(3), Err((ErrorCode::FrontierOverflow, (4 << 32) | 3)))] {
+        let mut spec = Spec::plain(5);
+        spec.max_frontier = mf;
+        assert_eq!(outcome(&cfg, &build(&spec, &cmds)), want, "max_frontier {mf:?}");
+    }
+}
+
+#[test]
+fn ref_magnitude_at_the_gamma_limit() {
+    // General-form REF magnitudes: 2^31 is a code (out of range here), 2^31 + 1 is malformed.
+    let cfg = Config::default();
+    for (d, want) in [(-(1i64 << 31), ErrorCode::RefOutOfRange), (-(1i64 << 31) - 1, ErrorCode::MalformedCode), (1 << 31 | 2, ErrorCode::MalformedCode)] {
+        let cmds = [C::start(), C::Ref { d, kr: false, kl: false, st: false, form: RefForm::General }, C::Null, C::Null, C::Null, C::Null, C::End];
+        let e = outcome(&cfg, &build(&Spec::plain(3), &cmds)).unwrap_err();
+        assert_eq!(e.0, want, "d {d}");
+        if want == ErrorCode::MalformedCode {
+            assert_eq!(e.1, (1u64 << 31) + 1, "d {d}");
+        }
+    }
+}
