@@ -756,6 +756,18 @@ fn closes_and_old_at_their_limits() {
 }
 
 #[test]
+fn ref_growing_to_the_limit() {
+    // START then REF -1: four entries; max_frontier 4 decodes, 3 overflows at the REF.
+    let cfg = Config::default();
+    let cmds = [C::start(), C::rf(-1), C::Null, C::Null, C::Null, C::Null, C::End];
+    for (mf, want) in [(4u32, Ok(2)), (3, Err((ErrorCode::FrontierOverflow, (4 << 32) | 3)))] {
+        let mut spec = Spec::plain(3);
+        spec.max_frontier = Some(mf);
+        assert_eq!(outcome(&cfg, &build(&spec, &cmds)), want, "max_frontier {mf}");
+    }
+}
+
+#[test]
 fn ref_magnitude_at_the_gamma_limit() {
     // General-form REF magnitudes: 2^31 is a code (out of range here), 2^31 + 1 is malformed.
     let cfg = Config::default();
