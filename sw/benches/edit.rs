@@ -16,8 +16,9 @@
 //! appended faces. 100,000 random add-face ops (`script::random_add_faces`, fixed seed) are drawn; the
 //! last 1,000 are the measured batch, applied (without undo) to a clone of either the opened session
 //! (`appended_0`: 0 to 1,000 components appended during the batch) or the session after the first
-//! 99,000 (`appended_99000`), a fresh clone (untimed) per 1,000 ops. The two per-op times should be
-//! within 1.5x of each other. `cargo bench -p cde-sw --bench edit -- addface_scale`.
+//! 99,000 (`appended_99000`), a fresh clone per 1,000 ops whose first op is untimed (a clone's vectors
+//! have no spare capacity: that op reallocates them). The two per-op times should be within 1.5x of
+//! each other. `cargo bench -p cde-sw --bench edit -- addface_scale`.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use std::hint::black_box;
@@ -160,10 +161,13 @@ fn addface_scale(c: &mut Criterion) {
                 let mut spent = Duration::ZERO;
                 let mut i = 0u64;
                 while i < iters {
-                    let n = (iters - i).min(BATCH as u64) as usize;
-                    let mut s = base.clone(); // untimed
+                    let n = (iters - i).min(BATCH as u64 - 1) as usize;
+                    // Untimed: the copy, and its first op, which reallocates the copy's vectors (a
+                    // clone has no spare capacity; the session in use pays that once per doubling).
+                    let mut s = base.clone();
+                    s.apply(&batch[0]).unwrap();
                     let t = Instant::now();
-                    for op in &batch[..n] {
+                    for op in &batch[1..=n] {
                         s.apply(black_box(op)).unwrap();
                     }
                     spent += t.elapsed();

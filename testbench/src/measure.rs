@@ -429,58 +429,70 @@ pub fn markdown(rows: &[Row], stride: usize, regions: usize, locate: Locate) -> 
 }
 
 /// Add-face at scale (issue 11 item 7): `ops` random add-faces applied in order to one session with the
-/// default options (as `cde edit` applies a script), timed batch by batch.
+/// default options (as `cde edit` applies a script), timed as a whole; and the per-op time of the last
+/// `batch` of them applied to a copy of the opened session (0 to `batch` components appended) and to a
+/// copy of the session holding all the others, best of `reps` each, alternating (so that another job's
+/// time slice does not pass for growth).
 pub struct AddFaceScale {
     pub name: String,
     pub ops: usize,
     pub batch: usize,
-    /// Seconds for all the ops.
+    pub reps: usize,
+    /// Seconds for all the ops, in order.
     pub total_s: f64,
-    /// µs per op of the first batch (0 to `batch` components appended) and of the last.
+    /// µs per op of the batch on the opened session and on the grown one.
     pub first_us: f64,
     pub last_us: f64,
-    /// Commands decoded per op in the first and the last batch.
+    /// Commands decoded per op of the batch, on each.
     pub first_commands: f64,
     pub last_commands: f64,
     pub recompressions: u64,
 }
 
-pub fn addface_scale(name: &str, path: &Path, ops: usize, batch: usize) -> AddFaceScale {
+pub fn addface_scale(name: &str, path: &Path, ops: usize, batch: usize, reps: usize) -> AddFaceScale {
     let input = sw::io::read_mesh_file(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())).mesh;
     let enc = sw::compress(&input, &Default::default()).expect("compress");
     let mesh = sw::decode_all(&enc.bytes).expect("decode").mesh;
     let all = sw::edit::script::random_add_faces(mesh.positions.len() as u32, &mesh.triangles, ops, 0xadd_0011_0007);
-    let mut s = Session::open(&enc.bytes, EditOptions::default()).expect("open");
-    let mut per_batch = Vec::new();
-    let t0 = Instant::now();
-    for chunk in all.chunks(batch.max(1)) {
-        let c0 = s.stats.commands_decoded;
+    let batch = batch.clamp(1, ops.max(1));
+    let (head, tail) = all.split_at(ops - batch);
+    let opened = Session::open(&enc.bytes, EditOptions::default()).expect("open");
+    let apply = |s: &mut Session, ops: &[EditOp]| {
         let t = Instant::now();
-        for op in chunk {
+        for op in ops {
             s.apply(op).expect("a random add-face applies");
         }
-        per_batch.push((t.elapsed().as_secs_f64() * 1e6 / chunk.len() as f64, (s.stats.commands_decoded - c0) as f64 / chunk.len() as f64));
+        t.elapsed().as_secs_f64()
+    };
+    let mut s = opened.clone();
+    let mut total_s = apply(&mut s, head);
+    let grown = s.clone();
+    total_s += apply(&mut s, tail);
+    let recompressions = s.stats.recompressions;
+    // The batch on a fresh copy of each, `reps` times, alternating (so that a busy spell of the machine
+    // hits both); the best time of each, and its commands decoded per op. The batch's first op runs
+    // untimed: a copy's vectors have no spare capacity, so it reallocates the stream, the undo list and
+    // the instance table (a cost the session in use pays once per doubling).
+    let (mut first_us, mut last_us, mut first_commands, mut last_commands) = (f64::INFINITY, f64::INFINITY, 0.0, 0.0);
+    let timed = &tail[1.min(tail.len())..];
+    for _ in 0..reps.max(1) {
+        for (base, us, commands) in [(&opened, &mut first_us, &mut first_commands), (&grown, &mut last_us, &mut last_commands)] {
+            let mut s = base.clone();
+            apply(&mut s, &tail[..1.min(tail.len())]);
+            let c0 = s.stats.commands_decoded;
+            *us = us.min(apply(&mut s, timed) * 1e6 / timed.len().max(1) as f64);
+            *commands = (s.stats.commands_decoded - c0) as f64 / timed.len().max(1) as f64;
+        }
     }
-    let total_s = t0.elapsed().as_secs_f64();
-    let (first, last) = (per_batch[0], per_batch[per_batch.len() - 1]);
-    AddFaceScale {
-        name: name.to_string(),
-        ops,
-        batch,
-        total_s,
-        first_us: first.0,
-        last_us: last.0,
-        first_commands: first.1,
-        last_commands: last.1,
-        recompressions: s.stats.recompressions,
-    }
+    AddFaceScale { name: name.to_string(), ops, batch, reps, total_s, first_us, last_us, first_commands, last_commands, recompressions }
 }
 
 /// The add-face rows (targets: all the ops in <= 3 s; the last batch's per-op time within 1.5x of the
 /// first's).
 pub fn addface_markdown(rows: &[AddFaceScale]) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "| mesh | add-face ops | total s (target <= 3) | µs/op, first batch | µs/op, last batch | last / first (target <= 1.5) | commands decoded/op, first / last batch | recompressions |");
+    let before = rows.first().map_or(0, |r| r.ops - r.batch);
+    let _ = writeln!(s, "| mesh | add-face ops | total s (target <= 3) | µs/op, opened session | µs/op, {before} appended before | ratio (target <= 1.5) | commands decoded/op, opened / grown | recompressions |");
     let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---|---:|");
     for r in rows {
         let ratio = r.last_us / r.first_us;
@@ -501,9 +513,12 @@ pub fn addface_markdown(rows: &[AddFaceScale]) -> String {
             r.recompressions
         );
     }
-    let b = rows.first().map_or(0, |r| r.batch);
-    let _ = writeln!(s, "
-Random triples of distinct vertices (`script::random_add_faces`, fixed seed; none an existing face), applied in order with `Session::apply` and the default options (as `cde edit` does), timed per batch of {b}: the first batch runs with 0 to {b} components appended, the last with the rest. The criterion bench `cargo bench -p cde-sw --bench edit -- addface_scale` measures the two ends with statistics.");
+    if let Some(r) = rows.first() {
+        let _ = writeln!(
+            s,
+            "\n{} random triples of distinct vertices (`script::random_add_faces`, fixed seed; none an existing face), applied in order with `Session::apply` and the default options (as `cde edit` does): total time. Per op: the last {} of them applied to a copy of the opened session (0 to {} components appended during the batch) and to a copy of the session holding the other {}, best of {} each, alternating, the first op of each untimed (it pays the copy's reallocations). The criterion bench `cargo bench -p cde-sw --bench edit -- addface_scale` measures the same two with statistics.",
+            r.ops, r.batch, r.batch, r.ops - r.batch, r.reps
+        );
+    }
     s
 }
-

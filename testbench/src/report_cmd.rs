@@ -392,7 +392,7 @@ pub fn cmd_report(a: &ReportArgs) -> Result<ExitCode> {
     }
     // Target of issue 11 item 7.
     if let Some((name, p)) = paths.iter().find(|p| p.0 == "dragon_vrip") {
-        let r = with_spinner(format!("add-face at scale on {name}"), || measure::addface_scale(name, p, 100_000, 1_000));
+        let r = with_spinner(format!("add-face at scale on {name}"), || measure::addface_scale(name, p, 100_000, 1_000, 9));
         let _ = writeln!(md, "\n#### Add-face at scale (with jumps)\n");
         md.push_str(&measure::addface_markdown(&[r]));
     }
