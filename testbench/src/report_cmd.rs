@@ -293,6 +293,9 @@ pub fn cmd_report(a: &ReportArgs) -> Result<ExitCode> {
     let meshes = meshes.canonicalize().map_err(|e| cannot("read", &meshes, e))?;
     let docs = a.out.parent().map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("."));
     let img = docs.join("img");
+    // The report appends the hand-recorded results beside it: never write over them.
+    let manual = docs.join("results-recorded.md");
+    crate::check_paths(&[(Some(&manual), "the hand-recorded results")], &[(Some(&a.out), "the output")], &[])?;
     std::fs::create_dir_all(&img).map_err(|e| cannot("create", &img, e))?;
     let mut md = String::new();
     let load0 = measure::uptime();
@@ -535,8 +538,7 @@ pub fn cmd_report(a: &ReportArgs) -> Result<ExitCode> {
     }
 
     // ---- recorded by hand ----------------------------------------------------------------------
-    let manual = docs.join("results-recorded.md");
-    if let Ok(text) = std::fs::read_to_string(&manual) {
+    if let Ok(text) = crate::input::read_text(&manual, crate::input::MAX_CONFIG_BYTES) {
         let _ = writeln!(md, "\n---\n");
         md.push_str(&text);
     }
