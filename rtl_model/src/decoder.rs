@@ -293,6 +293,45 @@ mod tests {
         }
     }
 
+    /// Decodes a command written as a string of bits, first bit first (no status bits, 10 vertices).
+    fn from_bits(bits: &str) -> Cmd {
+        let n = bits.len() as u32;
+        let x = bits.bytes().enumerate().fold(0u128, |x, (i, b)| x | (((b - b'0') as u128) << (127 - i)));
+        match decode(x, n, n as u64, &hdr(false, 10), 7, 100) {
+            Decoded::Cmd(c) => {
+                assert_eq!(c.len as u32, n, "{bits}: {c:?}");
+                c
+            }
+            Decoded::Wait => panic!("{bits}: complete command reported incomplete"),
+        }
+    }
+
+    /// The REF payload forms as docs/format.md section 3.3 writes them, bit by bit: independent of the
+    /// stream builder, which encodes with the decoder's own tables (so a wrong entry in `REF_SHORT` or
+    /// `REF_NEAR` would round-trip unnoticed).
+    #[test]
+    fn ref_forms_from_the_spec_bits() {
+        let kills = |c: &Cmd| (c.flags & cmdflag::KILL_RIGHT != 0, c.flags & cmdflag::KILL_LEFT != 0);
+        // `1110` REF, then `0s`: 0 = (d -2, kill_right), 1 = (d 3, kill_left).
+        let c = from_bits("111000");
+        assert_eq!((c.op, c.d, kills(&c)), (Op::Ref, -2, (true, false)));
+        let c = from_bits("111001");
+        assert_eq!((c.op, c.d, kills(&c)), (Op::Ref, 3, (false, true)));
+        // `10nnn`: (3), (4), (-3, kill_right), (4, kill_left), (5, kill_left), (-3), (-2), (5).
+        let near = [(3, false, false), (4, false, false), (-3, true, false), (4, false, true), (5, false, true), (-3, false, false), (-2, false, false), (5, false, false)];
+        for (n, &(d, kr, kl)) in near.iter().enumerate() {
+            let c = from_bits(&format!("111010{n:03b}"));
+            assert_eq!((c.op, c.d, kills(&c)), (Op::Ref, d, (kr, kl)), "near form {n}");
+        }
+        // The worked example of section 5: `111010111` is REF d = 5, no kills.
+        assert_eq!(from_bits("111010111").d, 5);
+        // `11 R L S gamma(m)`: R=1 L=0 S=1, m = 1 (`1`): d = -1; S=0, m = 2 (`010`): d = 3.
+        let c = from_bits("1110111011");
+        assert_eq!((c.d, kills(&c)), (-1, (true, false)));
+        let c = from_bits("111011010010");
+        assert_eq!((c.d, kills(&c)), (3, (false, true)));
+    }
+
     #[test]
     fn ref_forms() {
         for &(d, kr, kl) in REF_SHORT.iter().chain(REF_NEAR.iter()) {
