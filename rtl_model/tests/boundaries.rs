@@ -11,8 +11,11 @@
 //!   `tests/data/deep_frontier_perf.ron` (re-bless on purpose only:
 //!   `CDE_BLESS=1 cargo test -p rtl_model --test boundaries`).
 
+mod common;
+
 use std::collections::VecDeque;
 
+use common::Pattern;
 use rtl_model::crc::crc32;
 use rtl_model::header::{check_header, MAX_VERTICES};
 use rtl_model::stream::{build, RefForm, Spec, C};
@@ -571,16 +574,6 @@ fn configs() -> Vec<(&'static str, Config)> {
     vec![("default", d), ("small_frontier", small), ("tiny", tiny), ("wide_window", wide)]
 }
 
-/// A small deterministic pattern generator (xorshift), as in invariants.rs.
-struct Pattern(u64);
-impl Pattern {
-    fn bit(&mut self, per_256: u64) -> bool {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0 % 256 < per_256
-    }
-}
 
 #[test]
 fn deep_frontiers_decode_and_match_the_golden_timing() {

@@ -3,6 +3,9 @@
 //! no queue or FIFO above its configured depth, the memory's outstanding count consistent with the
 //! requests and responses, and every configured limit reached.
 
+mod common;
+
+use common::Pattern;
 use rtl_model::crc::crc32;
 use rtl_model::{signals, Config, Inputs, Model};
 
@@ -25,16 +28,6 @@ fn configs() -> Vec<(String, Config)> {
     v
 }
 
-/// A small deterministic pattern generator (xorshift).
-struct Pattern(u64);
-impl Pattern {
-    fn bit(&mut self, per_256: u64) -> bool {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0 % 256 < per_256
-    }
-}
 
 #[test]
 fn outputs_match_the_golden_record_on_every_config_and_stall_pattern() {

@@ -372,6 +372,13 @@ struct Parsed {
     first_skipped: Option<(usize, String)>,
 }
 
+impl Parsed {
+    /// What a reader without skipped statements (PLY, OFF) returns.
+    fn new(positions: Vec<[f64; 3]>, colors: Option<Vec<[u8; 3]>>, faces: FaceSink) -> Self {
+        Parsed { positions, colors, faces, statements_skipped: 0, first_skipped: None }
+    }
+}
+
 /// A format reader's failure, without the file name.
 #[derive(Debug)]
 enum Fail {

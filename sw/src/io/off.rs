@@ -176,13 +176,7 @@ pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
             lex::show(tok)
         )));
     }
-    Ok(Parsed {
-        positions,
-        colors,
-        faces,
-        statements_skipped: 0,
-        first_skipped: None,
-    })
+    Ok(Parsed::new(positions, colors, faces))
 }
 
 /// The tokens left on the current line (at most 8 are kept; the count goes on to 9 for more).

@@ -660,13 +660,7 @@ pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
         }
     }
     body.finish()?;
-    Ok(Parsed {
-        positions,
-        colors,
-        faces,
-        statements_skipped: 0,
-        first_skipped: None,
-    })
+    Ok(Parsed::new(positions, colors, faces))
 }
 
 /// A colour channel: integers as 0..255 (clamped), floating point as 0..1.
