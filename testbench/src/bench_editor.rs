@@ -1,10 +1,9 @@
-//! `cde bench-editor` (hidden; `cde report` runs it): one editor in its own process, so that its peak
-//! resident memory is its own and a memory cap (`ulimit -v`) stops only it. Prints one JSON object.
+//! One editor measured on its own (`cde bench-editor`, hidden; `cde report`'s Figure 7 runs it in a
+//! process of its own, so that its peak resident memory is its own and a memory cap (`ulimit -v`) stops
+//! only it): open time, counted data, peak resident memory and delete-vertex latency.
 
 use anyhow::{anyhow, Result};
-use std::io::Write as _;
 use std::path::Path;
-use std::process::ExitCode;
 use std::time::Instant;
 
 use sw::edit::generic::GenericEditor;
@@ -12,7 +11,7 @@ use sw::edit::halfedge::HalfEdgeEditor;
 use sw::edit::{EditOp, EditOptions, Session};
 use sw::generate::SplitMix64;
 
-use crate::{cannot, say};
+use crate::files::{cannot, check_paths, load_mesh, read_stream, write_file};
 
 /// Peak resident set size of this process (VmHWM), in bytes.
 pub fn peak_rss_bytes() -> Option<u64> {
@@ -23,21 +22,27 @@ pub fn peak_rss_bytes() -> Option<u64> {
 }
 
 fn load_subdivided(input: &Path, levels: u32) -> Result<sw::Mesh> {
-    let mut m = crate::load_mesh(input, false)?.mesh;
+    let mut m = load_mesh(input, false)?.mesh;
     for _ in 0..levels {
         m = sw::mesh::subdivide_midpoint(&m);
     }
     Ok(m)
 }
 
+/// A stream written by [`prepare`].
+pub struct Prepared {
+    pub triangles: usize,
+    pub vertices: usize,
+    pub bytes: usize,
+}
+
 /// Writes the stream of `input` subdivided `levels` times (the CDE editor's input).
-pub fn cmd_prepare(input: &Path, levels: u32, out: &Path) -> Result<ExitCode> {
-    crate::check_paths(&[(Some(input), "the input")], &[(Some(out), "the --prepare output")], &[])?;
+pub fn prepare(input: &Path, levels: u32, out: &Path) -> Result<Prepared> {
+    check_paths(&[(Some(input), "the input")], &[(Some(out), "the --prepare output")], &[])?;
     let m = load_subdivided(input, levels)?;
     let enc = sw::compress(&m, &Default::default()).map_err(|e| anyhow!("cannot compress {}: {e}", input.display()))?;
-    crate::output::write_bytes_atomic(out, &enc.bytes).map_err(|e| cannot("write", out, e))?;
-    say!("{{\"triangles\": {}, \"vertices\": {}, \"bytes\": {}}}", enc.stats.triangles, enc.stats.vertices, enc.bytes.len());
-    Ok(ExitCode::SUCCESS)
+    write_file(out, &enc.bytes)?;
+    Ok(Prepared { triangles: enc.stats.triangles, vertices: enc.stats.vertices, bytes: enc.bytes.len() })
 }
 
 /// Times `ops` delete-vertex primitives on random vertices (each undone), returning latencies in µs.
@@ -57,11 +62,14 @@ fn time_ops(n_vertices: u32, ops: usize, seed: u64, mut apply: impl FnMut(&EditO
     lat
 }
 
-pub fn cmd_bench_editor(editor: &str, input: &Path, levels: u32, ops: usize, seed: u64) -> Result<ExitCode> {
+/// Opens `input` with `editor` (`cde`: a stream; `adjacency` or `halfedge`: a mesh, subdivided `levels`
+/// times) and times `ops` delete-vertex primitives on random vertices (`seed`), each undone. The JSON
+/// keys are read by `cde report`.
+pub fn bench(editor: &str, input: &Path, levels: u32, ops: usize, seed: u64) -> Result<serde_json::Value> {
     let t0 = Instant::now();
     let (triangles, vertices, data_bytes, lat, open_s) = match editor {
         "cde" => {
-            let bytes = crate::read_stream(input)?;
+            let bytes = read_stream(input)?;
             let t = Instant::now();
             let mut s = Session::open(&bytes, EditOptions { recompress_threshold: None, ..Default::default() })
                 .map_err(|e| cannot("read", input, e))?;
@@ -136,6 +144,5 @@ pub fn cmd_bench_editor(editor: &str, input: &Path, levels: u32, ops: usize, see
         "max_us": lat.last().copied().unwrap_or(0.0),
         "seconds": t0.elapsed().as_secs_f64(),
     });
-    say!("{o}");
-    Ok(ExitCode::SUCCESS)
+    Ok(o)
 }

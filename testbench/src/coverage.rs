@@ -2,7 +2,7 @@
 //! its status bit set and clear), component starts, appended components and vertex-instance
 //! references, every stall cause, the frontier RAM near full, and every code of the error register.
 
-use crate::scoreboard::Golden;
+use crate::golden::Golden;
 use rtl_model::{Config, ErrorCode, ErrorInfo, Op, Outputs, Perf};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;

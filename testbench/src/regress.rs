@@ -4,7 +4,9 @@
 //! and reports every difference; `cde regress --bless` rewrites the expectations on purpose.
 
 use crate::coverage::Coverage;
-use crate::scoreboard::{verify, Golden, Stimulus, Verdict};
+use crate::golden::Golden;
+use crate::scoreboard::{verify, Verdict};
+use crate::stimulus::Stimulus;
 use rtl_model::stream::{RefForm, Spec, C};
 use rtl_model::Config;
 use serde::{Deserialize, Serialize};

@@ -557,3 +557,24 @@ pub fn model_scene(cfg: &rtl_model::Config, bytes: &[u8]) -> Result<Scene, Scene
     let deleted = (run.suppressed.len() + run.triangles.iter().filter(|t| t.deleted).count()) as u64;
     Ok(Scene { positions, triangles, deleted })
 }
+
+/// Whose triangles a picture shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Source {
+    /// The golden decoder (sw).
+    #[default]
+    Golden,
+    /// The cycle model of the hardware decoder, with its own vertex records.
+    Model,
+}
+
+/// The PNG of the triangles of `bytes` as `source` emits them (the model with the default
+/// configuration), drawn with `view` or the default one.
+pub fn stream_png(bytes: &[u8], source: Source, view: Option<&View>) -> Result<Vec<u8>, SceneError> {
+    let scene = match source {
+        Source::Golden => golden_scene(bytes),
+        Source::Model => model_scene(&rtl_model::Config::default(), bytes),
+    }?;
+    let v = view.cloned().unwrap_or_default();
+    Ok(encode_png(&render(&scene.positions, &scene.triangles, &v)))
+}

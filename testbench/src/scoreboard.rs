@@ -2,171 +2,13 @@
 //! triangles in order with their vertex ids and command index, the faces the status-bit filter
 //! suppressed, the vertex channel, and how the run ends. Pure: no I/O; the CLI prints the report.
 
-use rtl_model::{Config, Cycle, ErrorCode, ErrorInfo, Inputs, Model, Op, Outputs, Perf, Triangle, VertexRecord};
-use serde::{Deserialize, Serialize};
-use sw::command::{parse_command, CodeContext, Command, Corner};
-use sw::generate::SplitMix64;
-use sw::{Event, Opcode};
+use rtl_model::{Config, Cycle, ErrorCode, ErrorInfo, Inputs, Model, Outputs, Perf, Triangle, VertexRecord};
+use serde::Serialize;
 
-/// The model's name for a golden opcode.
-pub fn op_of(o: Opcode) -> Op {
-    match o {
-        Opcode::New => Op::New,
-        Opcode::CloseRight => Op::CloseRight,
-        Opcode::CloseLeft => Op::CloseLeft,
-        Opcode::Ref => Op::Ref,
-        Opcode::Null => Op::Null,
-        Opcode::Old => Op::Old,
-        Opcode::CloseBoth => Op::CloseBoth,
-        Opcode::Start => Op::Start,
-        Opcode::End => Op::End,
-    }
-}
-
-/// One command as the golden decoder saw it.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct GoldenCommand {
-    pub op: Op,
-    /// Bit offset in the command stream.
-    pub bit: u64,
-    /// The status bit (face commands of streams with status bits).
-    pub status: bool,
-    /// A START whose corners are all explicit instances (OLD): an appended component (add-face).
-    pub appended: bool,
-    /// The command refers to an explicit vertex instance (OLD, or a START with an OLD corner).
-    pub instance: bool,
-}
-
-/// How the golden decoder ended.
-#[derive(Clone, Debug, PartialEq)]
-pub enum GoldenEnd {
-    Decoded,
-    /// Rejected before any command (header, length): the model must reject it too.
-    Rejected(String),
-    /// The stored CRC-32 is wrong. The model checks it as the stream streams past, so it may emit the
-    /// stream's triangles before it raises the integrity error: the expected events are those of the
-    /// stream with its CRC recomputed.
-    Integrity(String),
-    /// Failed at a command: the model must fail at the same command.
-    Command { command: u64, bit: u64, message: String },
-}
-
-impl std::fmt::Display for GoldenEnd {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            GoldenEnd::Decoded => f.write_str("decoded"),
-            GoldenEnd::Rejected(m) => write!(f, "rejected: {m}"),
-            GoldenEnd::Integrity(m) => f.write_str(m),
-            GoldenEnd::Command { command, bit, message } => write!(f, "command {command} at bit {bit}: {message}"),
-        }
-    }
-}
-
-/// What the golden decoder says a stream holds.
-#[derive(Clone, Debug)]
-pub struct Golden {
-    pub live: Vec<Triangle>,
-    pub suppressed: Vec<Triangle>,
-    pub vertices: Vec<VertexRecord>,
-    /// Every command decoded, by index.
-    pub commands: Vec<GoldenCommand>,
-    pub end: GoldenEnd,
-    /// The header's max_frontier (0 when the header was rejected).
-    pub max_frontier: u32,
-}
-
-impl Golden {
-    /// Decodes `bytes` with the golden decoder.
-    pub fn decode(bytes: &[u8]) -> Golden {
-        match sw::Decoder::new(bytes) {
-            Ok(_) => Self::decode_checked(bytes, GoldenEnd::Decoded),
-            Err(sw::FormatError::CrcMismatch { stored, computed }) => {
-                let mut fixed = bytes.to_vec();
-                let n = fixed.len();
-                fixed[n - 4..].copy_from_slice(&computed.to_le_bytes());
-                let msg = format!("integrity check failed: stored CRC-32 {stored:08x}, computed {computed:08x}");
-                let mut g = Self::decode_checked(&fixed, GoldenEnd::Integrity(msg.clone()));
-                if g.end == GoldenEnd::Decoded {
-                    g.end = GoldenEnd::Integrity(msg);
-                }
-                g
-            }
-            Err(e) => Golden {
-                live: Vec::new(),
-                suppressed: Vec::new(),
-                vertices: Vec::new(),
-                commands: Vec::new(),
-                end: GoldenEnd::Rejected(e.to_string()),
-                max_frontier: 0,
-            },
-        }
-    }
-
-    fn decode_checked(bytes: &[u8], end_if_ok: GoldenEnd) -> Golden {
-        let mut d = sw::Decoder::new(bytes).expect("checked by the caller");
-        let h = *d.header();
-        let ctx = CodeContext { status_bits: h.status_bits(), vertex_id_bits: h.vertex_id_bits() };
-        let cmds = &bytes[h.command_offset()..bytes.len() - sw::format::CRC_LEN];
-        let mut g = Golden {
-            live: Vec::new(),
-            suppressed: Vec::new(),
-            vertices: Vec::new(),
-            commands: Vec::new(),
-            end: GoldenEnd::Decoded,
-            max_frontier: h.max_frontier,
-        };
-        loop {
-            let bit = d.bit();
-            match d.step() {
-                Ok(Event::Triangle { v, deleted, op, command, bit }) => {
-                    let t = Triangle { v, op: op_of(op), command, deleted };
-                    if deleted {
-                        g.suppressed.push(t);
-                    } else {
-                        g.live.push(t);
-                    }
-                    let (mut appended, mut instance) = (false, op == Opcode::Old);
-                    if op == Opcode::Start {
-                        let mut r = sw::bits::BitReader::at(cmds, h.command_bits, bit);
-                        if let Ok(Command::Start { corners, .. }) = parse_command(&mut r, &ctx) {
-                            let old = corners.iter().filter(|c| matches!(c, Corner::Old(_))).count();
-                            appended = old == 3;
-                            instance = old > 0;
-                        }
-                    }
-                    g.commands.push(GoldenCommand { op: op_of(op), bit, status: deleted, appended, instance });
-                }
-                Ok(Event::NullEdge { bit, .. }) => {
-                    g.commands.push(GoldenCommand { op: Op::Null, bit, status: false, appended: false, instance: false })
-                }
-                Ok(Event::Finished) => {
-                    g.commands.push(GoldenCommand { op: Op::End, bit, status: false, appended: false, instance: false });
-                    g.end = end_if_ok;
-                    break;
-                }
-                Err(e) => {
-                    g.end = GoldenEnd::Command { command: e.command, bit: e.bit, message: e.to_string() };
-                    break;
-                }
-            }
-        }
-        // The vertex channel streams the whole array whatever the commands do (a run that fails
-        // delivers a prefix of it).
-        {
-            for i in 0..h.vertex_count {
-                if let Some((q, colour)) = d.vertex_record(i) {
-                    g.vertices.push(VertexRecord { index: i, q, colour });
-                }
-            }
-        }
-        g
-    }
-
-    /// Bit offset of command `c`, when the golden decoder reached it.
-    pub fn bit_of(&self, c: u64) -> Option<u64> {
-        self.commands.get(c as usize).map(|k| k.bit)
-    }
-}
+use crate::coverage::Coverage;
+// The golden record and the stimulus are the scoreboard's inputs; their paths here stay public.
+pub use crate::golden::{op_of, Golden, GoldenCommand, GoldenEnd};
+pub use crate::stimulus::{random_config, ReadyPattern, Stimulus};
 
 /// Which output the mismatch is on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -326,100 +168,6 @@ impl<'g> Scoreboard<'g> {
         (self.tri, self.sup, self.vtx)
     }
 }
-
-/// The seeded stimulus of a run: how often each downstream port is ready, in runs of random length
-/// (bursts of back-pressure, as a real consumer gives). The same seed gives the same pattern.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Stimulus {
-    pub seed: u64,
-    /// Probability (per 256) that the triangle port is ready in a run; 256 = always ready.
-    pub tri_ready: u32,
-    pub vtx_ready: u32,
-    /// Mean run length in cycles (1 = independent every cycle).
-    pub burst: u32,
-    /// Probability (per 256) that the memory accepts a request in a run (latency jitter); 256, the
-    /// default, = always.
-    #[serde(default = "always_ready")]
-    pub mem_ready: u32,
-}
-
-fn always_ready() -> u32 {
-    256
-}
-
-impl Stimulus {
-    pub const ALWAYS_READY: Stimulus = Stimulus { seed: 0, tri_ready: 256, vtx_ready: 256, burst: 1, mem_ready: 256 };
-
-    /// A random back-pressure and memory-jitter pattern drawn from `seed`.
-    pub fn random(seed: u64) -> Stimulus {
-        let mut r = SplitMix64(seed ^ 0x5717_0000);
-        Stimulus {
-            seed,
-            tri_ready: 64 + r.below(193) as u32,
-            vtx_ready: 64 + r.below(193) as u32,
-            burst: 1 + r.below(16) as u32,
-            mem_ready: 96 + r.below(161) as u32,
-        }
-    }
-
-    /// The ready pattern: call once per cycle, in order.
-    pub fn pattern(&self) -> ReadyPattern {
-        ReadyPattern { s: *self, rng: SplitMix64(self.seed), left: [0; 3], state: [true; 3] }
-    }
-}
-
-/// A [`Stimulus`] unrolled cycle by cycle.
-#[derive(Clone, Debug)]
-pub struct ReadyPattern {
-    s: Stimulus,
-    rng: SplitMix64,
-    left: [u32; 3],
-    state: [bool; 3],
-}
-
-impl ReadyPattern {
-    /// (tri_ready, vtx_ready, mem_ready) for the next cycle.
-    pub fn next(&mut self) -> (bool, bool, bool) {
-        let p = [self.s.tri_ready, self.s.vtx_ready, self.s.mem_ready];
-        for i in 0..3 {
-            if p[i] >= 256 {
-                self.state[i] = true;
-                continue;
-            }
-            if self.left[i] == 0 {
-                self.state[i] = (self.rng.below(256) as u32) < p[i];
-                self.left[i] = 1 + self.rng.below(2 * self.s.burst.max(1) as u64 - 1) as u32;
-            }
-            self.left[i] -= 1;
-        }
-        (self.state[0], self.state[1], self.state[2])
-    }
-}
-
-/// A random hardware configuration (valid, with a RAM deep enough for a frontier of `min_depth`).
-pub fn random_config(seed: u64, min_depth: u32) -> Config {
-    let mut r = SplitMix64(seed ^ 0xc0f1_9000);
-    let mut c = Config::default();
-    c.mem.word_bytes = [1, 2, 4, 8, 16][r.below(5) as usize];
-    c.mem.read_latency = 1 + r.below(48) as u32;
-    c.mem.max_outstanding = 1 + r.below(24) as u32;
-    c.cmd_fifo_words = 2 + r.below(30) as u32;
-    c.vtx_fifo_words = 2 + r.below(40) as u32;
-    c.cmd_queue = 2 + r.below(7) as u32;
-    let depth_min = min_depth.max(8).next_power_of_two();
-    c.frontier.depth = (depth_min << r.below(3)).min(1 << 24);
-    c.frontier.head_window = 4 + r.below(13) as u32;
-    c.frontier.tail_buffer = 6 + r.below(11) as u32;
-    c.frontier.tail_keep = 1 + r.below(c.frontier.tail_buffer as u64 - 3) as u32;
-    c.frontier.max_skip = 1 + r.below(16) as u32;
-    c.out_fifo = 2 + r.below(30) as u32;
-    c.vtx_out_fifo = 2 + r.below(30) as u32;
-    c.vertex_before_triangle = r.below(2) == 0;
-    debug_assert!(c.validate().is_ok(), "{c:?}");
-    c
-}
-
 /// One run of the model under the scoreboard.
 #[derive(Clone, Debug)]
 pub struct Verdict {
@@ -427,7 +175,7 @@ pub struct Verdict {
     pub done: bool,
     pub error: Option<ErrorInfo>,
     pub mismatch: Option<Mismatch>,
-    pub coverage: crate::coverage::Coverage,
+    pub coverage: Coverage,
     /// Checksum of the live triangles in order (CRC-32 of their vertex ids, little-endian).
     pub checksum: u32,
     pub triangles: u64,
@@ -458,7 +206,7 @@ pub fn verify_bounded(
 ) -> Result<Verdict, rtl_model::ConfigError> {
     let mut m = Model::new(cfg, bytes)?;
     let mut sb = Scoreboard::new(g);
-    let mut cov = crate::coverage::Coverage::default();
+    let mut cov = Coverage::default();
     let mut pat = stim.pattern();
     let mut crc = crc32fast::Hasher::new();
     let mut triangles = 0;

@@ -1,7 +1,9 @@
 //! Soak runs: random meshes x random edit scripts x random hardware configs x random back-pressure,
 //! each scored against the golden decoder. One seed gives one run, so a failure replays from its seed.
 
-use crate::scoreboard::{random_config, verify, Golden, Stimulus, Verdict};
+use crate::golden::Golden;
+use crate::scoreboard::{verify, Verdict};
+use crate::stimulus::{random_config, Stimulus};
 use rtl_model::Config;
 use sw::edit::{EditOp, EditOptions, Session};
 use sw::generate::SplitMix64;

@@ -2,7 +2,7 @@
 //! outputs the decoder must produce, from the golden decoder, with the cycle counts the cycle model
 //! gives. Pure: the files' contents as strings; the CLI writes them. Layout: docs/vectors.md.
 
-use crate::scoreboard::{GoldenEnd, Golden};
+use crate::golden::{Golden, GoldenEnd};
 use rtl_model::Config;
 use std::fmt::Write as _;
 

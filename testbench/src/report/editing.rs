@@ -6,57 +6,15 @@
 //! - Figure 5: CDE latency percentiles per primitive.
 //! - Figure 6: per-op latency of delete-vertex in batches of 1..32 vertices of one region (BFS over the
 //!   faces from a random vertex), R random regions per batch size.
-use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 use sw::edit::generic::GenericEditor;
 use sw::edit::halfedge::HalfEdgeEditor;
 use sw::edit::{EditOp, EditOptions, Locate, Session};
 use sw::generate::SplitMix64;
 
-pub const DEFAULT_MESHES: [&str; 4] = ["paper/bun_zipper", "paper/horse", "paper/dragon_vrip", "awkward/turbineblade"];
+/// Batch sizes of Figure 6.
 pub const BATCHES: [usize; 6] = [1, 2, 4, 8, 16, 32];
-
-pub fn resolve(name: &str) -> Result<PathBuf, String> {
-    let p = PathBuf::from(name);
-    if p.is_file() {
-        return Ok(p);
-    }
-    for ext in ["", ".ply.gz", ".ply", ".obj.gz", ".obj", ".off.gz", ".off"] {
-        if let Ok(p) = sw::corpus::mesh_path(&format!("{name}{ext}")) {
-            return Ok(p);
-        }
-    }
-    Err(format!("mesh {name} not found (as a path or under the mesh set)"))
-}
-
-pub fn cpu_model() -> String {
-    std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|s| s.lines().find(|l| l.starts_with("model name")).map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string()))
-        .unwrap_or_else(|| "unknown".into())
-}
-
-pub fn uptime() -> String {
-    std::process::Command::new("uptime")
-        .output()
-        .ok()
-        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-        .unwrap_or_else(|| std::fs::read_to_string("/proc/loadavg").unwrap_or_default().trim().to_string())
-}
-
-pub fn kib(b: usize) -> String {
-    let k = (b as f64 / 1024.0).round() as u64;
-    let s = k.to_string();
-    let mut out = String::new();
-    for (i, c) in s.chars().enumerate() {
-        if i > 0 && (s.len() - i).is_multiple_of(3) {
-            out.push(',');
-        }
-        out.push(c);
-    }
-    out
-}
 
 /// Latencies (µs) of successful ops, errors, and CDE commands decoded over the successful ops.
 #[derive(Default)]
@@ -275,159 +233,6 @@ pub fn measure(name: &str, path: &Path, stride: usize, regions: usize, locate: L
     }
 }
 
-/// The markdown of Tables 2 and 3 and Figures 5 and 6 for measured rows.
-pub fn markdown(rows: &[Row], stride: usize, regions: usize, locate: Locate) -> String {
-    let mut s = String::new();
-    macro_rules! pl {
-        ($s:ident, $($t:tt)*) => {{
-            let _ = writeln!($s, $($t)*);
-        }};
-    }
-    macro_rules! p {
-        ($s:ident, $($t:tt)*) => {{
-            let _ = write!($s, $($t)*);
-        }};
-    }
-    pl!(s, "## Compression-domain editing: Tables 2 and 3, Figures 5 and 6\n");
-    pl!(s, "- machine: {} ({} logical CPUs)", cpu_model(), std::thread::available_parallelism().map_or(0, |n| n.get()));
-    pl!(s, "- load at start: `{}`", uptime());
-    pl!(s, "- CDE: location map every {} commands, locate = {locate:?}, no recompression", EditOptions::default().map_interval);
-    pl!(s, "- stride {stride} (every {stride}-th face, vertex and edge), {regions} regions per batch size\n");
-
-    pl!(s, "### Meshes\n");
-    pl!(s, "| Dataset | Vertices | Triangles | Edges | multi-fan vertices (half-edge) | stream bytes (with status bits) | location-map entries | run time (s) |");
-    pl!(s, "|---|---:|---:|---:|---:|---:|---:|---:|");
-    for r in rows {
-        pl!(s, 
-            "| {} | {} | {} | {} | {} | {} | {} | {:.1} |",
-            r.name, r.vertices, r.triangles, r.edges, r.mem.multi_fan, r.mem.stream, r.mem.map_entries, r.seconds
-        );
-    }
-
-    pl!(s, "\n### Table 2: auxiliary data structures and peak data (KiB, counted at open)\n");
-    pl!(s, "| Dataset | aux Half-edge | aux Adj. | aux CDE (% of Adj.) | peak Half-edge | peak Adj. | peak CDE (% of Adj.) |");
-    pl!(s, "|---|---:|---:|---:|---:|---:|---:|");
-    for r in rows {
-        let m = &r.mem;
-        pl!(s, 
-            "| {} | {} | {} | {} ({:.1}%) | {} | {} | {} ({:.1}%) |",
-            r.name,
-            kib(m.he_aux),
-            kib(m.adj_aux),
-            kib(m.cde_aux),
-            100.0 * m.cde_aux as f64 / m.adj_aux as f64,
-            kib(m.he_peak),
-            kib(m.adj_peak),
-            kib(m.cde_peak),
-            100.0 * m.cde_peak as f64 / m.adj_peak as f64
-        );
-    }
-    pl!(s, "");
-    pl!(s, "- Half-edge: 16 B per half-edge (origin, next, twin, face), 4 B per face (one half-edge), 1 B per face (live flag),");
-    pl!(s, "  4 B per vertex (one outgoing half-edge or a fan-list index), fallback fan lists for multi-fan vertices, 12 B per vertex (f32 positions).");
-    pl!(s, "  aux = everything but the positions, the origin fields (the indexed triangle list, 12 B per face) and the live flags.");
-    pl!(s, "- Adj.: 12 B per vertex (f32 positions), 12 B per triangle, 1 B per triangle (live flag), per vertex a Vec (24 B) of 4-B face ids;");
-    pl!(s, "  aux = the adjacency lists (Vec headers included).");
-    pl!(s, "- CDE: aux = location map + exit flags + vertex instance table + id maps (`Session::auxiliary_bytes`); peak = aux + the stream");
-    pl!(s, "  (header, vertex array of quantized records, commands with status bits, CRC).");
-
-    pl!(s, "\n### Table 3: average latency (µs) of an edit primitive (each applied, timed, then undone)\n");
-    pl!(s, "| Dataset | stride | Delete-face CDE | Delete-face GEN | Delete-vertex CDE | Delete-vertex GEN | Delete-edge CDE | Delete-edge GEN | CDE commands decoded per op (face / vertex / edge) |");
-    pl!(s, "|---|---:|---:|---:|---:|---:|---:|---:|---|");
-    for r in rows {
-        pl!(s, 
-            "| {} | {stride} | {:.1} | {:.2} | {:.1} | {:.2} | {:.1} | {:.2} | {:.0} / {:.0} / {:.0} |",
-            r.name,
-            r.cde[0].avg(),
-            r.gen[0].avg(),
-            r.cde[1].avg(),
-            r.gen[1].avg(),
-            r.cde[2].avg(),
-            r.gen[2].avg(),
-            r.cde[0].per_op_commands(),
-            r.cde[1].per_op_commands(),
-            r.cde[2].per_op_commands()
-        );
-    }
-    pl!(s, "");
-    pl!(s, "Ops timed (successful; failed ones, e.g. delete-vertex of a faceless vertex, are not averaged), and the half-edge editor for comparison:\n");
-    pl!(s, "| Dataset | ops face / vertex / edge | failed face / vertex / edge | Half-edge µs face / vertex / edge |");
-    pl!(s, "|---|---|---|---|");
-    for r in rows {
-        pl!(s, 
-            "| {} | {} / {} / {} | {} / {} / {} | {:.2} / {:.2} / {:.2} |",
-            r.name,
-            r.cde[0].lat.len(),
-            r.cde[1].lat.len(),
-            r.cde[2].lat.len(),
-            r.cde[0].errors,
-            r.cde[1].errors,
-            r.cde[2].errors,
-            r.he[0].avg(),
-            r.he[1].avg(),
-            r.he[2].avg()
-        );
-    }
-
-    pl!(s, "\n### Figure 5: CDE latency distribution (µs)\n");
-    pl!(s, "| Dataset | primitive | p50 | p99 | p99.9 | max | ops within 2 ms |");
-    pl!(s, "|---|---|---:|---:|---:|---:|---:|");
-    for r in rows {
-        for (i, p) in ["delete-face", "delete-vertex", "delete-edge"].iter().enumerate() {
-            let x = &r.cde[i];
-            pl!(s, 
-                "| {} | {p} | {:.1} | {:.1} | {:.1} | {:.1} | {:.3}% |",
-                r.name,
-                x.q(0.5),
-                x.q(0.99),
-                x.q(0.999),
-                x.max(),
-                x.share_within(2000.0)
-            );
-        }
-    }
-
-    const EDGES: [f64; 8] = [25.0, 50.0, 100.0, 200.0, 500.0, 1000.0, 2000.0, f64::INFINITY];
-    pl!(s, "\nShare of the total CDE edit time spent in ops of each latency range (the paper's Fig. 5 y axis):\n");
-    pl!(s, "| Dataset | primitive | <25 µs | 25-50 | 50-100 | 100-200 | 200-500 | 500-1000 | 1-2 ms | >2 ms |");
-    pl!(s, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|");
-    for r in rows {
-        for (i, p) in ["delete-face", "delete-vertex", "delete-edge"].iter().enumerate() {
-            let mut t = [0.0f64; 8];
-            for &x in &r.cde[i].lat {
-                t[EDGES.iter().position(|&e| x < e).unwrap_or(7)] += x;
-            }
-            let total: f64 = t.iter().sum::<f64>().max(1e-300);
-            let cells: Vec<String> = t.iter().map(|x| format!("{:.1}%", 100.0 * x / total)).collect();
-            pl!(s, "| {} | {p} | {} |", r.name, cells.join(" | "));
-        }
-    }
-
-    pl!(s, "\n### Figure 6: batching of delete-vertex (µs per op; {regions} regions per batch size)\n");
-    pl!(s, "CDE: `Session::apply_batch` (one shared decoding window per run of delete-vertex); the ops that fail in the generic editor's sequential order are left out of the batch (failed column).\n");
-    p!(s, "| Dataset |");
-    for k in BATCHES {
-        p!(s, " k={k} CDE |");
-    }
-    pl!(s, " GEN (k=1 .. 32) | CDE commands per op (k=1 .. 32) | failed ops (k=32) |");
-    p!(s, "|---|");
-    for _ in BATCHES {
-        p!(s, "---:|");
-    }
-    pl!(s, "---|---|---:|");
-    for r in rows {
-        p!(s, "| {} |", r.name);
-        for b in &r.batch {
-            p!(s, " {:.1} |", b.0);
-        }
-        let gen: Vec<String> = r.batch.iter().map(|b| format!("{:.2}", b.2)).collect();
-        let cmd: Vec<String> = r.batch.iter().map(|b| format!("{:.0}", b.1)).collect();
-        pl!(s, " {} | {} | {:.1}% |", gen.join(" / "), cmd.join(" / "), r.batch.last().map_or(0.0, |b| b.3));
-    }
-    pl!(s, "\n- load at end: `{}`", uptime());
-    s
-}
-
 /// Add-face at scale (issue 11 item 7): `ops` random add-faces applied in order to one session with the
 /// default options (as `cde edit` applies a script), timed as a whole; and the per-op time of the last
 /// `batch` of them applied to a copy of the opened session (0 to `batch` components appended) and to a
@@ -487,38 +292,15 @@ pub fn addface_scale(name: &str, path: &Path, ops: usize, batch: usize, reps: us
     AddFaceScale { name: name.to_string(), ops, batch, reps, total_s, first_us, last_us, first_commands, last_commands, recompressions }
 }
 
-/// The add-face rows (targets: all the ops in <= 3 s; the last batch's per-op time within 1.5x of the
-/// first's).
-pub fn addface_markdown(rows: &[AddFaceScale]) -> String {
-    let mut s = String::new();
-    let before = rows.first().map_or(0, |r| r.ops - r.batch);
-    let _ = writeln!(s, "| mesh | add-face ops | total s (target <= 3) | µs/op, opened session | µs/op, {before} appended before | ratio (target <= 1.5) | commands decoded/op, opened / grown | recompressions |");
-    let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---|---:|");
-    for r in rows {
-        let ratio = r.last_us / r.first_us;
-        let met = |ok: bool| if ok { "(met)" } else { "(NOT met)" };
-        let _ = writeln!(
-            s,
-            "| {} | {} | {:.2} {} | {:.1} | {:.1} | {:.2} {} | {:.1} / {:.1} | {} |",
-            r.name,
-            r.ops,
-            r.total_s,
-            met(r.total_s <= 3.0),
-            r.first_us,
-            r.last_us,
-            ratio,
-            met(ratio <= 1.5),
-            r.first_commands,
-            r.last_commands,
-            r.recompressions
-        );
-    }
-    if let Some(r) = rows.first() {
-        let _ = writeln!(
-            s,
-            "\n{} random triples of distinct vertices (`script::random_add_faces`, fixed seed; none an existing face), applied in order with `Session::apply` and the default options (as `cde edit` does): total time. Per op: the last {} of them applied to a copy of the opened session (0 to {} components appended during the batch) and to a copy of the session holding the other {}, best of {} each, alternating, the first op of each untimed (it pays the copy's reallocations). The criterion bench `cargo bench -p cde-sw --bench edit -- addface_scale` measures the same two with statistics.",
-            r.ops, r.batch, r.batch, r.ops - r.batch, r.reps
-        );
-    }
-    s
+/// Tables 2 and 3 and Figures 5 and 6 measured on a set of meshes, with the conditions of the run.
+pub struct Tables {
+    pub rows: Vec<Row>,
+    /// Every `stride`-th face, vertex and edge was edited.
+    pub stride: usize,
+    /// Regions per batch size (Figure 6).
+    pub regions: usize,
+    pub locate: Locate,
+    /// `uptime` before and after the measurements.
+    pub load_start: String,
+    pub load_end: String,
 }

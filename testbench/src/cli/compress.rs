@@ -1,0 +1,126 @@
+//! `cde compress`: a mesh file into a BFT stream, with what the compressor did.
+
+use anyhow::{Context as _, Result};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use sw::io::{LoadedMesh, MeshFormat};
+use sw::{EncodeOptions, Encoded, Header};
+use testbench::files::{cannot, check_paths, index_map_text, load_mesh, write_stream_and_map};
+use testbench::progress::with_spinner;
+
+use super::{ms, plural, say};
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Input mesh file.
+    input: PathBuf,
+    /// Output stream (.bft).
+    #[arg(short = 'o', long = "output", value_name = "OUT.bft")]
+    output: PathBuf,
+    /// Bits per quantized coordinate.
+    #[arg(long, default_value_t = 16, value_name = "N", value_parser = clap::value_parser!(u8).range(1..=16))]
+    quant_bits: u8,
+    /// Largest frontier the stream may need (the decoder's RAM depth), at least 3.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(3..))]
+    max_frontier: Option<u64>,
+    /// Also write, one line per input vertex, its index in the stream's vertex array or -1 if dropped.
+    #[arg(long, value_name = "MAP.txt")]
+    index_map: Option<PathBuf>,
+    /// Give every face command a status bit (as the editor and the hardware need).
+    #[arg(long)]
+    status_bits: bool,
+    /// Accept a mesh without faces (an empty stream); refused otherwise.
+    #[arg(long)]
+    allow_empty: bool,
+}
+
+fn format_name(m: &LoadedMesh) -> String {
+    let f = match m.format {
+        MeshFormat::Ply => "PLY",
+        MeshFormat::Obj => "OBJ",
+        MeshFormat::Off => "OFF",
+    };
+    if m.gzipped {
+        format!("{f}, gzip")
+    } else {
+        f.to_string()
+    }
+}
+
+pub fn run(a: Args) -> Result<ExitCode> {
+    let max_frontier = match a.max_frontier {
+        Some(n) => usize::try_from(n).unwrap_or(usize::MAX),
+        None => EncodeOptions::default().max_frontier,
+    };
+    let opts = EncodeOptions { quant_bits: a.quant_bits, max_frontier, status_bits: a.status_bits, ..Default::default() };
+    let (input, output, index_map) = (a.input.as_path(), a.output.as_path(), a.index_map.as_deref());
+    check_paths(&[(Some(input), "the input")], &[(Some(output), "the output"), (index_map, "the --index-map output")], &[])?;
+    let loaded = load_mesh(input, a.allow_empty)?;
+    let mesh = &loaded.mesh;
+    let t = Instant::now();
+    let enc = with_spinner(format!("compressing {}", input.display()), || sw::compress(mesh, &opts)).map_err(|e| cannot("compress", input, e))?;
+    let encode_time = t.elapsed();
+
+    // A limited frontier can split the traversal: count the components it would have had without.
+    let unlimited_components = if enc.stats.forced_nulls > 0 {
+        let free = EncodeOptions { max_frontier: usize::MAX, ..opts.clone() };
+        with_spinner("compressing again without the frontier limit", || sw::compress(mesh, &free)).ok().map(|e| e.stats.components)
+    } else {
+        None
+    };
+
+    // Stage every output, then rename them together: after an error none of them is new.
+    write_stream_and_map(output, &enc.bytes, index_map, || index_map_text(&enc.index_map))?;
+
+    let header = Header::parse(&enc.bytes).context("compressor produced an invalid header")?;
+    say!("compressed {} -> {}", input.display(), output.display());
+    print_input(&loaded, &enc);
+    print_stream(&enc, &header, &opts, unlimited_components);
+    if let Some(p) = index_map {
+        say!("  index map      {} ({} lines)", p.display(), enc.index_map.len());
+    }
+    say!("  encode time    {}", ms(encode_time));
+    Ok(ExitCode::SUCCESS)
+}
+
+/// What the reader and the compressor's clean-up did with the input.
+fn print_input(loaded: &LoadedMesh, enc: &Encoded) {
+    let s = &enc.stats;
+    say!("  input          {} vertices, {} triangles ({})", s.input_vertices, s.input_triangles, format_name(loaded));
+    if loaded.faces_skipped > 0 || loaded.polygons_fanned > 0 {
+        say!(
+            "  reader         {} faces with < 3 corners skipped, {} polygons fan-triangulated",
+            loaded.faces_skipped,
+            loaded.polygons_fanned
+        );
+    }
+    if let Some((line, keyword)) = &loaded.first_skipped {
+        say!("  reader         {} unknown statements skipped (the first: `{keyword}` on line {line})", loaded.statements_skipped);
+    }
+    say!("  dropped        {} degenerate faces, {} unreferenced vertices", s.degenerate_dropped, s.unreferenced_dropped);
+}
+
+/// The stream's size, connectivity and frontier.
+fn print_stream(enc: &Encoded, header: &Header, opts: &EncodeOptions, unlimited_components: Option<usize>) {
+    let s = &enc.stats;
+    say!("  stream         {} vertices, {} triangles, {}", s.vertices, s.triangles, plural(s.components as u64, "component"));
+    say!(
+        "  size           {} bytes (vertex array {}, commands {}), {} commands",
+        enc.bytes.len(),
+        header.vertex_array_bytes(),
+        header.command_bytes(),
+        s.commands
+    );
+    say!("  connectivity   {} bits = {:.3} bits/triangle", s.connectivity_bits, s.bits_per_triangle());
+    say!("  max frontier   {} (limit {})", s.max_frontier, opts.max_frontier);
+    if s.forced_nulls > 0 {
+        let extra = match unlimited_components {
+            Some(free) if s.components > free => format!("forced {} new components ({} instead of {})", s.components - free, s.components, free),
+            Some(_) => "forced no new components".to_string(),
+            None => "may have forced new components".to_string(),
+        };
+        say!("  forced NULLs   {}: the frontier limit {} {extra}", s.forced_nulls, opts.max_frontier);
+    }
+}

@@ -1,0 +1,43 @@
+//! The `cde` subcommands, one file each: each parses its arguments (clap), calls the library and
+//! prints. Shared here: printing helpers. The file helpers (bounded reads, atomic writes, one-line
+//! errors) are the library's [`testbench::files`].
+
+pub mod bench_editor;
+pub mod compress;
+pub mod decompress;
+pub mod demo;
+pub mod edit;
+pub mod finalize;
+pub mod regress;
+pub mod render;
+pub mod report;
+pub mod sim;
+pub mod soak;
+pub mod stats;
+pub mod vectors;
+pub mod verify;
+
+use std::time::Duration;
+
+/// Prints to stdout; a closed pipe (`cde stats x | head`) is not an error worth a panic.
+macro_rules! say {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout().lock(), $($t)*);
+    }};
+}
+pub(crate) use say;
+
+/// `1 component`, `2 components`.
+pub fn plural(n: u64, what: &str) -> String {
+    if n == 1 {
+        format!("{n} {what}")
+    } else {
+        format!("{n} {what}s")
+    }
+}
+
+/// A duration in milliseconds, one decimal.
+pub fn ms(d: Duration) -> String {
+    format!("{:.1} ms", d.as_secs_f64() * 1e3)
+}

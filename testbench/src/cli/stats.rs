@@ -1,0 +1,44 @@
+//! `cde stats`: a stream decoded and its statistics printed (table or JSON).
+
+use anyhow::Result;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use sw::Header;
+use testbench::files::{cannot, read_stream};
+use testbench::progress::with_spinner;
+use testbench::report::StreamReport;
+
+use super::say;
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Input stream (.bft).
+    input: PathBuf,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Reads and fully decodes a stream: its bytes, the decode and the decode's time.
+pub fn load_stream(path: &Path) -> Result<(Vec<u8>, sw::Decoded, Duration)> {
+    let bytes = read_stream(path)?;
+    let t = Instant::now();
+    let dec = with_spinner(format!("decoding {}", path.display()), || sw::decode_all(&bytes)).map_err(|e| cannot("read", path, e))?;
+    Ok((bytes, dec, t.elapsed()))
+}
+
+pub fn run(a: Args) -> Result<ExitCode> {
+    let input = a.input.as_path();
+    let (bytes, dec, _) = load_stream(input)?;
+    let header = Header::parse(&bytes).map_err(|e| cannot("read", input, e))?;
+    let r = StreamReport::new(bytes.len() as u64, &header, &dec.stats);
+    if a.json {
+        say!("{}", serde_json::to_string_pretty(&r)?);
+    } else {
+        let _ = std::io::stdout().lock().write_all(r.table(&input.display().to_string()).as_bytes());
+    }
+    Ok(ExitCode::SUCCESS)
+}

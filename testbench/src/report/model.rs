@@ -1,0 +1,56 @@
+//! The report's section 5: the cycle model on every mesh and shipped configuration, stall cycles by
+//! cause, and the model's speed.
+
+use anyhow::{anyhow, Result};
+use std::path::Path;
+
+use crate::files::{cannot, read_text};
+use crate::input::MAX_CONFIG_BYTES;
+use crate::progress::with_spinner;
+use crate::report::compression::best_of;
+
+/// The configurations of `traces/configs` the report runs.
+pub const CONFIGS: [&str; 4] = ["default", "small_frontier", "slow_memory", "narrow_bus"];
+
+/// One run: a mesh's plain stream on one configuration, downstream always ready, untraced.
+pub struct SimRow {
+    pub mesh: String,
+    pub config: &'static str,
+    pub perf: rtl_model::Perf,
+    /// `done`, or the error register's code with a word on why.
+    pub outcome: String,
+}
+
+/// All runs, and the untraced speed on dragon_vrip with default.ron (cycles, best seconds of 5).
+pub struct ModelTable {
+    pub rows: Vec<SimRow>,
+    pub speed: Option<(u64, f64)>,
+}
+
+/// Runs every (mesh, config) pair; `streams` holds (name, stream bytes).
+pub fn measure<'a>(streams: impl IntoIterator<Item = (&'a str, &'a [u8])>, cfg_dir: &Path) -> Result<ModelTable> {
+    let mut rows = Vec::new();
+    let mut speed = None;
+    for (name, bytes) in streams {
+        for c in CONFIGS {
+            let p = cfg_dir.join(format!("{c}.ron"));
+            let text = read_text(&p, MAX_CONFIG_BYTES)?;
+            let cfg = rtl_model::Config::from_ron(&text).map_err(|e| cannot("read", &p, e))?;
+            let reps = if c == "default" { 5 } else { 1 };
+            let (t, r) = with_spinner(format!("simulating {name} on {c}"), || best_of(reps, || rtl_model::simulate(&cfg, bytes, false)));
+            let r = r.map_err(|e| anyhow!("{c}: {e}"))?;
+            if c == "default" && name == "dragon_vrip" {
+                speed = Some((r.perf.cycles, t));
+            }
+            let outcome = match r.error {
+                None => "done".to_string(),
+                Some(e) => {
+                    let why = if e.code == rtl_model::ErrorCode::FrontierOverflow { "frontier deeper than the RAM" } else { "error" };
+                    format!("{} ({why})", e.code.name())
+                }
+            };
+            rows.push(SimRow { mesh: name.to_string(), config: c, perf: r.perf, outcome });
+        }
+    }
+    Ok(ModelTable { rows, speed })
+}
