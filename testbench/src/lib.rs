@@ -13,9 +13,9 @@
 //! Waveforms: [`vcd_out`] (the VCD writer of the model's probes), [`gtkw`] (GTKWave save files),
 //! [`vcd_check`] (an independent VCD checker, for tests), [`wave`] (writing them to files).
 //!
-//! Measurements and pictures: [`report`] (the paper's tables and `cde report`), [`bench_editor`] (one
-//! editor measured in its own process), [`render`] (a software rasterizer of decoded triangles),
-//! [`demo`] (the product end to end on one mesh).
+//! Measurements and pictures: [`stats`] (a stream's statistics, `cde stats`), [`report`] (the paper's
+//! tables and `cde report`), [`bench_editor`] (one editor measured in its own process), [`render`] (a
+//! software rasterizer of decoded triangles), [`demo`] (the product end to end on one mesh).
 //!
 //! Files: [`input`] (bounded reads), [`output`] (atomic writes, path checks), [`files`] (both, with
 //! one-line errors), [`progress`] (progress bars on stderr).
@@ -34,6 +34,7 @@ pub mod render;
 pub mod report;
 pub mod scoreboard;
 pub mod soak;
+pub mod stats;
 pub mod stimulus;
 pub mod vcd_check;
 pub mod vcd_out;

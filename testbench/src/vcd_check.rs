@@ -174,233 +174,268 @@ fn is_scalar_value(c: u8) -> bool {
     matches!(c, b'0' | b'1' | b'x' | b'X' | b'z' | b'Z')
 }
 
+fn err(line: usize, kind: CheckErrorKind) -> CheckError {
+    CheckError { line, kind }
+}
+
+const HEADER_CMDS: [&str; 7] = ["$timescale", "$scope", "$upscope", "$var", "$enddefinitions", "$date", "$version"];
+
+/// The checker's state between tokens.
+struct Checker<R: BufRead> {
+    tk: Tokens<R>,
+    sum: VcdSummary,
+    scopes: Vec<String>,
+    names: HashSet<String>,
+    ids: HashMap<String, IdInfo>,
+    in_body: bool,
+    /// Ids given a value in the first $dumpvars; `None` before it.
+    dumped: Option<HashSet<String>>,
+    in_dumpvars: bool,
+    first_dumpvars_done: bool,
+    last_time: Option<u64>,
+}
+
 /// Checks a VCD file read from `r`; see the module documentation for the rules.
 pub fn check(r: impl BufRead) -> Result<VcdSummary, CheckError> {
-    let mut tk = Tokens { r, line: 0, buf: Vec::new(), pos: 0, text: String::new() };
-    let mut sum = VcdSummary::default();
-    let mut scopes: Vec<String> = Vec::new();
-    let mut names: HashSet<String> = HashSet::new();
-    let mut ids: HashMap<String, IdInfo> = HashMap::new();
-    let mut in_body = false;
-    // Ids given a value in the first $dumpvars; `None` before it.
-    let mut dumped: Option<HashSet<String>> = None;
-    let mut in_dumpvars = false;
-    let mut first_dumpvars_done = false;
-    let mut last_time: Option<u64> = None;
-    let err = |line: usize, kind: CheckErrorKind| CheckError { line, kind };
-    let header_cmds = ["$timescale", "$scope", "$upscope", "$var", "$enddefinitions", "$date", "$version"];
-
-    while let Some((tok, line)) = tk.next()? {
-        if !in_body {
-            match tok.as_str() {
-                "$comment" => {
-                    tk.until_end(&tok, line)?;
-                }
-                "$date" => {
-                    tk.until_end(&tok, line)?;
-                    sum.has_date = true;
-                }
-                "$version" => {
-                    tk.until_end(&tok, line)?;
-                    sum.has_version = true;
-                }
-                "$timescale" => {
-                    let t = tk.until_end(&tok, line)?.concat();
-                    let digits: String = t.chars().take_while(|c| c.is_ascii_digit()).collect();
-                    let unit = &t[digits.len()..];
-                    let mag: u32 = digits.parse().unwrap_or(0);
-                    if !matches!(mag, 1 | 10 | 100) || !matches!(unit, "s" | "ms" | "us" | "ns" | "ps" | "fs") {
-                        return Err(err(line, CheckErrorKind::BadTimescale(t)));
-                    }
-                    sum.timescale = Some((mag, unit.to_string()));
-                }
-                "$scope" => {
-                    let a = tk.until_end(&tok, line)?;
-                    if a.len() != 2 {
-                        return Err(err(line, CheckErrorKind::Malformed(format!("$scope {}", a.join(" ")))));
-                    }
-                    scopes.push(a[1].clone());
-                    sum.scopes += 1;
-                    sum.max_depth = sum.max_depth.max(scopes.len());
-                }
-                "$upscope" => {
-                    let a = tk.until_end(&tok, line)?;
-                    if !a.is_empty() {
-                        return Err(err(line, CheckErrorKind::Malformed(format!("$upscope {}", a.join(" ")))));
-                    }
-                    if scopes.pop().is_none() {
-                        return Err(err(line, CheckErrorKind::UnbalancedUpscope));
-                    }
-                }
-                "$var" => {
-                    let a = tk.until_end(&tok, line)?;
-                    if !(4..=5).contains(&a.len()) {
-                        return Err(err(line, CheckErrorKind::Malformed(format!("$var {}", a.join(" ")))));
-                    }
-                    let (var_type, id) = (a[0].clone(), a[2].clone());
-                    let mut reference = a[3].clone();
-                    if a.len() == 5 {
-                        reference.push_str(&a[4]);
-                    }
-                    if scopes.is_empty() {
-                        return Err(err(line, CheckErrorKind::VarOutsideScope(reference)));
-                    }
-                    let path = format!("{}.{}", scopes.join("."), reference);
-                    let free_width = matches!(var_type.as_str(), "string" | "real" | "realtime" | "event");
-                    let width: u32 = match a[1].parse() {
-                        Ok(w) if free_width || (1..=64).contains(&w) => w,
-                        _ => return Err(err(line, CheckErrorKind::BadWidth { name: path, width: a[1].clone() })),
-                    };
-                    if !names.insert(path.clone()) {
-                        return Err(err(line, CheckErrorKind::DuplicateVar(path)));
-                    }
-                    if let Some(prev) = ids.get(&id) {
-                        if prev.width != width {
-                            return Err(err(line, CheckErrorKind::AliasWidth { id, first: prev.width, second: width }));
-                        }
-                    } else {
-                        ids.insert(id.clone(), IdInfo { width, var_type: var_type.clone(), name: path.clone() });
-                    }
-                    sum.vars.push(VarDecl { path, var_type, width, id, line });
-                }
-                "$enddefinitions" => {
-                    tk.until_end(&tok, line)?;
-                    if !scopes.is_empty() {
-                        return Err(err(line, CheckErrorKind::UnclosedScopes(scopes.len())));
-                    }
-                    in_body = true;
-                }
-                t if t.starts_with('$') => return Err(err(line, CheckErrorKind::UnknownCommand(tok))),
-                _ => return Err(err(line, CheckErrorKind::BodyInHeader(tok))),
-            }
-            continue;
+    let mut c = Checker {
+        tk: Tokens { r, line: 0, buf: Vec::new(), pos: 0, text: String::new() },
+        sum: VcdSummary::default(),
+        scopes: Vec::new(),
+        names: HashSet::new(),
+        ids: HashMap::new(),
+        in_body: false,
+        dumped: None,
+        in_dumpvars: false,
+        first_dumpvars_done: false,
+        last_time: None,
+    };
+    while let Some((tok, line)) = c.tk.next()? {
+        if c.in_body {
+            c.body(tok, line)?;
+        } else {
+            c.header(tok, line)?;
         }
-        // Body.
-        let b = tok.as_bytes();
-        match b[0] {
-            b'#' => {
-                let t: u64 = tok[1..].parse().map_err(|_| err(line, CheckErrorKind::BadTime(tok.clone())))?;
-                if let Some(p) = last_time {
-                    if t < p {
-                        return Err(err(line, CheckErrorKind::TimeBackwards { prev: p, got: t }));
-                    }
-                }
-                if sum.first_time.is_none() {
-                    sum.first_time = Some(t);
-                }
-                last_time = Some(t);
-                sum.last_time = Some(t);
-                sum.timesteps += 1;
+    }
+    c.finish()
+}
+
+impl<R: BufRead> Checker<R> {
+    /// One command of the header (before `$enddefinitions`).
+    fn header(&mut self, tok: String, line: usize) -> Result<(), CheckError> {
+        match tok.as_str() {
+            "$comment" => {
+                self.tk.until_end(&tok, line)?;
             }
-            b'$' => match tok.as_str() {
-                "$dumpvars" | "$dumpall" | "$dumpon" | "$dumpoff" => {
-                    if in_dumpvars {
-                        return Err(err(line, CheckErrorKind::Unterminated("$dumpvars".into())));
-                    }
-                    if tok == "$dumpvars" && !first_dumpvars_done {
-                        dumped = Some(HashSet::new());
-                        sum.dumpvars_time = Some(last_time.unwrap_or(0));
-                    }
-                    in_dumpvars = true;
+            "$date" => {
+                self.tk.until_end(&tok, line)?;
+                self.sum.has_date = true;
+            }
+            "$version" => {
+                self.tk.until_end(&tok, line)?;
+                self.sum.has_version = true;
+            }
+            "$timescale" => {
+                let t = self.tk.until_end(&tok, line)?.concat();
+                let digits: String = t.chars().take_while(|c| c.is_ascii_digit()).collect();
+                let unit = &t[digits.len()..];
+                let mag: u32 = digits.parse().unwrap_or(0);
+                if !matches!(mag, 1 | 10 | 100) || !matches!(unit, "s" | "ms" | "us" | "ns" | "ps" | "fs") {
+                    return Err(err(line, CheckErrorKind::BadTimescale(t)));
                 }
-                "$end" if in_dumpvars => {
-                    in_dumpvars = false;
-                    if dumped.is_some() {
-                        first_dumpvars_done = true;
-                    }
+                self.sum.timescale = Some((mag, unit.to_string()));
+            }
+            "$scope" => {
+                let a = self.tk.until_end(&tok, line)?;
+                if a.len() != 2 {
+                    return Err(err(line, CheckErrorKind::Malformed(format!("$scope {}", a.join(" ")))));
                 }
-                "$comment" => {
-                    tk.until_end(&tok, line)?;
+                self.scopes.push(a[1].clone());
+                self.sum.scopes += 1;
+                self.sum.max_depth = self.sum.max_depth.max(self.scopes.len());
+            }
+            "$upscope" => {
+                let a = self.tk.until_end(&tok, line)?;
+                if !a.is_empty() {
+                    return Err(err(line, CheckErrorKind::Malformed(format!("$upscope {}", a.join(" ")))));
                 }
-                t if header_cmds.contains(&t) => return Err(err(line, CheckErrorKind::HeaderCommandInBody(tok))),
-                _ => return Err(err(line, CheckErrorKind::UnknownCommand(tok))),
-            },
+                if self.scopes.pop().is_none() {
+                    return Err(err(line, CheckErrorKind::UnbalancedUpscope));
+                }
+            }
+            "$var" => {
+                let a = self.tk.until_end(&tok, line)?;
+                self.var(a, line)?;
+            }
+            "$enddefinitions" => {
+                self.tk.until_end(&tok, line)?;
+                if !self.scopes.is_empty() {
+                    return Err(err(line, CheckErrorKind::UnclosedScopes(self.scopes.len())));
+                }
+                self.in_body = true;
+            }
+            t if t.starts_with('$') => return Err(err(line, CheckErrorKind::UnknownCommand(tok))),
+            _ => return Err(err(line, CheckErrorKind::BodyInHeader(tok))),
+        }
+        Ok(())
+    }
+
+    /// A `$var` declaration's tokens: type, width, id, reference (and an optional bit range).
+    fn var(&mut self, a: Vec<String>, line: usize) -> Result<(), CheckError> {
+        if !(4..=5).contains(&a.len()) {
+            return Err(err(line, CheckErrorKind::Malformed(format!("$var {}", a.join(" ")))));
+        }
+        let (var_type, id) = (a[0].clone(), a[2].clone());
+        let mut reference = a[3].clone();
+        if a.len() == 5 {
+            reference.push_str(&a[4]);
+        }
+        if self.scopes.is_empty() {
+            return Err(err(line, CheckErrorKind::VarOutsideScope(reference)));
+        }
+        let path = format!("{}.{}", self.scopes.join("."), reference);
+        let free_width = matches!(var_type.as_str(), "string" | "real" | "realtime" | "event");
+        let width: u32 = match a[1].parse() {
+            Ok(w) if free_width || (1..=64).contains(&w) => w,
+            _ => return Err(err(line, CheckErrorKind::BadWidth { name: path, width: a[1].clone() })),
+        };
+        if !self.names.insert(path.clone()) {
+            return Err(err(line, CheckErrorKind::DuplicateVar(path)));
+        }
+        if let Some(prev) = self.ids.get(&id) {
+            if prev.width != width {
+                return Err(err(line, CheckErrorKind::AliasWidth { id, first: prev.width, second: width }));
+            }
+        } else {
+            self.ids.insert(id.clone(), IdInfo { width, var_type: var_type.clone(), name: path.clone() });
+        }
+        self.sum.vars.push(VarDecl { path, var_type, width, id, line });
+        Ok(())
+    }
+
+    /// One token of the body: a timestep, a command or a value change.
+    fn body(&mut self, tok: String, line: usize) -> Result<(), CheckError> {
+        match tok.as_bytes()[0] {
+            b'#' => self.time(&tok, line),
+            b'$' => self.body_command(tok, line),
             c if is_scalar_value(c) => {
                 let id = &tok[1..];
-                let info = ids.get(id).ok_or_else(|| err(line, CheckErrorKind::UndeclaredId(id.to_string())))?;
+                let info = self.ids.get(id).ok_or_else(|| err(line, CheckErrorKind::UndeclaredId(id.to_string())))?;
                 if info.width != 1 || matches!(info.var_type.as_str(), "string" | "real" | "realtime") {
-                    return Err(err(
-                        line,
-                        CheckErrorKind::KindMismatch {
-                            name: info.name.clone(),
-                            kind: "scalar",
-                            var_type: info.var_type.clone(),
-                            width: info.width,
-                        },
-                    ));
+                    let (name, var_type, width) = (info.name.clone(), info.var_type.clone(), info.width);
+                    return Err(err(line, CheckErrorKind::KindMismatch { name, kind: "scalar", var_type, width }));
                 }
-                note(&mut dumped, first_dumpvars_done, in_dumpvars, id);
-                sum.changes += 1;
+                self.changed(id);
+                Ok(())
             }
-            b'b' | b'B' | b'r' | b'R' | b's' | b'S' => {
-                let (vline, value) = (line, tok[1..].to_string());
-                let (id, _) = tk.next()?.ok_or_else(|| err(vline, CheckErrorKind::Malformed(tok.clone())))?;
-                let info = ids.get(&id).ok_or_else(|| err(vline, CheckErrorKind::UndeclaredId(id.clone())))?;
-                let is_string = info.var_type == "string";
-                let is_real = matches!(info.var_type.as_str(), "real" | "realtime");
-                let kind = match b[0] {
-                    b'b' | b'B' => "vector",
-                    b'r' | b'R' => "real",
-                    _ => "string",
-                };
-                let ok_kind = match kind {
-                    "vector" => !is_string && !is_real,
-                    "real" => is_real,
-                    _ => is_string,
-                };
-                if !ok_kind {
-                    return Err(err(
-                        vline,
-                        CheckErrorKind::KindMismatch {
-                            name: info.name.clone(),
-                            kind,
-                            var_type: info.var_type.clone(),
-                            width: info.width,
-                        },
-                    ));
-                }
-                match kind {
-                    "vector" => {
-                        if value.is_empty() || !value.bytes().all(is_scalar_value) {
-                            return Err(err(vline, CheckErrorKind::BadValue { name: info.name.clone(), value }));
-                        }
-                        if value.len() > info.width as usize {
-                            return Err(err(
-                                vline,
-                                CheckErrorKind::TooWide {
-                                    name: info.name.clone(),
-                                    bits: value.len(),
-                                    value,
-                                    width: info.width,
-                                },
-                            ));
-                        }
-                    }
-                    "real" if value.parse::<f64>().is_err() => {
-                        return Err(err(vline, CheckErrorKind::BadValue { name: info.name.clone(), value }));
-                    }
-                    _ => {}
-                }
-                note(&mut dumped, first_dumpvars_done, in_dumpvars, &id);
-                sum.changes += 1;
-            }
-            _ => return Err(err(line, CheckErrorKind::BadValue { name: String::new(), value: tok })),
+            b'b' | b'B' | b'r' | b'R' | b's' | b'S' => self.value_change(tok, line),
+            _ => Err(err(line, CheckErrorKind::BadValue { name: String::new(), value: tok })),
         }
     }
-    let end = tk.line.max(1);
-    if !in_body {
-        return Err(err(end, CheckErrorKind::MissingEnddefinitions));
-    }
-    if in_dumpvars {
-        return Err(err(end, CheckErrorKind::Unterminated("$dumpvars".into())));
-    }
-    let dumped = dumped.ok_or_else(|| err(end, CheckErrorKind::MissingDumpvars))?;
-    for v in &sum.vars {
-        if !dumped.contains(&v.id) {
-            return Err(err(end, CheckErrorKind::NotInitialised { name: v.path.clone(), id: v.id.clone() }));
+
+    fn time(&mut self, tok: &str, line: usize) -> Result<(), CheckError> {
+        let t: u64 = tok[1..].parse().map_err(|_| err(line, CheckErrorKind::BadTime(tok.to_string())))?;
+        if let Some(p) = self.last_time {
+            if t < p {
+                return Err(err(line, CheckErrorKind::TimeBackwards { prev: p, got: t }));
+            }
         }
+        if self.sum.first_time.is_none() {
+            self.sum.first_time = Some(t);
+        }
+        self.last_time = Some(t);
+        self.sum.last_time = Some(t);
+        self.sum.timesteps += 1;
+        Ok(())
     }
-    Ok(sum)
+
+    fn body_command(&mut self, tok: String, line: usize) -> Result<(), CheckError> {
+        match tok.as_str() {
+            "$dumpvars" | "$dumpall" | "$dumpon" | "$dumpoff" => {
+                if self.in_dumpvars {
+                    return Err(err(line, CheckErrorKind::Unterminated("$dumpvars".into())));
+                }
+                if tok == "$dumpvars" && !self.first_dumpvars_done {
+                    self.dumped = Some(HashSet::new());
+                    self.sum.dumpvars_time = Some(self.last_time.unwrap_or(0));
+                }
+                self.in_dumpvars = true;
+            }
+            "$end" if self.in_dumpvars => {
+                self.in_dumpvars = false;
+                if self.dumped.is_some() {
+                    self.first_dumpvars_done = true;
+                }
+            }
+            "$comment" => {
+                self.tk.until_end(&tok, line)?;
+            }
+            t if HEADER_CMDS.contains(&t) => return Err(err(line, CheckErrorKind::HeaderCommandInBody(tok))),
+            _ => return Err(err(line, CheckErrorKind::UnknownCommand(tok))),
+        }
+        Ok(())
+    }
+
+    /// A vector (`bVALUE ID`), real (`rVALUE ID`) or string (`sVALUE ID`) change.
+    fn value_change(&mut self, tok: String, vline: usize) -> Result<(), CheckError> {
+        let value = tok[1..].to_string();
+        let (id, _) = self.tk.next()?.ok_or_else(|| err(vline, CheckErrorKind::Malformed(tok.clone())))?;
+        let info = self.ids.get(&id).ok_or_else(|| err(vline, CheckErrorKind::UndeclaredId(id.clone())))?;
+        let is_string = info.var_type == "string";
+        let is_real = matches!(info.var_type.as_str(), "real" | "realtime");
+        let kind = match tok.as_bytes()[0] {
+            b'b' | b'B' => "vector",
+            b'r' | b'R' => "real",
+            _ => "string",
+        };
+        let ok_kind = match kind {
+            "vector" => !is_string && !is_real,
+            "real" => is_real,
+            _ => is_string,
+        };
+        let name = info.name.clone();
+        if !ok_kind {
+            let (var_type, width) = (info.var_type.clone(), info.width);
+            return Err(err(vline, CheckErrorKind::KindMismatch { name, kind, var_type, width }));
+        }
+        match kind {
+            "vector" => {
+                if value.is_empty() || !value.bytes().all(is_scalar_value) {
+                    return Err(err(vline, CheckErrorKind::BadValue { name, value }));
+                }
+                if value.len() > info.width as usize {
+                    return Err(err(vline, CheckErrorKind::TooWide { name, bits: value.len(), value, width: info.width }));
+                }
+            }
+            "real" if value.parse::<f64>().is_err() => return Err(err(vline, CheckErrorKind::BadValue { name, value })),
+            _ => {}
+        }
+        self.changed(&id);
+        Ok(())
+    }
+
+    /// Counts a value change of `id` (and its initialisation inside the first `$dumpvars`).
+    fn changed(&mut self, id: &str) {
+        note(&mut self.dumped, self.first_dumpvars_done, self.in_dumpvars, id);
+        self.sum.changes += 1;
+    }
+
+    /// The checks at the end of the file.
+    fn finish(self) -> Result<VcdSummary, CheckError> {
+        let end = self.tk.line.max(1);
+        if !self.in_body {
+            return Err(err(end, CheckErrorKind::MissingEnddefinitions));
+        }
+        if self.in_dumpvars {
+            return Err(err(end, CheckErrorKind::Unterminated("$dumpvars".into())));
+        }
+        let dumped = self.dumped.ok_or_else(|| err(end, CheckErrorKind::MissingDumpvars))?;
+        for v in &self.sum.vars {
+            if !dumped.contains(&v.id) {
+                return Err(err(end, CheckErrorKind::NotInitialised { name: v.path.clone(), id: v.id.clone() }));
+            }
+        }
+        Ok(self.sum)
+    }
 }
 
 /// Records `id` as initialised when inside the first `$dumpvars`.

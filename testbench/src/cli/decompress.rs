@@ -7,8 +7,7 @@ use std::process::ExitCode;
 use testbench::files::{cannot, check_paths};
 use testbench::progress::with_spinner;
 
-use super::stats::load_stream;
-use super::{ms, say};
+use super::{load_stream, ms, say};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {

@@ -1,16 +1,15 @@
 //! `cde edit`: a RON edit script applied to a stream in the compressed domain, whole or not at all.
 
 use anyhow::Result;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use sw::edit::{script, EditOptions, Session};
-use testbench::files::{cannot, check_paths, read_stream, read_text, write_file};
+use sw::edit::script;
+use testbench::files::{cannot, check_paths, read_text, write_file};
 use testbench::input::MAX_SCRIPT_BYTES;
-use testbench::progress::with_spinner;
 
-use super::say;
+use super::{open_session, say};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -24,12 +23,6 @@ pub struct Args {
     output: PathBuf,
 }
 
-/// Opens a stream file for editing.
-pub fn open(input: &Path) -> Result<Session> {
-    let bytes = read_stream(input)?;
-    with_spinner(format!("opening {} for editing", input.display()), || Session::open(&bytes, EditOptions::default())).map_err(|e| cannot("read", input, e))
-}
-
 /// Applies a RON script whole or not at all; nothing is written on any error.
 pub fn run(a: Args) -> Result<ExitCode> {
     let (input, script_path, output) = (a.input.as_path(), a.script.as_path(), a.output.as_path());
@@ -37,7 +30,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     check_paths(&[(Some(input), "the input"), (Some(script_path), "the --script file")], &[(Some(output), "the output")], &[(input, output)])?;
     let text = read_text(script_path, MAX_SCRIPT_BYTES)?;
     let ops = script::parse_script(&text).map_err(|e| cannot("parse", script_path, e))?;
-    let mut s = open(input)?;
+    let mut s = open_session(input)?;
     let t = Instant::now();
     s.apply_script(&ops).map_err(|e| cannot("apply", script_path, e))?;
     let el = t.elapsed();

@@ -7,8 +7,7 @@ use std::process::ExitCode;
 
 use testbench::files::{cannot, check_paths, index_map_text, write_stream_and_map};
 
-use super::edit::open;
-use super::say;
+use super::{open_session, say};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -26,7 +25,7 @@ pub struct Args {
 pub fn run(a: Args) -> Result<ExitCode> {
     let (input, output, index_map) = (a.input.as_path(), a.output.as_path(), a.index_map.as_deref());
     check_paths(&[(Some(input), "the input")], &[(Some(output), "the output"), (index_map, "the --index-map output")], &[(input, output)])?;
-    let s = open(input)?;
+    let s = open_session(input)?;
     let (bytes, map) = s.finalize().map_err(|e| cannot("finalize", input, e))?;
     // The stream and its map appear together, or neither does.
     write_stream_and_map(output, &bytes, index_map, || index_map_text(&map))?;

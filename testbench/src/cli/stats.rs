@@ -2,16 +2,14 @@
 
 use anyhow::Result;
 use std::io::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
-use std::time::{Duration, Instant};
 
 use sw::Header;
-use testbench::files::{cannot, read_stream};
-use testbench::progress::with_spinner;
-use testbench::report::StreamReport;
+use testbench::files::cannot;
+use testbench::stats::StreamReport;
 
-use super::say;
+use super::{load_stream, say};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -20,14 +18,6 @@ pub struct Args {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     json: bool,
-}
-
-/// Reads and fully decodes a stream: its bytes, the decode and the decode's time.
-pub fn load_stream(path: &Path) -> Result<(Vec<u8>, sw::Decoded, Duration)> {
-    let bytes = read_stream(path)?;
-    let t = Instant::now();
-    let dec = with_spinner(format!("decoding {}", path.display()), || sw::decode_all(&bytes)).map_err(|e| cannot("read", path, e))?;
-    Ok((bytes, dec, t.elapsed()))
 }
 
 pub fn run(a: Args) -> Result<ExitCode> {

@@ -21,7 +21,7 @@ use crate::files::{cannot, write_file};
 use crate::golden::Golden;
 use crate::progress::{bar, with_spinner};
 use crate::render::{stream_png, Source};
-use crate::report::StreamReport;
+use crate::stats::StreamReport;
 use crate::scoreboard::verify;
 use crate::stimulus::Stimulus;
 

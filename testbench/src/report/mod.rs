@@ -6,7 +6,7 @@
 //! * [`editing`]: Tables 2 and 3, Figures 5 and 6, add-face at scale.
 //! * [`figure7`]: editors in capped processes on subdivided dragon_vrip.
 //! * [`model`]: the cycle model on every configuration.
-//! * [`markdown`], [`plots`]: the rendering. [`machine`]: CPU, memory, load. [`stream`]: `cde stats`.
+//! * [`markdown`], [`plots`]: the rendering. [`machine`]: CPU, memory, load.
 
 pub mod compression;
 pub mod editing;
@@ -15,7 +15,6 @@ pub mod machine;
 pub mod markdown;
 pub mod model;
 pub mod plots;
-pub mod stream;
 
 use anyhow::{anyhow, Result};
 use std::path::{Path, PathBuf};
@@ -27,8 +26,6 @@ use crate::files::{cannot, read_text, write_file};
 use crate::input::MAX_CONFIG_BYTES;
 use crate::progress::with_spinner;
 use crate::render::{stream_png, Source};
-
-pub use stream::StreamReport;
 
 /// The meshes of the paper's evaluation and the awkward one with the deepest frontier after dragon.
 pub const EDIT_MESHES: [&str; 4] = ["paper/bun_zipper", "paper/horse", "paper/dragon_vrip", "awkward/turbineblade"];

@@ -1,0 +1,441 @@
+//! The streaming VCD writer: the header (scopes, variables, `$dumpvars`) from a signal list, then one
+//! sample per cycle, only the variables that changed.
+
+use rtl_model::Signal;
+use std::borrow::Cow;
+use std::io::{self, BufWriter, Write};
+use vcd::{IdCode, SimulationCommand, Value, VarType};
+
+use super::{time_of, valid_name, NameTable, VcdError, VcdOptions, CLK, DERIVED, NO_NAME, RST};
+
+/// One variable of the file (besides `clk` and `rst`).
+#[derive(Clone, Debug)]
+enum ColKind {
+    /// The model signal at this index of the sample.
+    Wire { src: usize },
+    /// A name variable.
+    Name { src: usize, gate: Option<usize>, table: NameTable },
+}
+
+#[derive(Clone, Debug)]
+struct Column {
+    /// Full dotted name under the top scope.
+    name: String,
+    width: u8,
+    kind: ColKind,
+    id: IdCode,
+}
+
+/// A variable of the file, as [`VcdWriter::variables`] lists them.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct VarInfo {
+    /// Full hierarchical name: `cde_decoder.frontier.head`.
+    pub path: String,
+    /// The VCD identifier code.
+    pub id: String,
+    /// Width in bits (1 for `string` variables).
+    pub width: u32,
+    /// A `string` variable (name of an enumerated value).
+    pub is_string: bool,
+    /// The index of the model signal it shows (the source, for a name variable); `None` for `clk`, `rst`.
+    pub signal: Option<usize>,
+}
+
+/// The scope tree, in first-appearance order.
+#[derive(Default)]
+struct Node {
+    name: String,
+    items: Vec<Item>,
+}
+
+enum Item {
+    Var(usize),
+    Scope(Node),
+}
+
+impl Node {
+    fn insert(&mut self, path: &[&str], col: usize) {
+        match path {
+            [] => self.items.push(Item::Var(col)),
+            [first, rest @ ..] => {
+                let pos = self.items.iter().position(|i| matches!(i, Item::Scope(n) if n.name == *first));
+                let idx = match pos {
+                    Some(p) => p,
+                    None => {
+                        self.items.push(Item::Scope(Node { name: first.to_string(), items: Vec::new() }));
+                        self.items.len() - 1
+                    }
+                };
+                if let Item::Scope(n) = &mut self.items[idx] {
+                    n.insert(rest, col);
+                }
+            }
+        }
+    }
+}
+
+/// Counters of what a [`VcdWriter`] wrote.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct VcdStats {
+    /// Cycles written.
+    pub cycles: u64,
+    /// The first and last cycle written.
+    pub first: Option<u64>,
+    pub last: Option<u64>,
+    /// Value changes written after `$dumpvars`.
+    pub changes: u64,
+}
+
+/// Streaming VCD writer for probe samples. [`VcdWriter::new`] writes the header; each
+/// [`VcdWriter::sample`] one cycle (cycles outside the window are skipped); [`VcdWriter::finish`] closes
+/// the last cycle and flushes. Output goes through a [`BufWriter`].
+pub struct VcdWriter<W: Write> {
+    w: vcd::Writer<BufWriter<W>>,
+    opts: VcdOptions,
+    signals: Vec<Signal>,
+    cols: Vec<Column>,
+    clk: IdCode,
+    rst: IdCode,
+    /// The values written last, per column (name columns: the source value, or `u64::MAX` when gated off).
+    cur: Vec<u64>,
+    started: bool,
+    last_seen: Option<u64>,
+    stats: VcdStats,
+    bits: Vec<Value>,
+}
+
+impl<W: Write> VcdWriter<W> {
+    /// Validates the options and the signal list (names as [`rtl_model::signals`] gives them, widths
+    /// 1..=64, no duplicates) and writes the header up to `$enddefinitions`.
+    pub fn new(out: W, signals: &[Signal], opts: &VcdOptions) -> Result<VcdWriter<W>, VcdError> {
+        opts.validate()?;
+        let find = |n: &str| signals.iter().position(|s| s.name == n);
+        let mut cols = Vec::new();
+        for (i, s) in signals.iter().enumerate() {
+            if !valid_name(s.name) {
+                return Err(VcdError::BadName(s.name.to_string()));
+            }
+            if !(1..=64).contains(&s.width) {
+                return Err(VcdError::BadWidth { name: s.name.to_string(), width: s.width });
+            }
+            cols.push(Column { name: s.name.to_string(), width: s.width, kind: ColKind::Wire { src: i }, id: IdCode::FIRST });
+            if opts.names {
+                for d in DERIVED.iter().filter(|d| d.source == s.name) {
+                    let gate = match d.gate {
+                        Some(g) => match find(g) {
+                            Some(gi) => Some(gi),
+                            None => continue,
+                        },
+                        None => None,
+                    };
+                    cols.push(Column {
+                        name: d.name.to_string(),
+                        width: 1,
+                        kind: ColKind::Name { src: i, gate, table: d.table },
+                        id: IdCode::FIRST,
+                    });
+                }
+            }
+        }
+        {
+            let mut seen = std::collections::HashSet::new();
+            for c in &cols {
+                if c.name == CLK || c.name == RST || !seen.insert(c.name.as_str()) {
+                    return Err(VcdError::Duplicate(c.name.clone()));
+                }
+            }
+        }
+        // Identifier codes: clk, rst, then the columns in signal order.
+        let clk = IdCode::from(0u64);
+        let rst = IdCode::from(1u64);
+        for (i, c) in cols.iter_mut().enumerate() {
+            c.id = IdCode::from(i as u64 + 2);
+        }
+        let mut root = Node::default();
+        for (i, c) in cols.iter().enumerate() {
+            let parts: Vec<&str> = c.name.split('.').collect();
+            // Every part but the last is a scope (split yields at least one part).
+            root.insert(&parts[..parts.len() - 1], i);
+        }
+        let mut w = vcd::Writer::new(BufWriter::with_capacity(1 << 16, out));
+        let window = match opts.window {
+            Some((a, b)) => format!("cycles {a} to {b}"),
+            None => "every cycle".to_string(),
+        };
+        w.comment(&format!(
+            "cde rtl_model probe signals, {window}; cycle c starts at time (c + {}) * {}, clk rises there and falls at + {}",
+            opts.reset_cycles,
+            opts.period,
+            opts.period / 2
+        ))?;
+        w.timescale(opts.timescale, opts.unit)?;
+        w.add_module(&opts.top)?;
+        w.var_def(VarType::Wire, 1, clk, CLK, None)?;
+        w.var_def(VarType::Wire, 1, rst, RST, None)?;
+        write_node(&mut w, &root, &cols)?;
+        w.upscope()?;
+        w.enddefinitions()?;
+        let n = cols.len();
+        Ok(VcdWriter {
+            w,
+            opts: opts.clone(),
+            signals: signals.to_vec(),
+            cols,
+            clk,
+            rst,
+            cur: vec![0; n],
+            started: false,
+            last_seen: None,
+            stats: VcdStats::default(),
+            bits: Vec::with_capacity(64),
+        })
+    }
+
+    /// Whether cycle `c` is in the window (a caller may skip sampling the others).
+    pub fn wants(&self, c: u64) -> bool {
+        self.opts.in_window(c)
+    }
+
+    /// The options in force.
+    pub fn options(&self) -> &VcdOptions {
+        &self.opts
+    }
+
+    /// Every variable in declaration order: `clk`, `rst`, then the signals with their name variables.
+    pub fn variables(&self) -> Vec<VarInfo> {
+        let top = &self.opts.top;
+        let mut v = vec![
+            VarInfo { path: format!("{top}.{CLK}"), id: self.clk.to_string(), width: 1, is_string: false, signal: None },
+            VarInfo { path: format!("{top}.{RST}"), id: self.rst.to_string(), width: 1, is_string: false, signal: None },
+        ];
+        for c in &self.cols {
+            let (signal, is_string) = match c.kind {
+                ColKind::Wire { src } => (src, false),
+                ColKind::Name { src, .. } => (src, true),
+            };
+            v.push(VarInfo {
+                path: format!("{top}.{}", c.name),
+                id: c.id.to_string(),
+                width: c.width as u32,
+                is_string,
+                signal: Some(signal),
+            });
+        }
+        v
+    }
+
+    /// Notes that cycle `cycle`, outside the window, ran without being sampled (so that cycle order is
+    /// still checked and a file whose window the run never reached can say where the run ended).
+    /// A cycle inside the window must be [`VcdWriter::sample`]d instead.
+    pub fn skip(&mut self, cycle: u64) -> Result<(), VcdError> {
+        if let Some(prev) = self.last_seen {
+            if cycle <= prev {
+                return Err(VcdError::CycleOrder { prev, got: cycle });
+            }
+        }
+        if self.opts.in_window(cycle) {
+            return Err(VcdError::Options(format!("cycle {cycle} is in the window: sample it")));
+        }
+        self.last_seen = Some(cycle);
+        Ok(())
+    }
+
+    /// Writes cycle `cycle` with the model's sample `values` (in the order of the signal list), if it
+    /// is in the window; returns whether it was written. Cycles must increase from call to call (gaps
+    /// are allowed: the clock then stays low across them).
+    pub fn sample(&mut self, cycle: u64, values: &[u64]) -> Result<bool, VcdError> {
+        if values.len() != self.signals.len() {
+            return Err(VcdError::SampleLength { cycle, expected: self.signals.len(), got: values.len() });
+        }
+        if let Some(prev) = self.last_seen {
+            if cycle <= prev {
+                return Err(VcdError::CycleOrder { prev, got: cycle });
+            }
+        }
+        self.last_seen = Some(cycle);
+        if !self.opts.in_window(cycle) {
+            return Ok(false);
+        }
+        for (s, &v) in self.signals.iter().zip(values) {
+            if s.width < 64 && v >> s.width != 0 {
+                return Err(VcdError::ValueTooWide { cycle, name: s.name.to_string(), value: v, width: s.width });
+            }
+        }
+        let t = time_of(&self.opts, cycle).ok_or(VcdError::TimeOverflow(cycle))?;
+        let half = self.opts.period / 2;
+        let th = t.checked_add(half).ok_or(VcdError::TimeOverflow(cycle))?;
+        if !self.started {
+            self.started = true;
+            self.stats.first = Some(cycle);
+            if cycle == 0 && self.opts.reset_cycles > 0 {
+                // Reset prologue from time 0: rst high, every signal unknown.
+                self.w.timestamp(0)?;
+                self.w.begin(SimulationCommand::Dumpvars)?;
+                self.w.change_scalar(self.clk, Value::V1)?;
+                self.w.change_scalar(self.rst, Value::V1)?;
+                for i in 0..self.cols.len() {
+                    self.write_unknown(i)?;
+                }
+                self.w.end()?;
+                for r in 0..self.opts.reset_cycles {
+                    if r > 0 {
+                        self.w.timestamp(r * self.opts.period)?;
+                        self.w.change_scalar(self.clk, Value::V1)?;
+                    }
+                    self.w.timestamp(r * self.opts.period + half)?;
+                    self.w.change_scalar(self.clk, Value::V0)?;
+                }
+                self.w.timestamp(t)?;
+                self.w.change_scalar(self.clk, Value::V1)?;
+                self.w.change_scalar(self.rst, Value::V0)?;
+                for i in 0..self.cols.len() {
+                    self.cur[i] = self.col_value(i, values);
+                    self.write_col(i)?;
+                }
+            } else {
+                self.w.timestamp(t)?;
+                self.w.begin(SimulationCommand::Dumpvars)?;
+                self.w.change_scalar(self.clk, Value::V1)?;
+                self.w.change_scalar(self.rst, Value::V0)?;
+                for i in 0..self.cols.len() {
+                    self.cur[i] = self.col_value(i, values);
+                    self.write_col(i)?;
+                }
+                self.w.end()?;
+            }
+        } else {
+            self.w.timestamp(t)?;
+            self.w.change_scalar(self.clk, Value::V1)?;
+            for i in 0..self.cols.len() {
+                let v = self.col_value(i, values);
+                if v != self.cur[i] {
+                    self.cur[i] = v;
+                    self.write_col(i)?;
+                    self.stats.changes += 1;
+                }
+            }
+        }
+        self.w.timestamp(th)?;
+        self.w.change_scalar(self.clk, Value::V0)?;
+        self.stats.cycles += 1;
+        self.stats.last = Some(cycle);
+        Ok(true)
+    }
+
+    /// Closes the last cycle (a final rising clock edge at its end) and flushes. A file whose window
+    /// saw no cycle (the run ended before it) gets a `$comment` saying so and a `$dumpvars` with every
+    /// signal unknown at the window's start, so that it is still complete. To get the sink back, pass
+    /// `&mut sink` to [`VcdWriter::new`].
+    pub fn finish(mut self) -> Result<VcdStats, VcdError> {
+        match self.stats.last {
+            Some(last) => {
+                let t = time_of(&self.opts, last + 1).ok_or(VcdError::TimeOverflow(last + 1))?;
+                self.w.timestamp(t)?;
+                self.w.change_scalar(self.clk, Value::V1)?;
+            }
+            None => {
+                let from = self.opts.window.map_or(0, |(a, _)| a);
+                let t = time_of(&self.opts, from).ok_or(VcdError::TimeOverflow(from))?;
+                let msg = match self.last_seen {
+                    Some(c) => format!("no cycle in the window: the run ended at cycle {c}"),
+                    None => "no cycle in the window: nothing was sampled".to_string(),
+                };
+                self.w.comment(&msg)?;
+                self.w.timestamp(t)?;
+                self.w.begin(SimulationCommand::Dumpvars)?;
+                self.w.change_scalar(self.clk, Value::V0)?;
+                self.w.change_scalar(self.rst, Value::V0)?;
+                for i in 0..self.cols.len() {
+                    self.write_unknown(i)?;
+                }
+                self.w.end()?;
+            }
+        }
+        self.w.flush()?;
+        Ok(self.stats)
+    }
+
+    /// A column's value in a sample: the signal's value, or for a name column the source's value
+    /// (`u64::MAX` while the gate is zero).
+    #[inline]
+    fn col_value(&self, i: usize, values: &[u64]) -> u64 {
+        match self.cols[i].kind {
+            ColKind::Wire { src } => values[src],
+            ColKind::Name { src, gate, .. } => match gate {
+                Some(g) if values[g] == 0 => u64::MAX,
+                _ => values[src],
+            },
+        }
+    }
+
+    fn write_col(&mut self, i: usize) -> io::Result<()> {
+        let c = &self.cols[i];
+        let v = self.cur[i];
+        match c.kind {
+            ColKind::Wire { .. } if c.width == 1 => {
+                self.w.change_scalar(c.id, if v & 1 == 1 { Value::V1 } else { Value::V0 })
+            }
+            ColKind::Wire { .. } => {
+                let n = (64 - v.leading_zeros()).max(1);
+                self.bits.clear();
+                self.bits.extend((0..n).rev().map(|b| if (v >> b) & 1 == 1 { Value::V1 } else { Value::V0 }));
+                self.w.change_vector(c.id, self.bits.iter().copied())
+            }
+            ColKind::Name { table, .. } => {
+                let s: Cow<'static, str> = if v == u64::MAX {
+                    Cow::Borrowed(NO_NAME)
+                } else {
+                    match table.name(v) {
+                        Some(n) => Cow::Borrowed(n),
+                        None => Cow::Owned(format!("?{v}")),
+                    }
+                };
+                self.w.change_string(c.id, &s)
+            }
+        }
+    }
+
+    fn write_unknown(&mut self, i: usize) -> io::Result<()> {
+        let c = &self.cols[i];
+        match c.kind {
+            ColKind::Wire { .. } if c.width == 1 => self.w.change_scalar(c.id, Value::X),
+            ColKind::Wire { .. } => self.w.change_vector(c.id, [Value::X]),
+            ColKind::Name { .. } => self.w.change_string(c.id, NO_NAME),
+        }
+    }
+}
+
+fn write_node<W: Write>(w: &mut vcd::Writer<W>, node: &Node, cols: &[Column]) -> io::Result<()> {
+    for item in &node.items {
+        match item {
+            Item::Var(i) => {
+                let c = &cols[*i];
+                let leaf = c.name.rsplit('.').next().unwrap_or(&c.name);
+                match c.kind {
+                    ColKind::Wire { .. } => w.var_def(VarType::Wire, c.width as u32, c.id, leaf, None)?,
+                    ColKind::Name { .. } => w.var_def(VarType::String, 1, c.id, leaf, None)?,
+                }
+            }
+            Item::Scope(n) => {
+                w.add_module(&n.name)?;
+                write_node(w, n, cols)?;
+                w.upscope()?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Writes a whole VCD from `samples` (`(cycle, values)` in increasing cycle order) to `out`.
+pub fn write_vcd<'a, W: Write>(
+    signals: &[Signal],
+    samples: impl IntoIterator<Item = (u64, &'a [u64])>,
+    opts: &VcdOptions,
+    out: W,
+) -> Result<VcdStats, VcdError> {
+    let mut w = VcdWriter::new(out, signals, opts)?;
+    for (c, v) in samples {
+        w.sample(c, v)?;
+    }
+    w.finish()
+}
