@@ -219,7 +219,7 @@ pub fn verify_bounded(
         if cycle.0 & ((1 << 20) - 1) == 0 && cycle.0 > 0 {
             tick(cycle.0);
         }
-        let (tri_ready, vtx_ready, mem_ready) = pat.next();
+        let (tri_ready, vtx_ready, mem_ready) = pat.next_cycle();
         let o = m.clock(Inputs { rst: false, tri_ready, vtx_ready, mem_ready });
         cov.observe(g, &o);
         if let Some(t) = o.tri {

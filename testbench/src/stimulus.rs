@@ -58,15 +58,15 @@ pub struct ReadyPattern {
 
 impl ReadyPattern {
     /// (tri_ready, vtx_ready, mem_ready) for the next cycle.
-    pub fn next(&mut self) -> (bool, bool, bool) {
+    pub fn next_cycle(&mut self) -> (bool, bool, bool) {
         let p = [self.s.tri_ready, self.s.vtx_ready, self.s.mem_ready];
-        for i in 0..3 {
-            if p[i] >= 256 {
+        for (i, &p) in p.iter().enumerate() {
+            if p >= 256 {
                 self.state[i] = true;
                 continue;
             }
             if self.left[i] == 0 {
-                self.state[i] = (self.rng.below(256) as u32) < p[i];
+                self.state[i] = (self.rng.below(256) as u32) < p;
                 self.left[i] = 1 + self.rng.below(2 * self.s.burst.max(1) as u64 - 1) as u32;
             }
             self.left[i] -= 1;

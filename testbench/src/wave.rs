@@ -28,7 +28,7 @@ pub fn write_vcd_files(
     let mut run = None;
     let mut failure = None;
     write_atomic(vcd, |w| {
-        match crate::vcd_out::write_run_vcd_bounded(cfg, bytes, |_| pat.next(), window, max_cycles, w) {
+        match crate::vcd_out::write_run_vcd_bounded(cfg, bytes, |_| pat.next_cycle(), window, max_cycles, w) {
             Ok(r) => run = Some(r),
             Err(e) => {
                 let msg = e.to_string();
