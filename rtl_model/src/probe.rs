@@ -40,10 +40,17 @@ fn b(x: bool) -> u64 {
     x as u64
 }
 
-/// Visits every signal in a fixed order with its value.
+/// Visits every signal in a fixed order with its value: scope by scope, in pipeline order.
 fn visit(m: &Model, w: &Wires, f: &mut dyn FnMut(&'static str, u8, u64)) {
-    let r = &m.fc.regs;
-    let pos_mask = m.cfg.frontier.depth as u64 - 1;
+    visit_fetch(m, w, f);
+    visit_decoder(m, w, f);
+    visit_frontier(m, w, f);
+    visit_output(m, w, f);
+    visit_ctl(m, f);
+}
+
+/// Clock, top-level status, memory port, FETCH, HDR and CRC.
+fn visit_fetch(m: &Model, w: &Wires, f: &mut dyn FnMut(&'static str, u8, u64)) {
     f("clk.cycle", 64, m.cycle.0);
     f("top.done", 1, b(m.ctl.done));
     f("top.error", 1, b(m.ctl.err.code as u8 != 0));
@@ -73,7 +80,10 @@ fn visit(m: &Model, w: &Wires, f: &mut dyn FnMut(&'static str, u8, u64)) {
     f("crc.c", 32, m.crc.c as u64);
     f("crc.zeros_left", 32, m.crc.zeros_left);
     f("crc.stored", 32, m.crc.stored as u64);
-    // command FIFO and decoder
+}
+
+/// CFIFO, DEC and CMDQ.
+fn visit_decoder(m: &Model, w: &Wires, f: &mut dyn FnMut(&'static str, u8, u64)) {
     f("cfifo.count", 11, m.cfifo.len() as u64);
     f("cfifo.valid", 1, b(!m.cfifo.is_empty()));
     f("cfifo.pop", 1, b(w.dec.take && !m.cfifo.is_empty()));
@@ -91,7 +101,12 @@ fn visit(m: &Model, w: &Wires, f: &mut dyn FnMut(&'static str, u8, u64)) {
     let c0 = m.cmdq.get(0);
     f("cmdq.head_opcode", 4, c0.map_or(0, |c| c.op as u64));
     f("cmdq.head_index", 32, c0.map_or(0, |c| c.index));
-    // frontier controller
+}
+
+/// FC, the frontier registers as the execute stage sees them, and FRAM's two banks.
+fn visit_frontier(m: &Model, w: &Wires, f: &mut dyn FnMut(&'static str, u8, u64)) {
+    let r = &m.fc.regs;
+    let pos_mask = m.cfg.frontier.depth as u64 - 1;
     f("fc.retire", 1, b(w.fc.retired.is_some()));
     f("fc.retire_opcode", 4, w.fc.retired.map_or(0, |x| x.1 as u64));
     f("fc.stall_cause", 3, w.fc.stall as u64);
@@ -136,7 +151,10 @@ fn visit(m: &Model, w: &Wires, f: &mut dyn FnMut(&'static str, u8, u64)) {
         f(nm[6], 32, q.data as u64);
         f(nm[7], 1, b(q.bypass));
     }
-    // assembly, outputs
+}
+
+/// ASM, OFIFO and the triangle port, VFIFO and the vertex port.
+fn visit_output(m: &Model, w: &Wires, f: &mut dyn FnMut(&'static str, u8, u64)) {
     f("asm.valid", 1, b(m.asm.slot.is_some()));
     f("asm.ready", 1, b(m.asm.ready(m)));
     f("asm.deleted", 1, m.asm.slot.map_or(0, |t| b(t.deleted)));
@@ -160,7 +178,10 @@ fn visit(m: &Model, w: &Wires, f: &mut dyn FnMut(&'static str, u8, u64)) {
     f("vtx.y", 16, vr.q[1] as u64);
     f("vtx.z", 16, vr.q[2] as u64);
     f("vtx.colour", 16, vr.colour as u64);
-    // error register and counters
+}
+
+/// CTL: the error register and counters.
+fn visit_ctl(m: &Model, f: &mut dyn FnMut(&'static str, u8, u64)) {
     f("err.code", 4, m.ctl.err.code as u64);
     f("err.cycle", 64, m.ctl.err.cycle.0);
     f("err.command", 32, m.ctl.err.command);
