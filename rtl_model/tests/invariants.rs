@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::Pattern;
+use common::{check_golden, Pattern};
 use rtl_model::crc::crc32;
 use rtl_model::{signals, Config, Inputs, Model};
 
@@ -148,13 +148,5 @@ fn counters_match_the_golden_record() {
         }
     }
     text.push_str("]\n");
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fixture_perf.ron");
-    if std::env::var("CDE_BLESS").is_ok() {
-        std::fs::write(&path, &text).unwrap();
-    }
-    let want = std::fs::read_to_string(&path).unwrap_or_default();
-    if want != text {
-        let diff: Vec<String> = want.lines().zip(text.lines()).filter(|(a, b)| a != b).take(3).map(|(a, b)| format!("expected {a}\n     got {b}")).collect();
-        panic!("counters differ from {} (re-bless on purpose with CDE_BLESS=1):\n{}", path.display(), diff.join("\n"));
-    }
+    check_golden("fixture_perf.ron", &text, "counters differ");
 }
