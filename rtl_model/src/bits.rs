@@ -9,12 +9,15 @@ pub struct BitBuf {
 }
 
 impl BitBuf {
+    /// Capacity in bits.
     pub const CAP: u32 = 256;
 
+    /// Valid bits held.
     #[inline]
     pub fn len(&self) -> u32 {
         self.n
     }
+    /// No valid bit held.
     #[inline]
     pub fn is_empty(&self) -> bool {
         self.n == 0

@@ -31,9 +31,11 @@ pub struct FrontierConfig {
     pub max_skip: u32,
 }
 
+/// The hardware parameters (`traces/configs/*.ron`; docs/rtl.md section 7).
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Config {
+    /// The memory port.
     pub mem: MemConfig,
     /// Command-stream word FIFO depth (words).
     pub cmd_fifo_words: u32,
@@ -41,6 +43,7 @@ pub struct Config {
     pub vtx_fifo_words: u32,
     /// Decoded-command queue between the decoder and the frontier controller (2 ..= 8).
     pub cmd_queue: u32,
+    /// The frontier RAM and the controller's register windows.
     pub frontier: FrontierConfig,
     /// Triangle output FIFO depth (2 ..= 1024).
     pub out_fifo: u32,
@@ -69,12 +72,22 @@ impl Default for Config {
     }
 }
 
+/// A configuration that cannot be read or breaks a range of docs/rtl.md section 7.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum ConfigError {
+    /// The RON text does not parse (or names an unknown field).
     #[error("cannot parse the configuration: {0}")]
     Parse(String),
+    /// A field outside its range.
     #[error("configuration field {field} = {value}: {rule}")]
-    Invalid { field: &'static str, value: u64, rule: &'static str },
+    Invalid {
+        /// The field's name (`frontier.depth`).
+        field: &'static str,
+        /// Its value.
+        value: u64,
+        /// The rule it breaks.
+        rule: &'static str,
+    },
 }
 
 fn check(field: &'static str, value: u64, ok: bool, rule: &'static str) -> Result<(), ConfigError> {
@@ -93,10 +106,12 @@ impl Config {
         Ok(c)
     }
 
+    /// The configuration as pretty-printed RON (the format [`Config::from_ron`] reads).
     pub fn to_ron(&self) -> String {
         ron::ser::to_string_pretty(self, ron::ser::PrettyConfig::default()).unwrap_or_default()
     }
 
+    /// Checks every field's range (docs/rtl.md section 7).
     pub fn validate(&self) -> Result<(), ConfigError> {
         let m = &self.mem;
         let f = &self.frontier;

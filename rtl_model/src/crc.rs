@@ -17,6 +17,7 @@ const fn make_table() -> [u32; 256] {
     t
 }
 
+/// The CRC-32 byte table (reflected polynomial 0xEDB88320).
 pub static TABLE: [u32; 256] = make_table();
 
 const fn make_slices() -> [[u32; 256]; 8] {
@@ -146,7 +147,9 @@ use crate::model::{Model, Wires};
 /// linearity `V ^ C` is then the CRC register after the whole stream (docs/rtl.md, "Integrity").
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct CrcUnit {
+    /// Engine V's CRC register (`crc.v`).
     pub v: u32,
+    /// Engine C's CRC register (`crc.c`).
     pub c: u32,
     /// Bytes engine V has taken (header and vertex array).
     pub v_bytes: u64,
@@ -154,8 +157,11 @@ pub struct CrcUnit {
     pub c_bytes: u64,
     /// Zero bytes engine V has still to run over (set once V is complete).
     pub zeros_left: u64,
+    /// Engine V has taken all its bytes.
     pub v_complete: bool,
+    /// The stored CRC-32 (the stream's last 4 bytes), as collected so far.
     pub stored: u32,
+    /// How many of the stored CRC's bytes have arrived.
     pub stored_bytes: u32,
 }
 
@@ -186,6 +192,7 @@ impl CrcUnit {
             None
         }
     }
+    /// The stored CRC-32.
     #[inline]
     pub fn stored(&self) -> u32 {
         self.stored

@@ -11,8 +11,10 @@ use crate::types::{cmdflag, Cmd, ErrorCode, Op};
 /// The longest command: START with status bit and three OLD corners of 31-bit ids.
 pub const MAX_CMD_BITS: u32 = 8 + 1 + 3 * 32;
 
+/// DEC: the 256-bit bit aligner and the prefix decoder, one command a cycle into the command queue.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Decoder {
+    /// The aligner (command bits only, MSB first).
     pub buf: BitBuf,
     /// Command-stream bit offset of the buffer's top bit.
     pub pos: u64,
@@ -33,9 +35,11 @@ pub struct DecOut {
     pub starved: bool,
 }
 
+/// The decoder's verdict on the bits at the top of the aligner.
 pub enum Decoded {
     /// Not enough bits yet.
     Wait,
+    /// A whole command (or a fault token).
     Cmd(Cmd),
 }
 
@@ -155,6 +159,7 @@ pub const REF_NEAR: [(i64, u8, u8); 8] =
     [(3, 0, 0), (4, 0, 0), (-3, 1, 0), (4, 0, 1), (5, 0, 1), (-3, 0, 0), (-2, 0, 0), (5, 0, 0)];
 
 impl Decoder {
+    /// Phase A: the command pushed into the queue and the word taken from the FIFO this cycle.
     #[inline]
     pub fn comb(&self, m: &Model) -> DecOut {
         let mut out = DecOut::default();
@@ -237,11 +242,13 @@ impl Decoder {
 pub struct DecNext {
     /// A command (or fault token) was issued: `consume` bits leave the aligner.
     pub issued: bool,
+    /// Bits the issued command takes.
     pub consume: u32,
     /// It was END or a fault token.
     pub stop: bool,
     /// Bits loaded into the aligner (MSB-aligned), `load_bits` of them (0: none).
     pub load: u128,
+    /// How many of `load`'s bits are valid.
     pub load_bits: u32,
 }
 

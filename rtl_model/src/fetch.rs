@@ -6,22 +6,30 @@ use crate::model::{Model, Wires};
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 #[repr(u8)]
 pub enum StreamId {
+    /// The 96 header bytes.
     #[default]
     Header = 0,
+    /// The command stream (`cmd_off .. len`, the CRC included).
     Command = 1,
+    /// The vertex array (`96 .. cmd_off`).
     Vertex = 2,
 }
 
+/// A memory read request (one word).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct MemReq {
+    /// The stream that issued it.
     pub stream: StreamId,
     /// Word address (byte address / word_bytes).
     pub addr: u64,
 }
 
+/// A memory read response, `read_latency` cycles after its request.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct MemRsp {
+    /// The stream that issued the request.
     pub stream: StreamId,
+    /// Word address (byte address / word_bytes).
     pub addr: u64,
     /// The word's bytes, first byte in the top 8 bits (MSB-aligned); bytes past the image read as 0.
     pub data: u128,
@@ -68,15 +76,18 @@ pub struct Memory {
     in_flight: u32,
 }
 
+/// The memory pipeline's next state: the request entering it and the count in flight.
 pub struct MemNext {
     slot: Option<MemReq>,
     in_flight: u32,
 }
 
 impl Memory {
+    /// A memory of `latency` cycles (at least 1), empty.
     pub fn new(latency: u32) -> Memory {
         Memory { pipe: vec![None; latency.max(1) as usize], head: 0, in_flight: 0 }
     }
+    /// Requests in flight.
     #[inline]
     pub fn in_flight(&self) -> u32 {
         self.in_flight
@@ -90,11 +101,13 @@ impl Memory {
             data: read_word(&m.image, r.addr, m.cfg.mem.word_bytes),
         })
     }
+    /// Phase B: this cycle's request enters the pipeline.
     #[inline]
     pub fn next(&self, w: &Wires) -> MemNext {
         let out = self.pipe[self.head].is_some() as u32;
         MemNext { slot: w.fetch, in_flight: self.in_flight + w.fetch.is_some() as u32 - out }
     }
+    /// The clock edge.
     #[inline]
     pub fn commit(&mut self, n: MemNext) {
         self.pipe[self.head] = n.slot;
@@ -110,27 +123,38 @@ impl Memory {
 /// credit-based flow control into the word FIFOs and a round-robin arbiter onto the memory port.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Fetch {
+    /// Header stream: next word address.
     pub hdr_next: u64,
+    /// Header stream: end word address (exclusive).
     pub hdr_end: u64,
     /// The command and vertex streams have been set up from the checked header.
     pub started: bool,
+    /// Command stream: next word address.
     pub cmd_next: u64,
+    /// Command stream: end word address (exclusive).
     pub cmd_end: u64,
+    /// Vertex stream: next word address.
     pub vtx_next: u64,
+    /// Vertex stream: end word address (exclusive).
     pub vtx_end: u64,
+    /// Requests in flight, all streams.
     pub in_flight: u32,
+    /// Command-stream requests in flight (its FIFO's credit).
     pub in_flight_cmd: u32,
+    /// Vertex-stream requests in flight (its FIFO's credit).
     pub in_flight_vtx: u32,
     /// The last grant went to the vertex stream (round-robin state).
     pub rr_vtx: bool,
 }
 
 impl Fetch {
+    /// The reset state for a `word_bytes` wide bus: the header stream first.
     pub fn reset(word_bytes: u32) -> Fetch {
         // rr_vtx starts set: on the first tie the command stream goes first.
         Fetch { hdr_end: 96 / word_bytes as u64, rr_vtx: true, ..Default::default() }
     }
 
+    /// Phase A: the request issued this cycle, if any (credit and round-robin).
     #[inline]
     pub fn comb(&self, m: &Model) -> Option<MemReq> {
         if m.ctl.halted() || self.in_flight >= m.cfg.mem.max_outstanding {
@@ -216,9 +240,13 @@ impl Fetch {
 /// The command and vertex address generators' start and end, set up once the header has checked.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct StreamSetup {
+    /// Vertex stream: first word address.
     pub vtx_next: u64,
+    /// Vertex stream: end word address (exclusive).
     pub vtx_end: u64,
+    /// Command stream: first word address.
     pub cmd_next: u64,
+    /// Command stream: end word address (exclusive).
     pub cmd_end: u64,
 }
 
@@ -226,8 +254,11 @@ pub struct StreamSetup {
 /// (its stream), the response returned (its stream).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct FetchNext {
+    /// The command and vertex streams are set up this cycle.
     pub setup: Option<StreamSetup>,
+    /// A request issued this cycle (its stream).
     pub issued: Option<StreamId>,
+    /// A response returned this cycle (its stream).
     pub returned: Option<StreamId>,
 }
 
@@ -240,23 +271,28 @@ pub struct WordFifo {
     stream: StreamId,
 }
 
+/// A word FIFO's next state: the word pushed and whether the front is popped.
 pub struct FifoNext {
     push: Option<(u64, u128)>,
     pop: bool,
 }
 
 impl WordFifo {
+    /// An empty FIFO of `cap` words for `stream`'s responses.
     pub fn new(cap: u32, stream: StreamId) -> WordFifo {
         WordFifo { buf: vec![(0, 0); cap as usize], head: 0, len: 0, stream }
     }
+    /// Words held.
     #[inline]
     pub fn len(&self) -> u32 {
         self.len
     }
+    /// No word held.
     #[inline]
     pub fn is_empty(&self) -> bool {
         self.len == 0
     }
+    /// The front word `(address, data)`.
     #[inline]
     pub fn front(&self) -> Option<(u64, u128)> {
         if self.len > 0 {
@@ -274,6 +310,7 @@ impl WordFifo {
         };
         FifoNext { push, pop: pop && self.len > 0 }
     }
+    /// The clock edge.
     #[inline]
     pub fn commit(&mut self, n: FifoNext) {
         self.commit_push(n.push.map(|(addr, data)| MemRsp { stream: self.stream, addr, data }).as_ref(), n.pop);

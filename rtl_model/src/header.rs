@@ -5,23 +5,37 @@ use crate::fetch::StreamId;
 use crate::model::{Model, Wires};
 use crate::types::{ErrorCode, HeaderCheck};
 
+/// Header length in bytes.
 pub const HEADER_LEN: u64 = 96;
+/// Length of the stored CRC-32 at the end of the stream.
 pub const CRC_LEN: u64 = 4;
+/// Header flag: every face command carries a status bit (STATUS_BITS).
 pub const FLAG_STATUS_BITS: u16 = 1;
+/// Header flag: vertex records carry a colour.
 pub const FLAG_COLOURS: u16 = 2;
+/// The largest vertex count: 2^31 - 2 (ids are below 2^31 - 2; 2^31 - 1 stays free).
 pub const MAX_VERTICES: u32 = (1 << 31) - 2;
 
 /// The parsed and checked header, with the values the stages derive from it.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Hdr {
+    /// Header flags (`FLAG_STATUS_BITS`, `FLAG_COLOURS`).
     pub flags: u16,
+    /// Bits per quantized coordinate (1..=16).
     pub quant_bits: u8,
+    /// Vertices in the vertex array, isolated ones included.
     pub vertex_count: u32,
+    /// Triangles the command stream enumerates.
     pub triangle_count: u32,
+    /// Commands, END included.
     pub command_count: u32,
+    /// Components (START commands).
     pub component_count: u32,
+    /// The largest frontier length the stream reaches.
     pub max_frontier: u32,
+    /// Isolated vertices (the last records of the array, in no triangle).
     pub isolated: u32,
+    /// Bits of the command stream.
     pub command_bits: u64,
     /// Bits per vertex record.
     pub record_bits: u32,
@@ -40,16 +54,19 @@ pub struct Hdr {
 }
 
 impl Hdr {
+    /// Faces carry a status bit.
     #[inline]
     pub fn status_bits(&self) -> bool {
         self.flags & FLAG_STATUS_BITS != 0
     }
+    /// Vertex records carry a colour.
     #[inline]
     pub fn colours(&self) -> bool {
         self.flags & FLAG_COLOURS != 0
     }
 }
 
+/// `hdr.state`: collecting, checking, checked (ok or bad).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum HdrState {
     /// Collecting header bytes.
@@ -57,15 +74,20 @@ pub enum HdrState {
     Collect,
     /// All 96 bytes in: the check runs this cycle.
     Check,
+    /// The check passed: the fields and the values derived from them.
     Ok(Hdr),
     /// The check failed: (code, detail).
     Bad(ErrorCode, u64),
 }
 
+/// HDR: collects the 96 header bytes from the memory responses and checks them in one cycle.
 #[derive(Clone, Copy, Debug)]
 pub struct HeaderUnit {
+    /// The header bytes collected so far.
     pub bytes: [u8; 96],
+    /// How many of them have arrived.
     pub got: u32,
+    /// Collect, check, ok or bad.
     pub state: HdrState,
 }
 
@@ -75,6 +97,7 @@ impl Default for HeaderUnit {
     }
 }
 
+/// Bits of an OLD id for `n` vertices: `max(1, ceil(log2 n))`.
 pub fn id_bits(n: u32) -> u32 {
     if n <= 2 {
         1
@@ -197,6 +220,7 @@ pub fn check_header(
 }
 
 impl HeaderUnit {
+    /// The checked header, once the check has passed.
     #[inline]
     pub fn checked(&self) -> Option<&Hdr> {
         match &self.state {

@@ -4,6 +4,8 @@
 //! Structure, timing and signal names follow docs/rtl.md. Entry points: [`Model`] (clock by clock, with
 //! [`Model::clock`] / [`Model::clock_probed`]), [`simulate`] (run to the end), [`Config`] (RON).
 
+#![warn(missing_docs)]
+
 pub mod bits;
 pub mod config;
 pub mod crc;

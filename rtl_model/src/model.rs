@@ -18,13 +18,21 @@ use crate::types::{Cycle, ErrorCode, ErrorInfo, Inputs, Outputs, Perf, Stall, Tr
 /// Phase A outputs: every wire between stages in one cycle.
 #[derive(Clone, Copy, Debug)]
 pub struct Wires {
+    /// This cycle's inputs.
     pub inp: Inputs,
+    /// FETCH: the memory request issued.
     pub fetch: Option<MemReq>,
+    /// The memory response returned.
     pub mem: Option<MemRsp>,
+    /// DEC's outputs.
     pub dec: DecOut,
+    /// FC's plan: combinational outputs and next registers.
     pub fc: FcPlan,
+    /// ASM's outputs.
     pub asm: AsmOut,
+    /// The triangle port (output FIFO head).
     pub out: OutPort,
+    /// The vertex port.
     pub vtx: VtxOut,
 }
 
@@ -48,8 +56,11 @@ impl Wires {
 /// Error register, done flag, counters and watchdog.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Control {
+    /// The sticky error register.
     pub err: ErrorInfo,
+    /// `done`: the stream decoded, checked and delivered.
     pub done: bool,
+    /// The performance counters.
     pub perf: Perf,
     /// Cycles since the last progress anywhere.
     pub idle: u64,
@@ -58,6 +69,7 @@ pub struct Control {
 }
 
 impl Control {
+    /// `done` or an error: everything halts.
     pub fn halted(&self) -> bool {
         self.done || self.err.code != ErrorCode::None
     }
@@ -238,6 +250,7 @@ impl Model {
         })
     }
 
+    /// The configuration the model was built with.
     pub fn config(&self) -> &Config {
         &self.cfg
     }
@@ -245,6 +258,7 @@ impl Model {
     pub fn cycle(&self) -> Cycle {
         self.cycle
     }
+    /// `done` (registered): the stream decoded, checked and delivered.
     pub fn done(&self) -> bool {
         self.ctl.done
     }
@@ -256,6 +270,7 @@ impl Model {
             Some(self.ctl.err)
         }
     }
+    /// The performance counters so far.
     pub fn perf(&self) -> &Perf {
         &self.ctl.perf
     }
@@ -511,11 +526,17 @@ impl Model {
 /// What a run produced.
 #[derive(Clone, Debug, Default)]
 pub struct RunResult {
+    /// The performance counters at the end.
     pub perf: Perf,
+    /// The error register, if set.
     pub error: Option<ErrorInfo>,
+    /// The run ended with `done`.
     pub done: bool,
+    /// Triangles emitted, in order (when collected).
     pub triangles: Vec<Triangle>,
+    /// Deleted faces dropped by the status-bit filter (when collected).
     pub suppressed: Vec<Triangle>,
+    /// Vertex records delivered, in order (when collected).
     pub vertices: Vec<VertexRecord>,
 }
 

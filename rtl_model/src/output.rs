@@ -9,6 +9,7 @@ use crate::types::{Inputs, Triangle, VertexRecord};
 /// FIFO; a deleted one (status bit set) is dropped here and counted as suppressed.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Assembly {
+    /// The assembly register `{v0, v1, v2, deleted, op, command}`; empty when None.
     pub slot: Option<Triangle>,
 }
 
@@ -36,6 +37,7 @@ impl Assembly {
     pub fn ready(&self, m: &Model) -> bool {
         self.slot.is_none() || self.moves(m)
     }
+    /// Phase A: the face moves on (emitted or suppressed) this cycle.
     #[inline]
     pub fn comb(&self, m: &Model) -> AsmOut {
         let moves = self.moves(m);
@@ -60,6 +62,7 @@ impl Assembly {
             None
         }
     }
+    /// Phase B: load the execute stage's face, clear, or hold.
     #[inline]
     pub fn next<'w>(&self, m: &Model, w: &'w Wires) -> AsmNext<'w> {
         match &w.fc.tri {
@@ -68,6 +71,7 @@ impl Assembly {
             None => AsmNext::Hold,
         }
     }
+    /// The clock edge.
     #[inline]
     pub fn commit(&mut self, n: AsmNext) {
         match n {
@@ -81,8 +85,11 @@ impl Assembly {
 /// The assembly register's next state: the execute stage's face (from its wire), empty, or as it is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum AsmNext<'w> {
+    /// Load the execute stage's face (taken from its wire).
     Load(&'w Triangle),
+    /// Empty: the face moved on.
     Clear,
+    /// As it is.
     Hold,
 }
 
@@ -94,6 +101,7 @@ pub struct TriFifo {
     len: u32,
 }
 
+/// The triangle port's outputs in one cycle.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct OutPort {
     /// `out.valid`: a triangle at the head, its vertices delivered.
@@ -104,6 +112,7 @@ pub struct OutPort {
     pub fire: bool,
 }
 
+/// The output FIFO's next state: the face pushed and whether the head is popped.
 pub struct TriFifoNext<'a> {
     /// The face the assembly register emits (its register content).
     push: Option<&'a Triangle>,
@@ -111,17 +120,21 @@ pub struct TriFifoNext<'a> {
 }
 
 impl TriFifo {
+    /// An empty FIFO of `cap` triangles.
     pub fn new(cap: u32) -> TriFifo {
         TriFifo { buf: vec![Triangle::default(); cap as usize], head: 0, len: 0 }
     }
+    /// Triangles held (`ofifo.count`).
     #[inline]
     pub fn len(&self) -> u32 {
         self.len
     }
+    /// No triangle held.
     #[inline]
     pub fn is_empty(&self) -> bool {
         self.len == 0
     }
+    /// The triangle at the head.
     #[inline]
     pub fn front(&self) -> Option<Triangle> {
         if self.len > 0 {
@@ -130,6 +143,7 @@ impl TriFifo {
             None
         }
     }
+    /// Phase A: the triangle port (valid, held for its vertices, transfer).
     #[inline]
     pub fn comb(&self, m: &Model, inp: &Inputs) -> OutPort {
         let mut o = OutPort::default();
@@ -148,10 +162,12 @@ impl TriFifo {
         }
         o
     }
+    /// Phase B: the assembly register's face pushed, the head popped when it transferred.
     #[inline]
     pub fn next<'a>(&self, asm: &'a Assembly, w: &Wires) -> TriFifoNext<'a> {
         TriFifoNext { push: if w.asm.emit { asm.slot.as_ref() } else { None }, pop: w.out.fire }
     }
+    /// The clock edge.
     #[inline]
     pub fn commit(&mut self, n: TriFifoNext) {
         let cap = self.buf.len();
@@ -172,6 +188,7 @@ impl TriFifo {
 /// output FIFO, whose read side is the model's vertex port (`vtx.valid` / `vtx.ready`).
 #[derive(Clone, Debug)]
 pub struct VertexChannel {
+    /// The unpacker's 256-bit aligner (vertex-array bits, MSB first).
     pub buf: BitBuf,
     /// Records unpacked.
     pub produced: u32,
@@ -182,6 +199,7 @@ pub struct VertexChannel {
     len: u32,
 }
 
+/// The vertex channel's outputs in one cycle.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct VtxOut {
     /// The unpacker takes the vertex FIFO's front word.
@@ -194,6 +212,7 @@ pub struct VtxOut {
     pub fire: bool,
 }
 
+/// The vertex channel's next state as the changes the clock edge makes.
 pub struct VtxNext {
     /// A record was unpacked: `consume` bits leave the aligner and the record enters the FIFO.
     consume: u32,
@@ -206,6 +225,7 @@ pub struct VtxNext {
 }
 
 impl VertexChannel {
+    /// A channel with an output FIFO of `cap` records.
     pub fn new(cap: u32) -> VertexChannel {
         VertexChannel {
             buf: BitBuf::default(),
@@ -216,6 +236,7 @@ impl VertexChannel {
             len: 0,
         }
     }
+    /// Records in the output FIFO.
     #[inline]
     pub fn fifo_len(&self) -> u32 {
         self.len
@@ -229,6 +250,7 @@ impl VertexChannel {
             None
         }
     }
+    /// Phase A: the record unpacked, the word taken, the vertex port (valid, transfer).
     #[inline]
     pub fn comb(&self, m: &Model, inp: &Inputs) -> VtxOut {
         let mut o = VtxOut::default();

@@ -8,7 +8,9 @@ use crate::header::{id_bits, FLAG_COLOURS, FLAG_STATUS_BITS};
 /// MSB-first bit writer.
 #[derive(Clone, Debug, Default)]
 pub struct BitWriter {
+    /// The bytes written (the last one padded with zeros).
     pub bytes: Vec<u8>,
+    /// Bits written.
     pub bits: u64,
 }
 
@@ -41,55 +43,83 @@ pub enum RefForm {
 /// A command to encode. `st` is the status bit (written only in streams with STATUS_BITS).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum C {
+    /// NEW.
     New {
+        /// The status bit.
         st: bool,
     },
+    /// CLOSE_RIGHT.
     CloseRight {
+        /// The status bit.
         st: bool,
     },
+    /// CLOSE_LEFT.
     CloseLeft {
+        /// The status bit.
         st: bool,
     },
+    /// REF.
     Ref {
+        /// The signed distance d.
         d: i64,
+        /// kill_right.
         kr: bool,
+        /// kill_left.
         kl: bool,
+        /// The status bit.
         st: bool,
+        /// Which payload form to write.
         form: RefForm,
     },
+    /// NULL.
     Null,
+    /// OLD.
     Old {
+        /// The vertex id.
         id: u32,
+        /// The status bit.
         st: bool,
     },
+    /// CLOSE_BOTH.
     CloseBoth {
+        /// The status bit.
         st: bool,
     },
-    /// Corners: None = NEW, Some(id) = OLD.
+    /// START. Corners: None = NEW, Some(id) = OLD.
     Start {
+        /// The three corners.
         corners: [Option<u32>; 3],
+        /// The status bit.
         st: bool,
     },
+    /// END.
     End,
 }
 
 impl C {
+    /// NEW, status bit clear.
+    // `new` names the command NEW here, not a constructor: a `Default` for C would mean nothing.
     #[allow(clippy::new_without_default)]
     pub fn new() -> C {
         C::New { st: false }
     }
+    /// CLOSE_RIGHT, status bit clear.
     pub fn cr() -> C {
         C::CloseRight { st: false }
     }
+    /// CLOSE_LEFT, status bit clear.
     pub fn cl() -> C {
         C::CloseLeft { st: false }
     }
+    /// CLOSE_BOTH, status bit clear.
     pub fn cb() -> C {
         C::CloseBoth { st: false }
     }
+    /// START with three NEW corners, status bit clear.
     pub fn start() -> C {
         C::Start { corners: [None; 3], st: false }
     }
+    /// REF d without kills, status bit clear, the shortest form.
     pub fn rf(d: i64) -> C {
         C::Ref { d, kr: false, kl: false, st: false, form: RefForm::Auto }
     }
@@ -123,11 +153,15 @@ impl C {
 /// Everything but the commands.
 #[derive(Clone, Debug)]
 pub struct Spec {
+    /// STATUS_BITS: every face command carries a status bit.
     pub status_bits: bool,
+    /// Vertex records carry a colour.
     pub colours: bool,
+    /// Bits per quantized coordinate.
     pub quant_bits: u8,
     /// Vertex records (x, y, z, colour), `vertex_count` of them.
     pub records: Vec<([u32; 3], u16)>,
+    /// The last `isolated` records are isolated vertices.
     pub isolated: u32,
     /// The header's max_frontier; None: an upper bound computed from the commands.
     pub max_frontier: Option<u32>,

@@ -17,15 +17,24 @@ impl fmt::Display for Cycle {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
 #[repr(u8)]
 pub enum Op {
+    /// NEW: a face with a new vertex (`next_vertex`).
     #[default]
     New = 0,
+    /// CLOSE_RIGHT: the face (F[0], F[1], F[2]).
     CloseRight = 1,
+    /// CLOSE_LEFT: the face (F[0], F[1], F[n-1]).
     CloseLeft = 2,
+    /// REF: the face (F[0], F[1], F[k]) with a vertex further along the frontier.
     Ref = 3,
+    /// NULL: no face; the edge F[0] is dead (rotated to the tail).
     Null = 4,
+    /// OLD: a face with an already introduced (or isolated) vertex.
     Old = 5,
+    /// CLOSE_BOTH: the last face of a three-entry frontier.
     CloseBoth = 6,
+    /// START: a new component's seed triangle.
     Start = 7,
+    /// END: the end of the command stream.
     End = 8,
     /// Not a command: the decoder met an error at this command and passes it down in order.
     Fault = 15,
@@ -50,6 +59,7 @@ impl Op {
     pub fn is_face(self) -> bool {
         !matches!(self, Op::Null | Op::End | Op::Fault)
     }
+    /// The opcode's name as docs/format.md writes it (`CLOSE_RIGHT`).
     pub fn name(self) -> &'static str {
         match self {
             Op::New => "NEW",
@@ -81,7 +91,9 @@ pub mod cmdflag {
 /// One decoded command, as it sits in the command queue.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Cmd {
+    /// The opcode.
     pub op: Op,
+    /// Flag bits ([`cmdflag`]).
     pub flags: u8,
     /// Bits the command occupies.
     pub len: u8,
@@ -98,6 +110,7 @@ pub struct Cmd {
 }
 
 impl Cmd {
+    /// The status bit (STATUS_BITS): the face is deleted.
     #[inline]
     pub fn status(&self) -> bool {
         self.flags & cmdflag::STATUS != 0
@@ -107,16 +120,20 @@ impl Cmd {
 /// A face as the model emits it (or suppresses it, when its status bit is set).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize)]
 pub struct Triangle {
+    /// The vertex ids.
     pub v: [u32; 3],
+    /// The opcode of the command that enumerated it.
     pub op: Op,
     /// Index of the command that enumerated it.
     pub command: u64,
+    /// The status bit was set: a deleted face (suppressed, not emitted).
     pub deleted: bool,
 }
 
 /// One vertex record from the vertex array, in first-appearance order.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize)]
 pub struct VertexRecord {
+    /// The record's index in the vertex array (its vertex id).
     pub index: u32,
     /// Quantized x, y, z.
     pub q: [u32; 3],
@@ -128,6 +145,7 @@ pub struct VertexRecord {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize)]
 #[repr(u8)]
 pub enum ErrorCode {
+    /// No error.
     #[default]
     None = 0,
     /// The header fails a rule of docs/format.md section 1 (detail: which check, see [`HeaderCheck`]).
@@ -159,6 +177,7 @@ pub enum ErrorCode {
 }
 
 impl ErrorCode {
+    /// The code's name as docs/rtl.md section 5 writes it (`ref_out_of_range`).
     pub fn name(self) -> &'static str {
         match self {
             ErrorCode::None => "none",
@@ -183,26 +202,42 @@ impl ErrorCode {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(u8)]
 pub enum HeaderCheck {
+    /// Fewer than 96 bytes.
     TooShort = 1,
+    /// The magic is not `CDEB`.
     Magic = 2,
+    /// An unsupported version.
     Version = 3,
+    /// Unknown flag bits.
     Flags = 4,
+    /// `quant_bits` outside 1..=16.
     QuantBits = 5,
+    /// Reserved bytes not zero.
     Reserved = 6,
+    /// A bounding-box coordinate is not finite.
     BboxNotFinite = 7,
+    /// The bounding box's minimum exceeds its maximum.
     BboxOrder = 8,
+    /// `vertex_count` above 2^31 - 2.
     VertexCount = 9,
+    /// `isolated` above `vertex_count`.
     Isolated = 10,
+    /// `command_count` above `command_bits` (every command takes at least one bit).
     CommandCount = 11,
+    /// `triangle_count` above `command_count`.
     TriangleCount = 12,
+    /// `component_count` above `triangle_count`.
     ComponentCount = 13,
+    /// `max_frontier` above `command_count + 3`.
     MaxFrontier = 14,
+    /// The stream length differs from the header's (the DMA descriptor's length).
     Length = 15,
 }
 
 /// The sticky error register.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
 pub struct ErrorInfo {
+    /// The error code (the first error wins).
     pub code: ErrorCode,
     /// Cycle in which the fault was detected.
     pub cycle: Cycle,
@@ -210,6 +245,7 @@ pub struct ErrorInfo {
     pub command: u64,
     /// Bit offset of that command in the command stream.
     pub bit: u64,
+    /// Code-specific detail (docs/rtl.md section 5).
     pub detail: u64,
 }
 
@@ -253,25 +289,39 @@ pub enum Stall {
 /// The performance counters.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
 pub struct Perf {
+    /// Cycles from reset to `done` or `error`, inclusive.
     pub cycles: u64,
+    /// Commands retired.
     pub commands: u64,
+    /// Triangles emitted.
     pub triangles: u64,
+    /// Deleted faces dropped by the status-bit filter.
     pub suppressed: u64,
+    /// Stall cycles: no decoded command.
     pub stall_input_starvation: u64,
+    /// Stall cycles: the face cannot enter ASM.
     pub stall_output_backpressure: u64,
+    /// Stall cycles: an entry still in the RAM, or the tail buffer full.
     pub stall_frontier_hazard: u64,
+    /// Stall cycles: implicit steps only.
     pub stall_implicit_step: u64,
+    /// Stall cycles: the output FIFO waits for its head's vertex records.
     pub stall_vertex_wait: u64,
+    /// Stall cycles: header, pipeline fill, CRC zero feed, drain.
     pub stall_other: u64,
     /// Implicit steps performed (rotations + compactions), fused into command cycles or not.
     pub implicit_steps: u64,
+    /// Implicit steps that rotated a dead head to the tail.
     pub rotations: u64,
+    /// Implicit steps that compacted a dead head away.
     pub compactions: u64,
     /// REFs whose target (or killed neighbour) came from the RAM.
     pub ref_ram_reads: u64,
     /// Cycles a REF waited for its target to be read from the RAM (part of the frontier hazard stalls).
     pub ref_ram_waits: u64,
+    /// Memory read requests issued.
     pub mem_requests: u64,
+    /// Vertex records delivered.
     pub vertices: u64,
     /// Largest frontier length reached.
     pub max_frontier: u64,
@@ -280,6 +330,7 @@ pub struct Perf {
 }
 
 impl Perf {
+    /// Stall cycles of every cause (`cycles = commands + stalls`).
     pub fn stalls(&self) -> u64 {
         self.stall_input_starvation
             + self.stall_output_backpressure
@@ -288,6 +339,7 @@ impl Perf {
             + self.stall_vertex_wait
             + self.stall_other
     }
+    /// Commands retired per cycle (0 before the first cycle).
     pub fn commands_per_cycle(&self) -> f64 {
         if self.cycles == 0 {
             0.0
