@@ -69,11 +69,7 @@ fn queues_stay_within_their_depths_and_the_memory_count_adds_up() {
     let idx = |n: &str| sigs.iter().position(|s| s.name == n).unwrap_or_else(|| panic!("no probe {n}"));
     let (cmdq, cfifo, vfifo, ofifo, outst, req, rsp) =
         (idx("cmdq.count"), idx("cfifo.count"), idx("vfifo.count"), idx("ofifo.count"), idx("mem.outstanding"), idx("mem.req_valid"), idx("mem.rsp_valid"));
-    let mut small = Config::default();
-    small.cmd_queue = 2;
-    small.cmd_fifo_words = 3;
-    small.vtx_fifo_words = 3;
-    small.out_fifo = 2;
+    let mut small = Config { cmd_queue: 2, cmd_fifo_words: 3, vtx_fifo_words: 3, out_fifo: 2, ..Default::default() };
     small.mem.max_outstanding = 3;
     small.mem.read_latency = 5;
     let mut cases = configs();
