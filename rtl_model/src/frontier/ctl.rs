@@ -2,13 +2,19 @@
 //! next state) and phase A, which runs the command (`exec`), the implicit steps and the
 //! bookkeeping (`bookkeeping`). See docs/rtl.md section 3, "FC".
 
-use super::bookkeeping::{apply, reads};
-use super::exec::{skip, Exec, Halt};
+mod bookkeeping;
+mod exec;
+mod view;
+
+pub use exec::ref_k;
+
 use super::ram::{RamPorts, RamQ};
-use super::view::{Effect, View};
 use super::{DEAD, RING};
 use crate::model::{Model, Wires};
 use crate::types::{ErrorCode, Op, Stall, Triangle};
+use bookkeeping::{apply, reads};
+use exec::{skip, Exec, Halt};
+use view::{Effect, View};
 
 /// The frontier controller's registers. Positions are push numbers: F[i] is at position `h + i`.
 /// `[h, h+wv)` head window, `[h+wv, rf)` refill reads landing this cycle (in the RAM read registers),
@@ -167,6 +173,24 @@ impl FcPlan {
             len_after_cmd: 0,
         }
     }
+}
+
+/// What a retired command does to the controller's counters, besides its [`Effect`].
+struct ExecOut {
+    /// The live-edge count after the command.
+    live: u64,
+    /// next_vertex after the command.
+    nv: u32,
+    /// The face sent to the assembly register.
+    tri: Option<Triangle>,
+    /// A START: a component begins.
+    start: bool,
+    /// END retired.
+    ended: bool,
+    /// Dead flag of the tail after the command.
+    tail_dead: bool,
+    /// A REF whose target (or killed neighbour) came from the RAM.
+    ref_ram: bool,
 }
 
 impl FrontierCtl {

@@ -2,20 +2,16 @@
 //! RAM) and the execute stage with its register windows. See docs/rtl.md for the timing.
 //!
 //! One unit a file: [`cmdq`] (CMDQ, the command queue), [`ram`] (FRAM, the two-bank frontier RAM),
-//! [`ctl`] (FC, the execute stage's registers and phase A). FC's parts: `view` (the entries X sees and a
-//! cycle's effect on them), `exec` (one function per command kind, and the implicit steps),
-//! `bookkeeping` (window, tail buffer, write-back and RAM reads after the command).
+//! [`ctl`] (FC, the execute stage's registers and phase A). FC's parts are in `ctl/`: `view.rs` (the
+//! entries X sees and a cycle's effect on them), `exec.rs` (one function per command kind, and the
+//! implicit steps), `bookkeeping.rs` (window, tail buffer, write-back and RAM reads after the command).
 
-mod bookkeeping;
 pub mod cmdq;
 pub mod ctl;
-mod exec;
 pub mod ram;
-mod view;
 
 pub use cmdq::{CmdQueue, CmdQueueNext};
-pub use ctl::{FcPlan, FcRegs, FrontierCtl};
-pub use exec::ref_k;
+pub use ctl::{ref_k, FcPlan, FcRegs, FrontierCtl};
 pub use ram::{FrontierRam, RamPorts, RamQ};
 
 /// The dead-edge flag of a frontier entry (the edge from it to the next entry has no unvisited face).

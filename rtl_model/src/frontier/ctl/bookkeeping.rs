@@ -2,11 +2,11 @@
 //! steps 1 to 6): flag writes, pops, window refill from landing reads or the tail buffer, pushes, the
 //! tail buffer's write-back to the RAM, and the RAM reads for the next cycle (REF read-ahead first).
 
-use super::ctl::FcRegs;
 use super::exec::ref_k;
-use super::ram::{RamPorts, RamQ};
 use super::view::Effect;
-use super::RMASK;
+use super::FcRegs;
+use crate::frontier::ram::{RamPorts, RamQ};
+use crate::frontier::RMASK;
 use crate::config::FrontierConfig;
 use crate::types::{cmdflag, Cmd, Op};
 

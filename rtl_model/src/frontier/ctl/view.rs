@@ -2,9 +2,9 @@
 //! buffer and REF read registers) and what one cycle does to it (the [`Effect`]). See docs/rtl.md
 //! section 3, "FC".
 
-use super::ctl::FcRegs;
-use super::ram::RamQ;
-use super::RMASK;
+use super::FcRegs;
+use crate::frontier::ram::RamQ;
+use crate::frontier::RMASK;
 
 /// The entries the execute stage sees: window, landing reads, tail buffer, REF read registers.
 pub(super) struct View<'a> {
