@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::Pattern;
+use common::{check_golden, Pattern};
 use rtl_model::crc::crc32;
 use rtl_model::{signals, Config, Inputs, Model};
 
@@ -69,11 +69,7 @@ fn queues_stay_within_their_depths_and_the_memory_count_adds_up() {
     let idx = |n: &str| sigs.iter().position(|s| s.name == n).unwrap_or_else(|| panic!("no probe {n}"));
     let (cmdq, cfifo, vfifo, ofifo, outst, req, rsp) =
         (idx("cmdq.count"), idx("cfifo.count"), idx("vfifo.count"), idx("ofifo.count"), idx("mem.outstanding"), idx("mem.req_valid"), idx("mem.rsp_valid"));
-    let mut small = Config::default();
-    small.cmd_queue = 2;
-    small.cmd_fifo_words = 3;
-    small.vtx_fifo_words = 3;
-    small.out_fifo = 2;
+    let mut small = Config { cmd_queue: 2, cmd_fifo_words: 3, vtx_fifo_words: 3, out_fifo: 2, ..Default::default() };
     small.mem.max_outstanding = 3;
     small.mem.read_latency = 5;
     let mut cases = configs();
@@ -148,13 +144,5 @@ fn counters_match_the_golden_record() {
         }
     }
     text.push_str("]\n");
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fixture_perf.ron");
-    if std::env::var("CDE_BLESS").is_ok() {
-        std::fs::write(&path, &text).unwrap();
-    }
-    let want = std::fs::read_to_string(&path).unwrap_or_default();
-    if want != text {
-        let diff: Vec<String> = want.lines().zip(text.lines()).filter(|(a, b)| a != b).take(3).map(|(a, b)| format!("expected {a}\n     got {b}")).collect();
-        panic!("counters differ from {} (re-bless on purpose with CDE_BLESS=1):\n{}", path.display(), diff.join("\n"));
-    }
+    check_golden("fixture_perf.ron", &text, "counters differ");
 }
