@@ -5,6 +5,8 @@
 //! component, so any choice the traversal makes (a forced NULL under a frontier limit, a twin kill) costs
 //! bits, never triangles.
 
+pub mod occurrences;
+
 use crate::bits::BitWriter;
 use crate::command::{write_command, CodeContext, Command, Corner, Opcode};
 use crate::format::{self, Header, FLAG_COLOURS, FLAG_STATUS_BITS, HEADER_LEN, MAX_VERTICES};
@@ -407,7 +409,7 @@ fn traverse(nv: usize, tris: &[[u32; 3]], max_frontier: usize, stats: &mut Encod
                 continue;
             }
             visited[f as usize] = true;
-            if let Some(d) = fr.nearest_offset(w) {
+            if let Some(d) = occurrences::nearest_offset(&fr, w) {
                 let k = crate::frontier::offset_from_signed(d, len).expect("nearest offset is a valid REF");
                 // Twin kills: the new edge a -> w against w -> F[k+1] == a, and the new w -> b against
                 // F[k-1] == b -> w, when neither side still has an unvisited triangle.

@@ -10,13 +10,14 @@ const DEAD: u32 = 0x8000_0000;
 /// No entry holds this value as its vertex (vertices are entries without the dead flag).
 const NO_VERTEX: u32 = u32::MAX;
 
-/// Per-vertex occurrence tracking (encoder only): how many times a vertex stands on the frontier and the
-/// push number of its newest occurrence.
-#[derive(Clone, Debug, Default)]
-pub struct Occurrences {
-    pub count: Vec<u32>,
-    pub last_push: Vec<u64>,
-}
+mod dummy;
+mod watch;
+
+/// The encoder's occurrence table (defined with the encoder; re-exported here, where it always was).
+pub use crate::encode::occurrences::Occurrences;
+use dummy::Written;
+pub use dummy::DummyBuffer;
+pub use watch::Watch;
 
 /// Entries live at `buf[push_number & mask]`: the head is push number `pops`, the tail `pushes - 1`, so an
 /// entry's position is `push_number - pops`, exactly as in hardware with free-running pointers.
@@ -41,80 +42,6 @@ pub struct Frontier {
     watch_v: u32,
     /// For a dummy frontier: which slots differ from the placeholder.
     written: Option<Written>,
-}
-
-/// The slots of a dummy frontier's buffer that no longer hold the placeholder (unknown vertex, dead).
-#[derive(Clone, Debug)]
-struct Written {
-    /// Push numbers written exactly at creation and by refills.
-    exact: (u64, u64),
-    tail: u64,
-    /// Push number of the first push after creation (later pushes write from here on).
-    pushes: u64,
-    planted: Vec<usize>,
-    /// The buffer was reallocated: every slot may differ.
-    whole: bool,
-}
-
-/// A frontier buffer kept between dummy frontiers (an editor's resumes), every slot holding the
-/// placeholder (unknown vertex, dead flag) so a new dummy frontier writes only its exact region.
-#[derive(Clone, Debug, Default)]
-pub struct DummyBuffer {
-    buf: Vec<u32>,
-}
-
-impl DummyBuffer {
-    pub fn new() -> Self {
-        Self::default()
-    }
-    /// Bytes held.
-    pub fn bytes(&self) -> usize {
-        self.buf.len() * 4
-    }
-}
-
-/// Counts how many times each of a few watched vertices stands on the frontier (an editor waiting for a
-/// vertex to leave it).
-#[derive(Clone, Debug, Default)]
-pub struct Watch {
-    /// Sorted vertex ids.
-    pub ids: Vec<u32>,
-    pub counts: Vec<u32>,
-    /// Pushes seen per watched vertex.
-    pub pushes: Vec<u32>,
-    /// Push numbers of each watched vertex's entries still on the frontier (those pushed while
-    /// watching, plus those present when the watch started).
-    pub entries: Vec<Vec<u64>>,
-    /// Every push and pop of a watched vertex's entry while watching: (push number, popped?).
-    pub log: Vec<(u64, bool)>,
-}
-
-impl Watch {
-    pub fn new(mut ids: Vec<u32>) -> Self {
-        ids.sort_unstable();
-        ids.dedup();
-        let n = ids.len();
-        Watch { ids, counts: vec![0; n], pushes: vec![0; n], entries: vec![Vec::new(); n], log: Vec::new() }
-    }
-    /// Watches one vertex whose entries on the frontier are exactly `entries`, reusing the allocations.
-    pub fn reset_known(&mut self, v: u32, entries: &[u64]) {
-        self.ids.clear();
-        self.ids.push(v);
-        self.counts.clear();
-        self.counts.push(entries.len() as u32);
-        self.pushes.clear();
-        self.pushes.push(0);
-        self.entries.truncate(1);
-        if self.entries.is_empty() {
-            self.entries.push(Vec::new());
-        }
-        self.entries[0].clear();
-        self.entries[0].extend_from_slice(entries);
-        self.log.clear();
-    }
-    pub fn count(&self, v: u32) -> Option<u32> {
-        self.ids.binary_search(&v).ok().map(|i| self.counts[i])
-    }
 }
 
 impl Default for Frontier {
@@ -146,130 +73,9 @@ impl Frontier {
     /// A frontier that also tracks where each of `vertices` vertices stands (for the encoder).
     pub fn with_tracking(vertices: usize) -> Self {
         let mut f = Self::new();
-        f.track = Some(Occurrences { count: vec![0; vertices], last_push: vec![0; vertices] });
+        f.track = Some(Occurrences::new(vertices));
         f.rehook();
         f
-    }
-
-    /// The paper's dummy frontier: `len` entries of unknown vertex whose head is push number `pops` (so
-    /// positions and push numbers line up with the stream's), dead flags from a packed bit array (bit p
-    /// of `dead` = entry with push number p, LSB first in each word), with the tail's flag given apart;
-    /// reuses `buf`'s allocation.
-    pub fn dummy_from_bits(pops: u64, len: usize, dead: &[u64], tail_dead: bool, buf: DummyBuffer) -> Self {
-        Self::dummy_partial(pops, len, dead, tail_dead, len, buf)
-    }
-
-    /// As [`Self::dummy_from_bits`], writing only the first `filled` entries (and the tail) exactly; the
-    /// others hold unknown vertices flagged dead until [`Self::refill`] writes them. The live count is
-    /// exact from the start (a popcount), and a dead placeholder agrees with the exit-flag reading of
-    /// every later kill (only entries that leave dead are ever killed), so the placeholders are safe as
-    /// long as they are refilled before they reach the head.
-    ///
-    /// The cost is O(filled + len / 64), not O(len): `buf` already holds placeholders everywhere (see
-    /// [`DummyBuffer`]) and only the exact region is written.
-    pub fn dummy_partial(pops: u64, len: usize, dead: &[u64], tail_dead: bool, filled: usize, buf: DummyBuffer) -> Self {
-        let need = (len + 64).next_power_of_two().max(64);
-        let mut buf = buf.buf;
-        if buf.len() < need {
-            buf.clear();
-            buf.resize(need, UNKNOWN | DEAD);
-        }
-        let cap = buf.len();
-        let mask = cap as u64 - 1;
-        // The entries occupy at most two contiguous runs of the ring buffer; fill them word by word.
-        let mut live = 0usize;
-        let mut p = pops;
-        let end = pops + len.saturating_sub(1) as u64; // the tail is set apart
-        let fill_end = end.min(pops + filled as u64);
-        // Exact live count over the whole dummy range.
-        let mut q = pops;
-        while q < end {
-            let run = (end - q).min(64 - q % 64);
-            let word = dead.get((q / 64) as usize).copied().unwrap_or(0) >> (q % 64);
-            let bits = if run == 64 { word } else { word & ((1u64 << run) - 1) };
-            live += run as usize - bits.count_ones() as usize;
-            q += run;
-        }
-        while p < fill_end {
-            let slot = (p & mask) as usize;
-            let run = (fill_end - p).min(cap as u64 - slot as u64).min(64 - p % 64) as usize;
-            let word = dead.get((p / 64) as usize).copied().unwrap_or(0) >> (p % 64);
-            for (i, e) in buf[slot..slot + run].iter_mut().enumerate() {
-                *e = UNKNOWN | (((word >> i) & 1) as u32) << 31;
-            }
-            p += run as u64;
-        }
-        if len > 0 {
-            buf[(end & mask) as usize] = UNKNOWN | if tail_dead { DEAD } else { 0 };
-            live += !tail_dead as usize;
-        }
-        Frontier {
-            buf,
-            mask,
-            live,
-            pushes: pops + len as u64,
-            pops,
-            max_len: 0,
-            track: None,
-            pop_log: None,
-            pop_log_base: 0,
-            watch: None,
-            hooked: false,
-            hook_all: false,
-            watch_v: NO_VERTEX,
-            written: Some(Written { exact: (pops, fill_end), tail: end, pushes: pops + len as u64, planted: Vec::new(), whole: false }),
-        }
-    }
-
-    /// Writes the exact dead flags of the entries with push numbers in `from..to` (keeping their
-    /// vertices), leaving the live count alone: see [`Self::dummy_partial`].
-    pub fn refill(&mut self, from: u64, to: u64, dead: &[u64]) {
-        for p in from.max(self.pops)..to.min(self.pushes) {
-            let d = dead.get((p / 64) as usize).is_some_and(|w| (w >> (p % 64)) & 1 != 0);
-            let i = (p & self.mask) as usize;
-            self.buf[i] = (self.buf[i] & !DEAD) | if d { DEAD } else { 0 };
-        }
-        if let Some(w) = &mut self.written {
-            w.exact.1 = w.exact.1.max(to);
-        }
-    }
-
-    /// Gives back the buffer of a dummy frontier for reuse, its written slots reset to placeholders.
-    pub fn into_dummy_buffer(self) -> DummyBuffer {
-        let mut buf = self.buf;
-        let cap = buf.len() as u64;
-        let mask = self.mask;
-        let reset = |buf: &mut Vec<u32>, from: u64, to: u64| {
-            if to.saturating_sub(from) >= cap {
-                buf.fill(UNKNOWN | DEAD);
-            } else {
-                for p in from..to {
-                    buf[(p & mask) as usize] = UNKNOWN | DEAD;
-                }
-            }
-        };
-        match self.written {
-            Some(w) if !w.whole => {
-                reset(&mut buf, w.exact.0, w.exact.1);
-                reset(&mut buf, w.tail, w.tail + 1);
-                reset(&mut buf, w.pushes, self.pushes);
-                for slot in w.planted {
-                    buf[slot] = UNKNOWN | DEAD;
-                }
-            }
-            _ => buf.fill(UNKNOWN | DEAD),
-        }
-        DummyBuffer { buf }
-    }
-
-    /// Puts a known vertex id into the entry at offset `k`, keeping its dead flag (an editor that knows
-    /// which vertex a dummy entry holds).
-    pub fn plant(&mut self, k: usize, v: u32) {
-        let i = self.slot(k);
-        self.buf[i] = (self.buf[i] & DEAD) | (v & !DEAD);
-        if let Some(w) = &mut self.written {
-            w.planted.push(i);
-        }
     }
 
     /// Push number of the entry at offset `k`.
@@ -461,10 +267,7 @@ impl Frontier {
             }
         }
         if let Some(t) = &mut self.track {
-            if let Some(c) = t.count.get_mut(v as usize) {
-                *c += 1;
-                t.last_push[v as usize] = p;
-            }
+            t.pushed(v, p);
         }
     }
 
@@ -482,9 +285,7 @@ impl Frontier {
             }
         }
         if let Some(t) = &mut self.track {
-            if let Some(c) = t.count.get_mut(v as usize) {
-                *c -= 1;
-            }
+            t.popped(v);
         }
     }
 
@@ -506,25 +307,6 @@ impl Frontier {
     pub fn clear(&mut self) {
         while !self.is_empty() {
             self.pop();
-        }
-    }
-
-    /// Offset of the occurrence of tracked vertex `v` nearest the head or tail, as a signed distance
-    /// (`k` from the head if `k <= len/2`, else `k - len`). None when `v` is not on the frontier.
-    /// Only occurrences with a live incident edge are candidates: an editor stops following a vertex
-    /// once none of its entries has one, so a REF must never name such an entry (OLD is used instead).
-    pub fn nearest_offset(&self, v: u32) -> Option<i64> {
-        let t = self.track.as_ref()?;
-        match t.count[v as usize] {
-            0 => None,
-            1 => {
-                let k = (t.last_push[v as usize] - self.pops) as usize;
-                self.has_live_incident_edge(k).then(|| signed_offset(k, self.len()))
-            }
-            _ => (2..self.len())
-                .filter(|&k| self.vertex(k) == v && self.has_live_incident_edge(k))
-                .map(|k| signed_offset(k, self.len()))
-                .min_by_key(|d| (d.unsigned_abs(), *d < 0)),
         }
     }
 

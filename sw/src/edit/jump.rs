@@ -1,0 +1,216 @@
+//! The jump method of locating: follow each frontier entry of a vertex by its push number, resuming only
+//! where that entry is touched.
+
+use super::locate::Met;
+use super::location_map::Checkpoint;
+use super::{EditError, Session};
+use crate::decode::Event;
+
+/// Scratch of the jump method, kept between primitives so a delete allocates nothing in steady state.
+#[derive(Clone, Debug, Default)]
+pub(super) struct JumpScratch {
+    /// Appearance windows: (location-map entry, command that introduces the vertex or 0).
+    starts: Vec<(Checkpoint, u64)>,
+    /// Push numbers of every entry of the vertex discovered so far, sorted.
+    known: Vec<u64>,
+    /// Entries whose turn at the head has been decoded.
+    pop_done: Vec<u64>,
+    /// (entry, first command, end command): intervals during which a window knew the entry.
+    spans: Vec<(u64, u64, u64)>,
+    /// REF commands already decoded.
+    ref_done: Vec<u64>,
+    /// Known entries none of whose REFs is pending any more.
+    ref_clean: Vec<u64>,
+    /// Instances in appended components (START command indices).
+    appended: Vec<u64>,
+    planted: Vec<u64>,
+    /// (entry, command since which the current window knows it).
+    since: Vec<(u64, u64)>,
+    watch: crate::frontier::Watch,
+}
+
+impl JumpScratch {
+    pub(super) fn clear(&mut self) {
+        self.starts.clear();
+        self.known.clear();
+        self.pop_done.clear();
+        self.spans.clear();
+        self.ref_done.clear();
+        self.ref_clean.clear();
+        self.appended.clear();
+    }
+}
+
+/// Where a jump window may stop.
+#[derive(Clone, Copy, Debug)]
+pub(super) enum JumpStop {
+    /// Once this command has run.
+    Command(u64),
+    /// Once the entry with this push number has left the frontier.
+    Popped(u64),
+    /// Once the vertex has been pushed (its first appearance).
+    Appeared,
+}
+
+impl Session {
+    /// number. An entry takes part in faces only (a) right after its push, while it is the tail (NEW,
+    /// REF or OLD that pushed it, CLOSE_LEFT), (b) when it and the two entries before it reach the head
+    /// (as F[0], F[1] or F[2]), and (c) when a REF names it — so the editor resumes at the location-map
+    /// entry just before each of those moments, with the known entries of `s` planted in the dummy
+    /// frontier, and follows the entries those moments create.
+    pub(super) fn faces_of_jump(&mut self, s: u32) -> Result<Vec<Met>, EditError> {
+        let mut js = std::mem::take(&mut self.jump);
+        js.clear();
+        let r = self.faces_of_jump_in(s, &mut js);
+        self.jump = js;
+        r
+    }
+
+    pub(super) fn faces_of_jump_in(&mut self, s: u32, js: &mut JumpScratch) -> Result<Vec<Met>, EditError> {
+        let mut out: Vec<Met> = Vec::new();
+        if s < self.header.traversed_vertices() {
+            js.starts.push((self.checkpoint_of_vertex(s), 0));
+        }
+        // An instance in an appended component is that component's one face, read from its START
+        // without decoding (its frontier entries take part in no other face).
+        for c in self.instances.of(s) {
+            if self.tail.start_bit(c).is_some() {
+                js.appended.push(c);
+            } else {
+                js.starts.push((self.checkpoint_of_command(c), c));
+            }
+        }
+        // Appearance windows: until the command that introduces s has run.
+        for i in 0..js.starts.len() {
+            let (cp, until) = js.starts[i];
+            let stop = if until == 0 { JumpStop::Appeared } else { JumpStop::Command(until) };
+            self.jump_window(s, &cp, stop, js, &mut out)?;
+        }
+        loop {
+            // Entries whose turn at the head has not been decoded, oldest first; then REFs naming known
+            // entries outside the windows that knew them.
+            // Every discovered entry needs its turn at the head decoded, even one that a later
+            // window saw leave the frontier (that window may have begun after e-2 was at the head).
+            if let Some(&e) = js.known.iter().find(|e| !js.pop_done.contains(e)) {
+                let cp = self.checkpoint_before_head(e);
+                self.jump_window(s, &cp, JumpStop::Popped(e), js, &mut out)?;
+                js.pop_done.push(e);
+                continue;
+            }
+            // An entry found with no pending REF stays so (REFs done and spans only grow), so each
+            // entry's REFs are looked up in the side index until then only.
+            let mut pending = None;
+            'find: for &e in &js.known {
+                if js.ref_clean.contains(&e) {
+                    continue;
+                }
+                let lo = self.refs.partition_point(|&(t, _)| t < e);
+                for &(_, c) in self.refs[lo..].iter().take_while(|&&(t, _)| t == e) {
+                    if !js.ref_done.contains(&c) && !js.spans.iter().any(|&(x, a, b)| x == e && a <= c && c < b) {
+                        pending = Some(c);
+                        break 'find;
+                    }
+                }
+                js.ref_clean.push(e);
+            }
+            let Some(c) = pending else { break };
+            js.ref_done.push(c);
+            let cp = self.checkpoint_of_command(c);
+            self.jump_window(s, &cp, JumpStop::Command(c), js, &mut out)?;
+        }
+        js.appended.sort_unstable();
+        for &c in &js.appended {
+            if !out.iter().any(|o| o.command == c) {
+                out.push(self.appended_face(c)?);
+            }
+        }
+        Ok(out)
+    }
+
+    /// One resumed window of the jump method; see [`Self::faces_of_jump`].
+    pub(super) fn jump_window(&mut self, s: u32, cp: &Checkpoint, stop: JumpStop, js: &mut JumpScratch, out: &mut Vec<Met>) -> Result<(), EditError> {
+        let buf = std::mem::take(&mut self.spare);
+        let p = cp.point;
+        // Only the head region this window will pop is written exactly, extended as the window advances.
+        let mut d = self.resume_head_exact(cp, buf)?;
+        let first_cmd = p.command;
+        let start_pops = p.pops;
+        let pushes0 = p.pops + p.frontier_len as u64;
+        // Plant the known entries of s that stand on the frontier here: entry e stands on it exactly
+        // while pops <= e < pushes. `known` holds every entry ever discovered.
+        js.planted.clear();
+        let lo = js.known.partition_point(|&e| e < p.pops);
+        js.planted.extend(js.known[lo..].iter().copied().take_while(|&e| e < pushes0));
+        for &e in &js.planted {
+            d.frontier_mut().plant((e - p.pops) as usize, s);
+        }
+        let mut watch = std::mem::take(&mut js.watch);
+        watch.reset_known(s, &js.planted);
+        d.frontier_mut().install_watch(watch);
+        js.since.clear();
+        js.since.extend(js.planted.iter().map(|&e| (e, first_cmd)));
+        let mut decoded = 0u64;
+        let mut logged = 0usize;
+        loop {
+            d.frontier_mut().keep_head_exact(self.exit_dead.as_raw_slice());
+            let cmd_before = d.command_index();
+            let ev = d.step().map_err(|e| EditError::Stream(e.into()))?;
+            decoded += 1;
+            if let Event::Triangle { v, deleted, op, bit, command } = ev {
+                if v.contains(&s) && !out.iter().any(|o| o.command == command) {
+                    out.push(Met {
+                        v,
+                        command,
+                        deleted,
+                        status_bit: bit + op.code_len() as u64,
+                        from_instance: false,
+                        unknown_below: p.next_vertex,
+                    });
+                }
+            }
+            let f = d.frontier();
+            let w = f.watch().expect("watch set above");
+            for &(e, popped) in &w.log[logged..] {
+                if popped {
+                    if let Some(i) = js.since.iter().position(|&(x, _)| x == e) {
+                        let (_, a) = js.since.swap_remove(i);
+                        js.spans.push((e, a, cmd_before + 1));
+                    }
+                    // Its turn at the head was decoded here if the window began early enough.
+                    if start_pops + 2 <= e && !js.pop_done.contains(&e) {
+                        js.pop_done.push(e);
+                    }
+                } else {
+                    if let Err(i) = js.known.binary_search(&e) {
+                        js.known.insert(i, e);
+                    }
+                    js.since.push((e, cmd_before));
+                }
+            }
+            logged = w.log.len();
+            if ev == Event::Finished {
+                break;
+            }
+            let done = match stop {
+                JumpStop::Command(c) => d.command_index() > c,
+                JumpStop::Popped(e) => f.pops() > e,
+                JumpStop::Appeared => w.pushes[0] > 0,
+            };
+            // An entry of s pushed here stays interesting while it is the tail (CLOSE_LEFT).
+            let tail_is_s = !f.is_empty() && w.entries[0].contains(&(f.pushes() - 1));
+            if done && !tail_is_s {
+                break;
+            }
+        }
+        let end = d.command_index();
+        for &(e, a) in &js.since {
+            js.spans.push((e, a, end));
+        }
+        let mut f = d.into_frontier();
+        js.watch = f.take_watch().unwrap_or_default();
+        self.spare = f.into_dummy_buffer();
+        self.stats.commands_decoded += decoded;
+        self.stats.resumes += 1;
+        Ok(())
+    }
+}
