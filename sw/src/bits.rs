@@ -12,6 +12,7 @@ pub struct BitWriter {
 }
 
 impl BitWriter {
+    /// An empty writer.
     pub fn new() -> Self {
         Self::default()
     }
@@ -33,6 +34,7 @@ impl BitWriter {
         self.acc &= (1u64 << self.acc_bits) - 1;
     }
 
+    /// Appends one bit.
     pub fn write_bit(&mut self, b: bool) {
         self.write(b as u64, 1);
     }
@@ -63,6 +65,7 @@ impl BitWriter {
         }
     }
 
+    /// Bits written so far.
     pub fn bit_len(&self) -> u64 {
         self.bytes.len() as u64 * 8 + self.acc_bits as u64
     }
@@ -89,7 +92,9 @@ pub struct BitReader<'a> {
 /// Not enough bits left.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct OutOfBits {
+    /// Bits the read asked for.
     pub needed: u32,
+    /// Bits that were left.
     pub left: u64,
 }
 
@@ -99,6 +104,7 @@ impl<'a> BitReader<'a> {
         BitReader { data, pos: 0, limit: limit.min(data.len() as u64 * 8) }
     }
 
+    /// A reader positioned at bit `pos` (see [`Self::new`] for `limit`).
     pub fn at(data: &'a [u8], limit: u64, pos: u64) -> Self {
         let mut r = Self::new(data, limit);
         r.pos = pos.min(r.limit);
@@ -106,11 +112,13 @@ impl<'a> BitReader<'a> {
     }
 
     #[inline]
+    /// Bits read so far (the position of the next bit).
     pub fn pos(&self) -> u64 {
         self.pos
     }
 
     #[inline]
+    /// Bits left before the limit.
     pub fn left(&self) -> u64 {
         self.limit - self.pos
     }
@@ -148,6 +156,7 @@ impl<'a> BitReader<'a> {
     }
 
     #[inline]
+    /// Reads one bit.
     pub fn read_bit(&mut self) -> Result<bool, OutOfBits> {
         Ok(self.read(1)? != 0)
     }

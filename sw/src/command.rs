@@ -7,18 +7,28 @@ use crate::format::CommandErrorKind;
 /// The command kinds, in the order of their codes' lengths.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
 pub enum Opcode {
+    /// Triangle with a new vertex.
     New,
+    /// Triangle with the vertex after the current edge (F[2]).
     CloseRight,
+    /// Triangle with the tail vertex.
     CloseLeft,
+    /// Triangle with a vertex named by its frontier offset.
     Ref,
+    /// The current edge has no unvisited triangle.
     Null,
+    /// Triangle with a vertex named by its id.
     Old,
+    /// The last triangle of a three-entry frontier.
     CloseBoth,
+    /// Seed triangle of a new component.
     Start,
+    /// End of the stream.
     End,
 }
 
 impl Opcode {
+    /// Every opcode, in code-table order.
     pub const ALL: [Opcode; 9] = [
         Opcode::New,
         Opcode::CloseRight,
@@ -31,6 +41,7 @@ impl Opcode {
         Opcode::End,
     ];
 
+    /// The opcode's name as the format documents it (`CLOSE_RIGHT`, ...).
     pub fn name(self) -> &'static str {
         match self {
             Opcode::New => "NEW",
@@ -50,6 +61,7 @@ impl Opcode {
         self as u32
     }
 
+    /// Length of the opcode's code in bits.
     pub fn code_len(self) -> u32 {
         let r = self.rank();
         if r == MAX_RANK {
@@ -70,28 +82,41 @@ const MAX_RANK: u32 = 8;
 /// A seed-triangle corner: a vertex appearing for the first time, or one seen before.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Corner {
+    /// A vertex not seen before (the next id).
     New,
+    /// A vertex seen before, by id.
     Old(u32),
 }
 
 /// One parsed command. `status` is the status bit (true = face deleted); streams without status bits
 /// parse it as false.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+// Variant fields are described in each variant's doc (and its #[error] message, if any).
+#[allow(missing_docs)]
 pub enum Command {
+    /// NEW, with its face's status bit.
     New { status: bool },
+    /// CLOSE_RIGHT, with its face's status bit.
     CloseRight { status: bool },
+    /// CLOSE_LEFT, with its face's status bit.
     CloseLeft { status: bool },
+    /// CLOSE_BOTH, with its face's status bit.
     CloseBoth { status: bool },
+    /// NULL.
     Null,
     /// Third vertex at signed frontier distance `offset` (from the head if positive, from the tail if
     /// negative); `kill_right` / `kill_left` mark the twin edge pairs dead.
     Ref { status: bool, offset: i64, kill_right: bool, kill_left: bool },
+    /// OLD, with its face's status bit and the vertex id.
     Old { status: bool, vertex: u32 },
+    /// START, with its face's status bit and the seed's three corners.
     Start { status: bool, corners: [Corner; 3] },
+    /// END.
     End,
 }
 
 impl Command {
+    /// The command's opcode.
     pub fn opcode(&self) -> Opcode {
         match self {
             Command::New { .. } => Opcode::New,
@@ -106,6 +131,7 @@ impl Command {
         }
     }
 
+    /// The face's status bit (false for commands without a face).
     pub fn status(&self) -> bool {
         match *self {
             Command::New { status }
@@ -124,13 +150,16 @@ impl Command {
 /// vertex id.
 #[derive(Clone, Copy, Debug)]
 pub struct CodeContext {
+    /// Face commands carry a status bit.
     pub status_bits: bool,
+    /// Bits of an OLD vertex id.
     pub vertex_id_bits: u32,
 }
 
 /// The REF payload's short forms, (offset, kill_right, kill_left): measured on the paper's meshes, these
 /// cover 60-70% (two-bit codes `0x`) and another 10-15% (five-bit codes `10xxx`) of all REFs.
 pub const REF_SHORT: [(i64, bool, bool); 2] = [(-2, true, false), (3, false, true)];
+/// The REF payloads with a short code: (signed offset, kill_right, kill_left).
 pub const REF_NEAR: [(i64, bool, bool); 8] = [
     (3, false, false),
     (4, false, false),
@@ -178,6 +207,7 @@ fn read_ref(r: &mut BitReader) -> Result<Option<(i64, bool, bool)>, OutOfBits> {
     Ok(Some((if neg { -(m as i64) } else { m as i64 + 1 }, kill_right, kill_left)))
 }
 
+/// Writes one command.
 pub fn write_command(w: &mut BitWriter, ctx: &CodeContext, cmd: &Command) {
     let op = cmd.opcode();
     let r = op.rank();

@@ -35,6 +35,7 @@ pub fn mesh_files(dir: &Path) -> Vec<PathBuf> {
     out
 }
 
+/// Whether `name` is a mesh file the corpus reads (by extension).
 pub fn is_mesh_name(name: &str) -> bool {
     let n = name.to_ascii_lowercase();
     let n = n.strip_suffix(".gz").unwrap_or(&n);

@@ -11,6 +11,8 @@ use crate::mesh::Mesh;
 
 /// One decoded event.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+// Variant fields are described in each variant's doc (and its #[error] message, if any).
+#[allow(missing_docs)]
 pub enum Event {
     /// A face. `deleted` is its status bit: a deleted face updates the frontier but is not rendered.
     Triangle { v: [u32; 3], deleted: bool, op: Opcode, command: u64, bit: u64 },
@@ -55,9 +57,11 @@ pub struct ResumePoint {
     pub command: u64,
     /// Frontier length and push/pop counts before the command (implicit steps not yet run).
     pub frontier_len: u32,
+    /// Pops so far (the push number of the head).
     pub pops: u64,
     /// Index of the next vertex a NEW introduces.
     pub next_vertex: u32,
+    /// Whether the command lies inside a component (after its START).
     pub in_component: bool,
 }
 
@@ -118,6 +122,7 @@ impl<'a> Decoder<'a> {
         &mut self.frontier
     }
 
+    /// Whether END has been decoded.
     pub fn is_finished(&self) -> bool {
         self.finished
     }
@@ -155,6 +160,7 @@ impl<'a> Decoder<'a> {
         })
     }
 
+    /// The stream's header.
     pub fn header(&self) -> &Header {
         &self.header
     }
@@ -166,15 +172,19 @@ impl<'a> Decoder<'a> {
     pub fn command_index(&self) -> u64 {
         self.command
     }
+    /// The decoder's frontier.
     pub fn frontier(&self) -> &Frontier {
         &self.frontier
     }
+    /// Vertices introduced so far.
     pub fn vertices_seen(&self) -> u32 {
         self.next_vertex
     }
+    /// Components started so far.
     pub fn components(&self) -> u64 {
         self.components
     }
+    /// Components whose START has three OLD corners.
     pub fn old_seeded_components(&self) -> u64 {
         self.old_seeds
     }
@@ -488,24 +498,34 @@ pub struct Decoded {
     pub mesh: Mesh,
     /// Every face command's triangle with its status bit, in stream order.
     pub faces: Vec<([u32; 3], bool)>,
+    /// What the decoder counted.
     pub stats: DecodeStats,
 }
 
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+/// Counts of one full decode.
 pub struct DecodeStats {
+    /// Vertex records.
     pub vertices: u64,
     /// Faceless vertices at the end of the vertex array.
     pub isolated: u64,
+    /// Face commands (live and deleted).
     pub triangles: u64,
+    /// Face commands with their status bit set.
     pub deleted: u64,
+    /// Commands, START and END included.
     pub commands: u64,
+    /// Components.
     pub components: u64,
     /// One-face components seeded by three old vertices: what add-face appends.
     pub appended_components: u64,
     /// Status bits in the stream (one per face command when the header flag is set).
     pub status_bits: u64,
+    /// Largest frontier length reached.
     pub max_frontier: u64,
+    /// Bits of the command stream.
     pub connectivity_bits: u64,
+    /// Commands per opcode.
     pub histogram: std::collections::BTreeMap<Opcode, u64>,
     /// Face commands with their status bit set, per opcode.
     pub deleted_histogram: std::collections::BTreeMap<Opcode, u64>,

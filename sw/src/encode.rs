@@ -16,6 +16,7 @@ use std::collections::BTreeMap;
 use thiserror::Error;
 
 #[derive(Clone, Debug)]
+/// Options of the compressor.
 pub struct EncodeOptions {
     /// Bits per quantized coordinate (1..=16).
     pub quant_bits: u8,
@@ -34,23 +35,32 @@ impl Default for EncodeOptions {
     }
 }
 
+/// Why a mesh could not be compressed.
 #[derive(Debug, Error, Clone, PartialEq)]
+// Variant fields are described in each variant's doc (and its #[error] message, if any).
+#[allow(missing_docs)]
 pub enum EncodeError {
     #[error("quantization bits {0} out of range 1..=16")]
+    /// Quantization bits out of 1..=16.
     QuantBits(u8),
     #[error("max frontier {0} is below 3 (a seed triangle needs three entries)")]
+    /// Frontier limit below 3.
     MaxFrontier(usize),
     #[error("face {face} refers to vertex {vertex}, but there are {count} vertices")]
+    /// Face `face` names vertex `vertex`, not below the vertex count `count`.
     VertexOutOfRange { face: usize, vertex: u32, count: usize },
     #[error("vertex {vertex} has a non-finite coordinate")]
+    /// Vertex `vertex` has a non-finite coordinate.
     NonFinite { vertex: usize },
     #[error("{what} {count} exceeds the format's limit")]
+    /// Too many of `what` (`count`) for the format.
     TooLarge { what: &'static str, count: u64 },
     /// The box's extent on `axis` (0 = x) is beyond `f64`: the stream could not hold it.
     #[error(
         "the bounding box's extent overflows f64: on the {} axis it spans {min:e} to {max:e}",
         AXES[*.axis]
     )]
+    /// The bounding box's extent on `axis` (`min`..`max`) is not finite.
     ExtentOverflow { axis: usize, min: f64, max: f64 },
     /// The quantization grid on `axis` (which spans the largest extent from the axis's minimum)
     /// would end beyond `f64`, so the largest quantized values would decode to infinity.
@@ -58,6 +68,7 @@ pub enum EncodeError {
         "the quantization grid overflows f64: on the {} axis it would span {extent:e} (the largest extent) from {min:e}",
         AXES[*.axis]
     )]
+    /// The quantization grid on `axis` (from `min`, `extent` wide) does not fit.
     GridOverflow { axis: usize, min: f64, extent: f64 },
 }
 
@@ -84,27 +95,40 @@ fn check_grid(lo: [f64; 3], hi: [f64; 3], bits: u8) -> Result<f64, EncodeError> 
 /// Statistics of one compression.
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct EncodeStats {
+    /// Vertices of the input mesh.
     pub input_vertices: usize,
+    /// Triangles of the input mesh.
     pub input_triangles: usize,
+    /// Vertices in the stream.
     pub vertices: usize,
+    /// Triangles in the stream.
     pub triangles: usize,
+    /// Degenerate triangles (a repeated vertex) dropped.
     pub degenerate_dropped: usize,
+    /// Vertices without a face dropped.
     pub unreferenced_dropped: usize,
+    /// Components (STARTs).
     pub components: usize,
+    /// Commands, START and END included.
     pub commands: usize,
+    /// Largest frontier length reached.
     pub max_frontier: usize,
     /// NULLs emitted on an edge that still had a triangle because the frontier was at its limit.
     pub forced_nulls: usize,
+    /// Bits of the command stream.
     pub connectivity_bits: u64,
+    /// Commands per opcode.
     pub histogram: BTreeMap<Opcode, u64>,
     /// REF distances (signed), for the format's rationale.
     pub ref_offsets: BTreeMap<i64, u64>,
+    /// Twin kills set on REFs.
     pub twin_kills: u64,
     /// (offset, kill_right, kill_left) joint counts.
     pub ref_joint: BTreeMap<(i64, bool, bool), u64>,
 }
 
 impl EncodeStats {
+    /// Connectivity bits per triangle (0 without triangles).
     pub fn bits_per_triangle(&self) -> f64 {
         if self.triangles == 0 {
             0.0
@@ -117,7 +141,9 @@ impl EncodeStats {
 /// A compressed stream plus what the compressor saw.
 #[derive(Clone, Debug)]
 pub struct Encoded {
+    /// The stream.
     pub bytes: Vec<u8>,
+    /// What the compressor counted.
     pub stats: EncodeStats,
     /// For each input vertex, its index in the stream's vertex array, or -1 when dropped.
     pub index_map: Vec<i64>,

@@ -3,12 +3,18 @@
 
 use thiserror::Error;
 
+/// The stream's magic bytes.
 pub const MAGIC: [u8; 4] = *b"CDEB";
+/// The format version this crate reads and writes.
 pub const VERSION: u16 = 1;
+/// Bytes of the header.
 pub const HEADER_LEN: usize = 96;
+/// Bytes of the CRC-32 at the end of the stream.
 pub const CRC_LEN: usize = 4;
 
+/// Header flag: every face command carries a status bit.
 pub const FLAG_STATUS_BITS: u16 = 1 << 0;
+/// Header flag: vertex records carry a 16-bit colour.
 pub const FLAG_COLOURS: u16 = 1 << 1;
 const KNOWN_FLAGS: u16 = FLAG_STATUS_BITS | FLAG_COLOURS;
 
@@ -18,15 +24,21 @@ pub const MAX_VERTICES: u32 = (1 << 31) - 2;
 /// The decoded header. Every field is validated against the stream's real length before it sizes anything.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Header {
+    /// FLAG_* bits.
     pub flags: u16,
+    /// Bits per quantized coordinate.
     pub quant_bits: u8,
+    /// Lower corner of the quantization box.
     pub bbox_min: [f64; 3],
+    /// Upper corner of the quantization box.
     pub bbox_max: [f64; 3],
+    /// Vertex records in the vertex array.
     pub vertex_count: u32,
     /// Face-enumerating commands in the stream (live and deleted).
     pub triangle_count: u32,
     /// Commands in the stream, START and END included, implicit skips excluded.
     pub command_count: u32,
+    /// Components (STARTs).
     pub component_count: u32,
     /// Largest frontier length the stream reaches (hardware checks it against its RAM depth).
     pub max_frontier: u32,
@@ -38,9 +50,11 @@ pub struct Header {
 }
 
 impl Header {
+    /// Whether face commands carry a status bit.
     pub fn status_bits(&self) -> bool {
         self.flags & FLAG_STATUS_BITS != 0
     }
+    /// Whether vertex records carry a colour.
     pub fn colours(&self) -> bool {
         self.flags & FLAG_COLOURS != 0
     }
@@ -48,15 +62,19 @@ impl Header {
     pub fn vertex_record_bits(&self) -> u64 {
         3 * self.quant_bits as u64 + if self.colours() { 16 } else { 0 }
     }
+    /// Bytes of the vertex array.
     pub fn vertex_array_bytes(&self) -> u64 {
         (self.vertex_count as u64 * self.vertex_record_bits()).div_ceil(8)
     }
+    /// Byte offset of the vertex array.
     pub fn vertex_array_offset(&self) -> usize {
         HEADER_LEN
     }
+    /// Byte offset of the command stream.
     pub fn command_offset(&self) -> usize {
         HEADER_LEN + self.vertex_array_bytes() as usize
     }
+    /// Bytes of the command stream.
     pub fn command_bytes(&self) -> u64 {
         self.command_bits.div_ceil(8)
     }
@@ -81,6 +99,7 @@ impl Header {
         ext / ((1u64 << self.quant_bits) - 1) as f64
     }
 
+    /// The header's 96 bytes.
     pub fn to_bytes(&self) -> [u8; HEADER_LEN] {
         let mut b = [0u8; HEADER_LEN];
         b[0..4].copy_from_slice(&MAGIC);
@@ -213,49 +232,72 @@ pub fn stream_crc(bytes_without_crc: &[u8]) -> u32 {
 
 /// Errors in the container: header, lengths, integrity.
 #[derive(Debug, Error, Clone, PartialEq)]
+// Variant fields are described in each variant's doc (and its #[error] message, if any).
+#[allow(missing_docs)]
 pub enum FormatError {
     #[error("stream is {len} bytes, shorter than the {} bytes of header and CRC", HEADER_LEN + CRC_LEN)]
+    /// Shorter (`len` bytes) than a header and CRC.
     TooShort { len: usize },
     #[error("bad magic {found:02x?} at byte 0, expected \"CDEB\"")]
+    /// The magic bytes are `found`.
     BadMagic { found: [u8; 4] },
     #[error("unsupported stream version {found} at byte 4 (this build reads version {VERSION})")]
+    /// Version `found` is not this crate's.
     UnsupportedVersion { found: u16 },
     #[error("header field {field} = {value}: {reason}")]
+    /// Header field `field` has the invalid value `value` (`reason`).
     BadHeader { field: &'static str, value: u64, reason: &'static str },
     #[error("stream is {actual} bytes but its header implies {expected}")]
+    /// The stream's length `actual` is not the `expected` one the header gives.
     LengthMismatch { actual: u64, expected: u64 },
     #[error("integrity check failed: stored CRC-32 {stored:08x}, computed {computed:08x}")]
+    /// The `stored` CRC-32 is not the `computed` one.
     CrcMismatch { stored: u32, computed: u32 },
 }
 
 /// What went wrong inside the command stream.
 #[derive(Debug, Error, Clone, PartialEq, Eq)]
+// Variant fields are described in each variant's doc (and its #[error] message, if any).
+#[allow(missing_docs)]
 pub enum CommandErrorKind {
     #[error("stream ends inside a command (needed {needed} bits, {left} left)")]
+    /// The command needs `needed` bits, only `left` are left.
     Truncated { needed: u32, left: u64 },
     #[error("unknown opcode prefix")]
+    /// No opcode has this code.
     BadOpcode,
     #[error("NEW vertex {index} but the vertex array holds {count}")]
+    /// A NEW introduces vertex `index`, but the vertex array holds only `count`.
     TooManyVertices { index: u32, count: u32 },
     #[error("OLD refers to vertex {vertex}, which has not appeared ({seen} have) and is not isolated")]
+    /// OLD names vertex `vertex`, but only `seen` have been introduced.
     OldOutOfRange { vertex: u32, seen: u32 },
     #[error("REF offset {offset} outside the frontier of length {len}")]
+    /// REF offset `offset` is out of range on a frontier of `len`.
     RefOutOfRange { offset: i64, len: u32 },
     #[error("{op} needs a frontier of at least {need} entries, it has {len}")]
+    /// `op` needs a frontier of `need` entries, it has `len`.
     FrontierTooShort { op: &'static str, need: u32, len: u32 },
     #[error("frontier grows to {len}, beyond the header's max_frontier {max}")]
+    /// The frontier would reach `len`, beyond the header's maximum `max`.
     FrontierOverflow { len: u32, max: u32 },
     #[error("{what} inside a component (the frontier still has a live edge)")]
+    /// `what` (START or END) inside a component: the frontier still has a live edge.
     UnexpectedStart { what: &'static str },
     #[error("face command outside a component (expected START or END)")]
+    /// A face command before the first START.
     NoComponent,
     #[error("seed triangle repeats vertex {vertex}")]
+    /// A START's corners repeat vertex `vertex`.
     DegenerateSeed { vertex: u32 },
     #[error("END reached with counts {found} but header says {expected} ({what})")]
+    /// The stream has `found` of `what`, the header says `expected`.
     CountMismatch { what: &'static str, found: u64, expected: u64 },
     #[error("{0} bits of data after END")]
+    /// Bits after END.
     TrailingBits(u64),
     #[error("END missing: command stream ends at a command boundary without END")]
+    /// The command stream has no END.
     MissingEnd,
 }
 
@@ -267,6 +309,7 @@ pub struct CommandError {
     pub bit: u64,
     /// Index of the command (implicit skips are not commands).
     pub command: u64,
+    /// What is wrong.
     pub kind: CommandErrorKind,
 }
 
@@ -274,8 +317,10 @@ pub struct CommandError {
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum StreamError {
     #[error(transparent)]
+    /// The header or the stream's framing is bad.
     Format(#[from] FormatError),
     #[error(transparent)]
+    /// A command is bad.
     Command(#[from] CommandError),
 }
 
@@ -291,6 +336,7 @@ pub fn quantize(x: f64, min: f64, step: f64, bits: u8) -> u32 {
     ((x - min) / step).round().clamp(0.0, max_q) as u32
 }
 
+/// The coordinate of quantized value `q` on an axis from `min` in steps of `step`.
 pub fn dequantize(q: u32, min: f64, step: f64) -> f64 {
     min + q as f64 * step
 }
@@ -300,6 +346,7 @@ pub fn pack_colour(c: [u8; 3]) -> u16 {
     ((c[0] as u16 >> 3) << 10) | ((c[1] as u16 >> 3) << 5) | (c[2] as u16 >> 3)
 }
 
+/// A 16-bit RGB565 colour as 8-bit RGB.
 pub fn unpack_colour(w: u16) -> [u8; 3] {
     let e = |x: u16| ((x & 31) << 3 | (x & 31) >> 2) as u8;
     [e(w >> 10), e(w >> 5), e(w)]

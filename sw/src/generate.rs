@@ -11,6 +11,7 @@ use std::f64::consts::TAU;
 pub struct SplitMix64(pub u64);
 
 impl SplitMix64 {
+    /// The next pseudo-random number.
     pub fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
         let mut z = self.0;
@@ -180,4 +181,5 @@ pub fn by_name(name: &str, size: u32, seed: u64) -> Option<Mesh> {
     })
 }
 
+/// Names of the mesh generators.
 pub const GENERATORS: [&str; 5] = ["sphere", "torus", "torus_holes", "grid", "soup"];

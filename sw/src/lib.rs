@@ -1,6 +1,8 @@
 //! `sw`: the BFT stream format, the compressor, the golden decoder and (later) the compression-domain editor.
 //! Pure: no file or terminal I/O except in [`io`], which reads and writes mesh files.
 
+#![warn(missing_docs)]
+
 pub mod bits;
 pub mod command;
 pub mod corpus;
@@ -12,6 +14,9 @@ pub mod format;
 pub mod frontier;
 pub mod generate;
 pub mod io;
+// mesh.rs is being extended elsewhere (its docs come with that change); its fields and counters are
+// the only undocumented public items left.
+#[allow(missing_docs)]
 pub mod mesh;
 pub mod verify;
 

@@ -139,6 +139,7 @@ impl Session {
         self.undo.push(Undo::Deleted { bits, faces, epoch: self.epoch });
     }
 
+    /// Deletes every live face of vertex `v`.
     pub fn delete_vertex(&mut self, v: u32) -> Result<(), EditError> {
         let s = self.stream_id(v)?;
         let met: Vec<Met> = self.faces_of(&[s])?.into_iter().filter(|m| !m.deleted && m.v.contains(&s)).collect();
@@ -174,6 +175,7 @@ impl Session {
         Ok(())
     }
 
+    /// Deletes every live face with the edge `v0`-`v1` (either direction).
     pub fn delete_edge(&mut self, v0: u32, v1: u32) -> Result<(), EditError> {
         let (s0, s1) = (self.stream_id(v0)?, self.stream_id(v1)?);
         let met: Vec<Met> =
@@ -190,6 +192,7 @@ impl Session {
         Ok(self.live_faces_with(&t)?.into_iter().filter(|m| same_oriented(m.v, t)).collect())
     }
 
+    /// Deletes one live face (`v0`, `v1`, `v2`) with that orientation.
     pub fn delete_face(&mut self, v0: u32, v1: u32, v2: u32) -> Result<(), EditError> {
         let t = [self.stream_id(v0)?, self.stream_id(v1)?, self.stream_id(v2)?];
         let mut met = self.find_face(t)?;
@@ -201,6 +204,7 @@ impl Session {
         Ok(())
     }
 
+    /// Adds the face (`v0`, `v1`, `v2`) as an appended one-face component.
     pub fn add_face(&mut self, v0: u32, v1: u32, v2: u32) -> Result<(), EditError> {
         let t = [self.stream_id(v0)?, self.stream_id(v1)?, self.stream_id(v2)?];
         if is_degenerate(t) {
@@ -279,6 +283,7 @@ impl Session {
         Ok(status_bit)
     }
 
+    /// Moves vertex `v` to `to` (inside the stream's quantization box).
     pub fn move_vertex(&mut self, v: u32, to: [f64; 3]) -> Result<(), EditError> {
         let s = self.stream_id(v)?;
         let h = self.header;
@@ -369,6 +374,7 @@ impl Session {
         Ok(true)
     }
 
+    /// Whether there is a primitive to undo.
     pub fn can_undo(&self) -> bool {
         !self.undo.is_empty()
     }

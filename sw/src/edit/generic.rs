@@ -6,9 +6,14 @@ use super::{same_oriented, EditError, EditOp};
 use crate::mesh::Mesh;
 
 #[derive(Clone, Debug)]
+/// A plain indexed-mesh editor with the same primitives and errors as [`crate::edit::Session`] (the oracle
+/// and baseline of the tests and benches).
 pub struct GenericEditor {
+    /// Vertex positions.
     pub positions: Vec<[f64; 3]>,
+    /// Faces, deleted ones included.
     pub faces: Vec<[u32; 3]>,
+    /// Whether each face is live.
     pub alive: Vec<bool>,
     /// Faces of each vertex (live and dead).
     pub adjacency: Vec<Vec<u32>>,
@@ -25,6 +30,7 @@ enum GenUndo {
 }
 
 impl GenericEditor {
+    /// An editor over `mesh`, with the quantization box `bounds` (min, max) for moves.
     pub fn new(mesh: &Mesh, bounds: ([f64; 3], [f64; 3])) -> Self {
         let mut adjacency = vec![Vec::new(); mesh.positions.len()];
         for (f, t) in mesh.triangles.iter().enumerate() {
@@ -60,6 +66,7 @@ impl GenericEditor {
         self.undo.push(GenUndo::Deleted(fs));
     }
 
+    /// Applies one primitive; on error nothing has changed.
     pub fn apply(&mut self, op: &EditOp) -> Result<(), EditError> {
         match *op {
             EditOp::MoveVertex { v, to } => {
@@ -121,6 +128,7 @@ impl GenericEditor {
         Ok(())
     }
 
+    /// Undoes the last primitive; false when there is nothing to undo.
     pub fn undo(&mut self) -> bool {
         match self.undo.pop() {
             None => false,

@@ -28,6 +28,7 @@ pub const NONE: u32 = u32::MAX;
 const LIST: u32 = 1 << 31;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// One directed half-edge.
 pub struct HalfEdge {
     /// The vertex it leaves.
     pub origin: u32,
@@ -35,21 +36,27 @@ pub struct HalfEdge {
     pub next: u32,
     /// The opposite half-edge on the same edge, or [`NONE`].
     pub twin: u32,
+    /// The face it belongs to.
     pub face: u32,
 }
 
 impl HalfEdge {
+    /// The opposite half-edge, if any.
     pub fn twin(&self) -> Option<u32> {
         (self.twin != NONE).then_some(self.twin)
     }
 }
 
 #[derive(Clone, Debug)]
+/// A half-edge editor with the same primitives and errors as [`crate::edit::Session`] (a baseline).
 pub struct HalfEdgeEditor {
+    /// Vertex positions.
     pub positions: Vec<[f32; 3]>,
+    /// Three half-edges per face, deleted faces included.
     pub half_edges: Vec<HalfEdge>,
     /// One half-edge per face: the one leaving the face's first vertex.
     pub face_edge: Vec<u32>,
+    /// Whether each face is live.
     pub alive: Vec<bool>,
     /// Per vertex: [`NONE`], an outgoing half-edge of its only fan, or `LIST | i` for `fans[i]`.
     vertex_out: Vec<u32>,
@@ -70,6 +77,7 @@ enum HeUndo {
 }
 
 impl HalfEdgeEditor {
+    /// An editor over `mesh`, with the quantization box `bounds` (min, max) for moves.
     pub fn new(mesh: &Mesh, bounds: ([f64; 3], [f64; 3])) -> Self {
         let nf = mesh.triangles.len();
         assert!(3 * nf < LIST as usize, "too many faces for 31-bit half-edge ids");
@@ -376,6 +384,7 @@ impl HalfEdgeEditor {
         self.undo.push(HeUndo::Deleted(fs));
     }
 
+    /// Applies one primitive; on error nothing has changed.
     pub fn apply(&mut self, op: &EditOp) -> Result<(), EditError> {
         match *op {
             EditOp::MoveVertex { v, to } => {
@@ -469,6 +478,7 @@ impl HalfEdgeEditor {
         }
     }
 
+    /// Whether there is a primitive to undo.
     pub fn can_undo(&self) -> bool {
         !self.undo.is_empty()
     }

@@ -12,6 +12,7 @@ use crate::frontier::{DummyBuffer, Frontier};
 /// One location-map entry: the decoder's state before command `point.command`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct MapEntry {
+    /// The decoder's state before the entry's command.
     pub point: ResumePoint,
     /// Command index of the START of the component the point lies in (resuming there gives a frontier
     /// with every vertex known).

@@ -47,6 +47,7 @@ pub enum Locate {
 }
 
 #[derive(Clone, Debug)]
+/// How a [`Session`] indexes, locates and recompresses.
 pub struct EditOptions {
     /// Commands per location-map entry (the paper's 100).
     pub map_interval: usize,
@@ -54,6 +55,7 @@ pub struct EditOptions {
     /// 8-byte deltas from the entry before; the paper's method does not use them). Must divide
     /// `map_interval`; otherwise, or when 0, jumps resume at location-map entries only.
     pub jump_interval: usize,
+    /// Which method locates a vertex's faces.
     pub locate: Locate,
     /// Recompress when deleted faces plus appended components exceed this share of all face commands.
     pub recompress_threshold: Option<f64>,
@@ -70,18 +72,26 @@ impl Default for EditOptions {
 
 /// Errors of an edit primitive (the script layer adds the op's index).
 #[derive(Debug, Error, Clone, PartialEq)]
+// Variant fields are described in each variant's doc (and its #[error] message, if any).
+#[allow(missing_docs)]
 pub enum EditError {
     #[error("vertex {v} out of range (the session has {count} vertices)")]
+    /// Session vertex `v` is not below the vertex count `count`.
     VertexOutOfRange { v: u32, count: u32 },
     #[error("vertex {v} has no live face")]
+    /// Vertex `v` has no live face.
     NoLiveFace { v: u32 },
     #[error("no live face has the edge {v0}-{v1}")]
+    /// No live face has the edge `v0`-`v1`.
     NoSuchEdge { v0: u32, v1: u32 },
     #[error("no live face ({v0}, {v1}, {v2}) in that cyclic order")]
+    /// No live face (`v0`, `v1`, `v2`) in that cyclic order.
     NoSuchFace { v0: u32, v1: u32, v2: u32 },
     #[error("face ({v0}, {v1}, {v2}) repeats a vertex")]
+    /// The face (`v0`, `v1`, `v2`) repeats a vertex.
     RepeatedVertex { v0: u32, v1: u32, v2: u32 },
     #[error("face ({v0}, {v1}, {v2}) is already live with that orientation")]
+    /// The face (`v0`, `v1`, `v2`) is already live with that orientation.
     DuplicateFace { v0: u32, v1: u32, v2: u32 },
     #[error(
         "position ({}, {}, {}) lies outside the stream's quantization box ({}, {}, {})..({}, {}, {})",
@@ -89,18 +99,24 @@ pub enum EditError {
         script::Coord(min[0]), script::Coord(min[1]), script::Coord(min[2]),
         script::Coord(max[0]), script::Coord(max[1]), script::Coord(max[2])
     )]
+    /// The position (`x`, `y`, `z`) lies outside the quantization box `min`..`max`.
     OutsideBox { x: f64, y: f64, z: f64, min: [f64; 3], max: [f64; 3] },
     #[error("stream: {0}")]
+    /// The stream could not be decoded.
     Stream(#[from] StreamError),
     #[error("the session's stream is corrupt: {0}")]
+    /// The session's stream or index is inconsistent (a bug).
     Corrupt(String),
 }
 
 /// Counters of what the session did, for measurements.
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct SessionStats {
+    /// Commands decoded by incremental decompression.
     pub commands_decoded: u64,
+    /// Resumes (windows opened).
     pub resumes: u64,
+    /// Recompressions.
     pub recompressions: u64,
 }
 
@@ -142,6 +158,7 @@ pub struct Session {
     /// A frontier buffer kept between resumes.
     spare: DummyBuffer,
     jump: JumpScratch,
+    /// What the session did so far.
     pub stats: SessionStats,
 }
 
@@ -195,18 +212,23 @@ impl Session {
     pub fn bytes(&self) -> &[u8] {
         &self.bytes
     }
+    /// The current header.
     pub fn header(&self) -> &Header {
         &self.header
     }
+    /// The location map of the indexed stream.
     pub fn location_map(&self) -> &[MapEntry] {
         &self.map
     }
+    /// Vertices of the session (faceless ones included).
     pub fn vertex_count(&self) -> u32 {
         self.header.vertex_count
     }
+    /// The method that locates faces.
     pub fn locate(&self) -> Locate {
         self.opts.locate
     }
+    /// Face commands with their status bit set.
     pub fn deleted_faces(&self) -> u64 {
         self.deleted_faces
     }

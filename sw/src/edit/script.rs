@@ -9,16 +9,23 @@ use thiserror::Error;
 /// One edit primitive (paper §4.1).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+// Variant fields are described in each variant's doc (and its #[error] message, if any).
+#[allow(missing_docs)]
 pub enum EditOp {
     /// Sets the vertex's position (quantized to the stream's grid).
+    /// Move vertex `v` to `to`.
     MoveVertex { v: u32, to: (f64, f64, f64) },
     /// Removes every live face that uses v.
+    /// Delete every face of vertex `v`.
     DeleteVertex { v: u32 },
     /// Removes every live face that has both v0 and v1.
+    /// Delete every face with the edge `v0`-`v1`.
     DeleteEdge { v0: u32, v1: u32 },
     /// Removes one live face with these vertices in this cyclic order (any rotation).
+    /// Delete the face (`v0`, `v1`, `v2`).
     DeleteFace { v0: u32, v1: u32, v2: u32 },
     /// Adds the face with this orientation.
+    /// Add the face (`v0`, `v1`, `v2`).
     AddFace { v0: u32, v1: u32, v2: u32 },
 }
 
@@ -52,11 +59,16 @@ impl std::fmt::Display for EditOp {
     }
 }
 
+/// Why an edit script failed.
 #[derive(Debug, Error, Clone, PartialEq)]
+// Variant fields are described in each variant's doc (and its #[error] message, if any).
+#[allow(missing_docs)]
 pub enum ScriptError {
     #[error("{0}")]
+    /// The script does not parse.
     Parse(String),
     #[error("op {index} ({op}): {reason}")]
+    /// Op `index` (0-based) `op` failed for `reason`.
     Op { index: usize, op: EditOp, reason: super::EditError },
 }
 

@@ -51,6 +51,7 @@ impl Default for Frontier {
 }
 
 impl Frontier {
+    /// An empty frontier.
     pub fn new() -> Self {
         Frontier {
             buf: vec![0; 64],
@@ -84,10 +85,12 @@ impl Frontier {
     }
 
     #[inline(always)]
+    /// Entries on the frontier.
     pub fn len(&self) -> usize {
         (self.pushes - self.pops) as usize
     }
     #[inline(always)]
+    /// Whether the frontier has no entry.
     pub fn is_empty(&self) -> bool {
         self.pushes == self.pops
     }
@@ -96,9 +99,11 @@ impl Frontier {
     pub fn live(&self) -> usize {
         self.live
     }
+    /// Pushes so far (the tail's push number + 1).
     pub fn pushes(&self) -> u64 {
         self.pushes
     }
+    /// Pops so far (the head's push number).
     pub fn pops(&self) -> u64 {
         self.pops
     }
@@ -107,6 +112,7 @@ impl Frontier {
     pub fn max_len(&self) -> usize {
         self.max_len
     }
+    /// The encoder's occurrence table, when tracking (see [`Self::with_tracking`]).
     pub fn occurrences(&self) -> Option<&Occurrences> {
         self.track.as_ref()
     }
@@ -125,15 +131,18 @@ impl Frontier {
         self.raw(k) & !DEAD
     }
     #[inline(always)]
+    /// Whether the entry at offset `k` has its dead flag.
     pub fn is_dead(&self, k: usize) -> bool {
         self.raw(k) & DEAD != 0
     }
     #[inline(always)]
+    /// Whether the tail has its dead flag.
     pub fn tail_dead(&self) -> bool {
         self.is_dead(self.len() - 1)
     }
 
     #[inline(always)]
+    /// Sets the dead flag of the entry at offset `k`.
     pub fn set_dead(&mut self, k: usize) {
         let i = self.slot(k);
         if self.buf[i] & DEAD == 0 {
@@ -151,6 +160,7 @@ impl Frontier {
     }
 
     #[inline(always)]
+    /// Pushes `v` at the tail with the dead flag `dead`.
     pub fn push(&mut self, v: u32, dead: bool) {
         if self.len() == self.buf.len() {
             self.grow();
@@ -230,6 +240,7 @@ impl Frontier {
         self.rehook();
     }
 
+    /// The watch, when one is set.
     pub fn watch(&self) -> Option<&Watch> {
         self.watch.as_ref()
     }

@@ -7,6 +7,7 @@
 pub struct Watch {
     /// Sorted vertex ids.
     pub ids: Vec<u32>,
+    /// Entries of each watched vertex on the frontier.
     pub counts: Vec<u32>,
     /// Pushes seen per watched vertex.
     pub pushes: Vec<u32>,
@@ -18,6 +19,7 @@ pub struct Watch {
 }
 
 impl Watch {
+    /// Watches the vertices `ids` (counting from zero).
     pub fn new(mut ids: Vec<u32>) -> Self {
         ids.sort_unstable();
         ids.dedup();
@@ -40,6 +42,7 @@ impl Watch {
         self.entries[0].extend_from_slice(entries);
         self.log.clear();
     }
+    /// Entries of watched vertex `v` on the frontier (None when not watched).
     pub fn count(&self, v: u32) -> Option<u32> {
         self.ids.binary_search(&v).ok().map(|i| self.counts[i])
     }

@@ -77,15 +77,20 @@ impl Default for ReadLimits {
 /// A mesh file format.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MeshFormat {
+    /// PLY.
     Ply,
+    /// Wavefront OBJ.
     Obj,
+    /// OFF.
     Off,
 }
 
 /// A mesh read from a file, with counts of what the reader did to the file's records.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LoadedMesh {
+    /// The mesh.
     pub mesh: Mesh,
+    /// The format it was read from.
     pub format: MeshFormat,
     /// Whether the bytes were gzip-compressed.
     pub gzipped: bool,
@@ -106,16 +111,21 @@ pub struct LoadedMesh {
 
 /// Why a mesh file could not be read or written. Every message starts with the file's name.
 #[derive(Debug, thiserror::Error)]
+// Variant fields are described in each variant's doc (and its #[error] message, if any).
+#[allow(missing_docs)]
 pub enum MeshIoError {
     #[error("{file}: {source}")]
+    /// Reading or writing failed.
     Io {
         file: String,
         #[source]
         source: io::Error,
     },
     #[error("{file}: unsupported: {reason}")]
+    /// The file uses something the reader does not support (`reason`).
     Unsupported { file: String, reason: String },
     #[error("{file}: {reason}")]
+    /// The file is not valid in its format (`reason`).
     Malformed { file: String, reason: String },
     /// `face` counts face records from 0 in file order; `vertex` is the index as written in the
     /// file (1-based or negative for OBJ).
