@@ -248,25 +248,7 @@ pub fn compress_on_grid(mesh: &Mesh, opts: &EncodeOptions, grid: Option<([f64; 3
     }
     let kept = |v: usize| opts.keep_unreferenced || referenced[v];
 
-    // Bounding box of the referenced vertices.
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for (v, p) in mesh.positions.iter().enumerate() {
-        if !kept(v) {
-            continue;
-        }
-        for i in 0..3 {
-            if !p[i].is_finite() {
-                return Err(EncodeError::NonFinite { vertex: v });
-            }
-            lo[i] = lo[i].min(p[i]);
-            hi[i] = hi[i].max(p[i]);
-        }
-    }
-    if lo[0] > hi[0] {
-        lo = [0.0; 3];
-        hi = [0.0; 3];
-    }
+    let (mut lo, mut hi) = bounding_box(mesh, kept)?;
     if let Some((gmin, gmax)) = grid {
         lo = gmin;
         hi = gmax;
@@ -310,17 +292,7 @@ pub fn compress_on_grid(mesh: &Mesh, opts: &EncodeOptions, grid: Option<([f64; 3
     };
     let step = header.step();
     debug_assert_eq!(step.to_bits(), grid_step.to_bits(), "check_grid computes the header's step");
-    let mut vw = BitWriter::new();
-    for &v in &traversal.order {
-        let p = mesh.positions[v as usize];
-        for i in 0..3 {
-            vw.write(format::quantize(p[i], lo[i], step, opts.quant_bits) as u64, opts.quant_bits as u32);
-        }
-        if let Some(c) = &mesh.colors {
-            vw.write(format::pack_colour(c[v as usize]) as u64, 16);
-        }
-    }
-    let (varray, _) = vw.finish();
+    let varray = vertex_array(mesh, &traversal.order, lo, step, opts.quant_bits);
     debug_assert_eq!(varray.len() as u64, header.vertex_array_bytes());
 
     let mut bytes = Vec::with_capacity(HEADER_LEN + varray.len() + cmd_bytes.len() + 4);
@@ -337,10 +309,64 @@ pub fn compress_on_grid(mesh: &Mesh, opts: &EncodeOptions, grid: Option<([f64; 3
     Ok(Encoded { bytes, stats, index_map })
 }
 
+/// Bounding box of the vertices `kept` accepts (all zero when there are none).
+fn bounding_box(mesh: &Mesh, kept: impl Fn(usize) -> bool) -> Result<([f64; 3], [f64; 3]), EncodeError> {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for (v, p) in mesh.positions.iter().enumerate() {
+        if !kept(v) {
+            continue;
+        }
+        for i in 0..3 {
+            if !p[i].is_finite() {
+                return Err(EncodeError::NonFinite { vertex: v });
+            }
+            lo[i] = lo[i].min(p[i]);
+            hi[i] = hi[i].max(p[i]);
+        }
+    }
+    if lo[0] > hi[0] {
+        lo = [0.0; 3];
+        hi = [0.0; 3];
+    }
+    Ok((lo, hi))
+}
+
+/// The vertex array: the records of the input vertices `order` in that order, quantized from `lo` in
+/// steps of `step` with `quant_bits` bits, plus a packed colour when the mesh has colours.
+fn vertex_array(mesh: &Mesh, order: &[u32], lo: [f64; 3], step: f64, quant_bits: u8) -> Vec<u8> {
+    let mut vw = BitWriter::new();
+    for &v in order {
+        let p = mesh.positions[v as usize];
+        for i in 0..3 {
+            vw.write(format::quantize(p[i], lo[i], step, quant_bits) as u64, quant_bits as u32);
+        }
+        if let Some(c) = &mesh.colors {
+            vw.write(format::pack_colour(c[v as usize]) as u64, 16);
+        }
+    }
+    vw.finish().0
+}
+
 struct Traversal {
     commands: Vec<Command>,
     /// Input vertex of each stream vertex, in first-appearance order.
     order: Vec<u32>,
+}
+
+/// The corners of a component's seed: NEW for a vertex the traversal has not met (which it numbers
+/// next), OLD with its stream id otherwise.
+fn seed_corners(seed: [u32; 3], stream_id: &mut [u32], order: &mut Vec<u32>) -> [Corner; 3] {
+    let mut corners = [Corner::New; 3];
+    for (c, &v) in corners.iter_mut().zip(&seed) {
+        if stream_id[v as usize] == u32::MAX {
+            stream_id[v as usize] = order.len() as u32;
+            order.push(v);
+        } else {
+            *c = Corner::Old(stream_id[v as usize]);
+        }
+    }
+    corners
 }
 
 fn traverse(nv: usize, tris: &[[u32; 3]], max_frontier: usize, stats: &mut EncodeStats) -> Traversal {
@@ -369,15 +395,7 @@ fn traverse(nv: usize, tris: &[[u32; 3]], max_frontier: usize, stats: &mut Encod
         let seed = tris[next_seed];
         visited[next_seed] = true;
         stats.components += 1;
-        let mut corners = [Corner::New; 3];
-        for (c, &v) in corners.iter_mut().zip(&seed) {
-            if stream_id[v as usize] == u32::MAX {
-                stream_id[v as usize] = order.len() as u32;
-                order.push(v);
-            } else {
-                *c = Corner::Old(stream_id[v as usize]);
-            }
-        }
+        let corners = seed_corners(seed, &mut stream_id, &mut order);
         emit(&mut commands, Command::Start { status: false, corners });
         fr.seed(seed);
 

@@ -111,7 +111,7 @@ impl Session {
     pub(super) fn index(&mut self) -> Result<(), StreamError> {
         let k = self.opts.map_interval.max(1) as u64;
         let jf = self.opts.jump_interval as u64;
-        let fine_interval = if jf > 0 && jf < k && k % jf == 0 { jf } else { k };
+        let fine_interval = if jf > 0 && jf < k && k.is_multiple_of(jf) { jf } else { k };
         let mut d = Decoder::new(&self.bytes)?;
         d.frontier_mut().log_pops();
         let mut map: Vec<MapEntry> = Vec::new();

@@ -49,28 +49,7 @@ pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
         let mut toks = lex::tokens(lex::strip_comment(line));
         match toks.next() {
             Some(b"v") => {
-                let mut vals = [0.0f64; 6];
-                let mut n = 0usize;
-                for tok in toks {
-                    if n < vals.len() {
-                        vals[n] = lex::parse_f64(tok).ok_or_else(|| {
-                            fail(format!(
-                                "line {line_no}: bad vertex coordinate {n}: {:?}",
-                                lex::show(tok)
-                            ))
-                        })?;
-                    }
-                    n += 1;
-                }
-                match n {
-                    0..=2 => return Err(fail(format!("line {line_no}: vertex has fewer than 3 coordinates"))),
-                    3 | 4 | 6 => {}
-                    _ => {
-                        return Err(fail(format!(
-                            "line {line_no}: vertex has {n} values (expected x y z, x y z w or x y z r g b)"
-                        )))
-                    }
-                }
+                let (vals, n) = vertex_values(toks, line_no)?;
                 positions.push([vals[0], vals[1], vals[2]]);
                 if let Some(c) = &mut colors {
                     match n {
@@ -82,49 +61,7 @@ pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
             Some(b"f") => {
                 let face = faces.next_face();
                 let nv = positions.len();
-                poly.clear();
-                let mut max_forward = 0u64;
-                for corner in toks {
-                    let bad = || {
-                        fail(format!(
-                            "line {line_no}: face {face}: bad corner {:?} (expected v, v/vt, v//vn or v/vt/vn)",
-                            lex::show(corner)
-                        ))
-                    };
-                    let v = parse_corner(corner).ok_or_else(bad)?;
-                    let index = match v {
-                        0 => {
-                            return Err(fail(format!(
-                                "line {line_no}: face {face} has vertex index 0 (OBJ counts from 1)"
-                            )))
-                        }
-                        v if v > 0 => {
-                            let i = v as u64 - 1;
-                            if i >= MAX_VERTICES {
-                                return Err(Fail::FaceIndex {
-                                    face,
-                                    vertex: v,
-                                    vertex_count: nv,
-                                });
-                            }
-                            if i >= nv as u64 {
-                                max_forward = max_forward.max(v as u64);
-                            }
-                            i
-                        }
-                        v => match (nv as i64).checked_add(v) {
-                            Some(i) if i >= 0 => i as u64,
-                            _ => {
-                                return Err(Fail::FaceIndex {
-                                    face,
-                                    vertex: v,
-                                    vertex_count: nv,
-                                })
-                            }
-                        },
-                    };
-                    poly.push(index as u32);
-                }
+                let max_forward = face_corners(toks, line_no, face, nv, &mut poly)?;
                 if max_forward > 0 {
                     forward.push((face, max_forward));
                 }
@@ -167,6 +104,89 @@ pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
         statements_skipped,
         first_skipped,
     })
+}
+
+/// The values of a `v` statement (at most 6 kept) and how many there are, checked: x y z, x y z w or
+/// x y z r g b.
+fn vertex_values<'a>(toks: impl Iterator<Item = &'a [u8]>, line_no: usize) -> Result<([f64; 6], usize), Fail> {
+    let mut vals = [0.0f64; 6];
+    let mut n = 0usize;
+    for tok in toks {
+        if n < vals.len() {
+            vals[n] = lex::parse_f64(tok).ok_or_else(|| {
+                fail(format!(
+                    "line {line_no}: bad vertex coordinate {n}: {:?}",
+                    lex::show(tok)
+                ))
+            })?;
+        }
+        n += 1;
+    }
+    match n {
+        0..=2 => return Err(fail(format!("line {line_no}: vertex has fewer than 3 coordinates"))),
+        3 | 4 | 6 => {}
+        _ => {
+            return Err(fail(format!(
+                "line {line_no}: vertex has {n} values (expected x y z, x y z w or x y z r g b)"
+            )))
+        }
+    }
+    Ok((vals, n))
+}
+
+/// The corners of an `f` statement (face `face`, `nv` vertices so far) into `poly`, as 0-based indices;
+/// returns the largest 1-based forward reference (0 when none), checked once all vertices are read.
+fn face_corners<'a>(
+    toks: impl Iterator<Item = &'a [u8]>,
+    line_no: usize,
+    face: usize,
+    nv: usize,
+    poly: &mut Vec<u32>,
+) -> Result<u64, Fail> {
+    poly.clear();
+    let mut max_forward = 0u64;
+    for corner in toks {
+        let bad = || {
+            fail(format!(
+                "line {line_no}: face {face}: bad corner {:?} (expected v, v/vt, v//vn or v/vt/vn)",
+                lex::show(corner)
+            ))
+        };
+        let v = parse_corner(corner).ok_or_else(bad)?;
+        let index = match v {
+            0 => {
+                return Err(fail(format!(
+                    "line {line_no}: face {face} has vertex index 0 (OBJ counts from 1)"
+                )))
+            }
+            v if v > 0 => {
+                let i = v as u64 - 1;
+                if i >= MAX_VERTICES {
+                    return Err(Fail::FaceIndex {
+                        face,
+                        vertex: v,
+                        vertex_count: nv,
+                    });
+                }
+                if i >= nv as u64 {
+                    max_forward = max_forward.max(v as u64);
+                }
+                i
+            }
+            v => match (nv as i64).checked_add(v) {
+                Some(i) if i >= 0 => i as u64,
+                _ => {
+                    return Err(Fail::FaceIndex {
+                        face,
+                        vertex: v,
+                        vertex_count: nv,
+                    })
+                }
+            },
+        };
+        poly.push(index as u32);
+    }
+    Ok(max_forward)
 }
 
 /// The vertex index of a face corner `v`, `v/vt`, `v//vn` or `v/vt/vn`, every part an integer.

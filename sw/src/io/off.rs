@@ -33,6 +33,24 @@ pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
         }
     };
 
+    let (nv, nf) = read_counts(&mut cur, first_count)?;
+    let (nv, nf) = (nv as usize, usize::try_from(nf).unwrap_or(usize::MAX));
+    let (positions, colors) = read_vertices(&mut cur, nv, has_normals, has_colors, has_texture, data.len())?;
+    check_finite(&positions)?;
+    let faces = read_faces(&mut cur, nv, nf, data.len())?;
+    if let Some(tok) = cur.next_token() {
+        return Err(fail(format!(
+            "line {}: unexpected {:?} after the last face (the header declares {nv} vertices and {nf} faces)",
+            cur.line_no(),
+            lex::show(tok)
+        )));
+    }
+    Ok(Parsed::new(positions, colors, faces))
+}
+
+/// The vertex and face counts (the first of them already read when the file has no keyword) and the
+/// optional edge count, which must end the line.
+fn read_counts(cur: &mut Cursor, first_count: Option<&[u8]>) -> Result<(u64, u64), Fail> {
     let count = |cur: &mut Cursor, tok: Option<&[u8]>, what: &str| -> Result<u64, Fail> {
         let tok = match tok {
             Some(t) => t,
@@ -46,8 +64,8 @@ pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
         lex::parse_u64(tok)
             .ok_or_else(|| fail(format!("line {}: bad {what} count {:?}", cur.line_no(), lex::show(tok))))
     };
-    let nv = count(&mut cur, first_count, "vertex")?;
-    let nf = count(&mut cur, None, "face")?;
+    let nv = count(cur, first_count, "vertex")?;
+    let nf = count(cur, None, "face")?;
     // The edge count is optional in practice; it is only taken from the face count's line.
     if let Some(tok) = cur.next_on_line() {
         if lex::parse_u64(tok).is_none() {
@@ -68,11 +86,25 @@ pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
     if nv > MAX_VERTICES {
         return Err(Fail::Unsupported(format!("{nv} vertices (at most {MAX_VERTICES})")));
     }
-    let (nv, nf) = (nv as usize, usize::try_from(nf).unwrap_or(usize::MAX));
+    Ok((nv, nf))
+}
 
+/// Per-vertex colours, when every vertex has one.
+type Colors = Option<Vec<[u8; 3]>>;
+
+/// The vertex records: coordinates, normals if `has_normals`, a colour if `has_colors` and texture
+/// coordinates if `has_texture`; `data_len` bounds the allocation.
+fn read_vertices(
+    cur: &mut Cursor,
+    nv: usize,
+    has_normals: bool,
+    has_colors: bool,
+    has_texture: bool,
+    data_len: usize,
+) -> Result<(Vec<[f64; 3]>, Colors), Fail> {
     // A vertex takes at least 6 bytes ("0 0 0\n"), a face at least 2 ("0\n").
-    let mut positions = Vec::with_capacity(nv.min(data.len() / 6));
-    let mut colors: Option<Vec<[u8; 3]>> = has_colors.then(|| Vec::with_capacity(nv.min(data.len() / 6)));
+    let mut positions = Vec::with_capacity(nv.min(data_len / 6));
+    let mut colors: Option<Vec<[u8; 3]>> = has_colors.then(|| Vec::with_capacity(nv.min(data_len / 6)));
     let coords = if has_normals { 6 } else { 3 };
     let texture = if has_texture { 2 } else { 0 };
     let mut xyz = [0.0; 6];
@@ -91,7 +123,7 @@ pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
             })?;
         }
         positions.push([xyz[0], xyz[1], xyz[2]]);
-        rest_of_line(&mut cur, &mut rest);
+        rest_of_line(cur, &mut rest);
         let colour_len = rest.len().wrapping_sub(texture);
         let allowed = matches!((has_colors, colour_len), (_, 0) | (true, 3 | 4));
         if !allowed || rest.len() < texture {
@@ -122,10 +154,14 @@ pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
             }
         }
     }
-    check_finite(&positions)?;
+    Ok((positions, colors))
+}
 
-    let mut faces = FaceSink::with_capacity(nf.min(data.len() / 8));
+/// The face records, each a corner count, that many indices and an optional (ignored) colour.
+fn read_faces(cur: &mut Cursor, nv: usize, nf: usize, data_len: usize) -> Result<FaceSink, Fail> {
+    let mut faces = FaceSink::with_capacity(nf.min(data_len / 8));
     let mut poly: Vec<u32> = Vec::new();
+    let mut rest: Vec<&[u8]> = Vec::with_capacity(8);
     for f in 0..nf {
         let tok = cur
             .next_token()
@@ -160,7 +196,7 @@ pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
         }
         faces.push(&poly);
         // Per-face colour, if any: a colour map index, RGB or RGBA.
-        rest_of_line(&mut cur, &mut rest);
+        rest_of_line(cur, &mut rest);
         if !matches!(rest.len(), 0 | 1 | 3 | 4) || rest.iter().any(|t| lex::parse_f64(t).is_none()) {
             return Err(fail(format!(
                 "line {}: face {f} has {} unexpected values after its {corners} corners (a face colour has 1, 3 or 4 numbers)",
@@ -169,14 +205,7 @@ pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
             )));
         }
     }
-    if let Some(tok) = cur.next_token() {
-        return Err(fail(format!(
-            "line {}: unexpected {:?} after the last face (the header declares {nv} vertices and {nf} faces)",
-            cur.line_no(),
-            lex::show(tok)
-        )));
-    }
-    Ok(Parsed::new(positions, colors, faces))
+    Ok(faces)
 }
 
 /// The tokens left on the current line (at most 8 are kept; the count goes on to 9 for more).
