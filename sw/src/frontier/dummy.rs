@@ -5,7 +5,7 @@
 //! p left the frontier dead (LSB first in each word), recorded by the editor's indexing pass. This is the
 //! whole API the editor uses to build, advance and give back a dummy frontier.
 
-use super::{Frontier, DEAD, NO_VERTEX, UNKNOWN};
+use super::{Frontier, DEAD, UNKNOWN};
 
 /// Entries a head-exact dummy frontier writes exactly at a time.
 const FILL_STEP: u64 = 32;
@@ -167,29 +167,17 @@ impl Frontier {
             buf[(end & mask) as usize] = UNKNOWN | if tail_dead { DEAD } else { 0 };
             live += !tail_dead as usize;
         }
-        Frontier {
-            buf,
-            mask,
-            live,
+        let mut f = Frontier::from_buffer(buf, pops, len);
+        f.live = live;
+        f.written = Some(Written {
+            exact: (pops, fill_end),
+            tail: end,
+            guard: u64::MAX,
             pushes: pops + len as u64,
-            pops,
-            max_len: 0,
-            track: None,
-            pop_log: None,
-            pop_log_base: 0,
-            watch: None,
-            hooked: false,
-            hook_all: false,
-            watch_v: NO_VERTEX,
-            written: Some(Written {
-                exact: (pops, fill_end),
-                tail: end,
-                guard: u64::MAX,
-                pushes: pops + len as u64,
-                planted: Vec::new(),
-                whole: false,
-            }),
-        }
+            planted: Vec::new(),
+            whole: false,
+        });
+        f
     }
 
     /// Writes the exact dead flags of the entries with push numbers in `from..to` (keeping their

@@ -53,12 +53,18 @@ impl Default for Frontier {
 impl Frontier {
     /// An empty frontier.
     pub fn new() -> Self {
+        Self::from_buffer(vec![0; 64], 0, 0)
+    }
+
+    /// A frontier on `buf` (a power-of-two length) with no hook, whose head is push number `pops` and
+    /// which holds `len` entries (the caller writes them and sets the live count).
+    fn from_buffer(buf: Vec<u32>, pops: u64, len: usize) -> Self {
         Frontier {
-            buf: vec![0; 64],
-            mask: 63,
+            mask: buf.len() as u64 - 1,
+            buf,
             live: 0,
-            pushes: 0,
-            pops: 0,
+            pushes: pops + len as u64,
+            pops,
             max_len: 0,
             track: None,
             pop_log: None,
