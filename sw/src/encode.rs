@@ -5,6 +5,8 @@
 //! component, so any choice the traversal makes (a forced NULL under a frontier limit, a twin kill) costs
 //! bits, never triangles.
 
+pub mod occurrences;
+
 use crate::bits::BitWriter;
 use crate::command::{write_command, CodeContext, Command, Corner, Opcode};
 use crate::format::{self, Header, FLAG_COLOURS, FLAG_STATUS_BITS, HEADER_LEN, MAX_VERTICES};
@@ -14,6 +16,7 @@ use std::collections::BTreeMap;
 use thiserror::Error;
 
 #[derive(Clone, Debug)]
+/// Options of the compressor.
 pub struct EncodeOptions {
     /// Bits per quantized coordinate (1..=16).
     pub quant_bits: u8,
@@ -32,23 +35,32 @@ impl Default for EncodeOptions {
     }
 }
 
+/// Why a mesh could not be compressed.
 #[derive(Debug, Error, Clone, PartialEq)]
+// Variant fields are described in each variant's doc (and its #[error] message, if any).
+#[allow(missing_docs)]
 pub enum EncodeError {
     #[error("quantization bits {0} out of range 1..=16")]
+    /// Quantization bits out of 1..=16.
     QuantBits(u8),
     #[error("max frontier {0} is below 3 (a seed triangle needs three entries)")]
+    /// Frontier limit below 3.
     MaxFrontier(usize),
     #[error("face {face} refers to vertex {vertex}, but there are {count} vertices")]
+    /// Face `face` names vertex `vertex`, not below the vertex count `count`.
     VertexOutOfRange { face: usize, vertex: u32, count: usize },
     #[error("vertex {vertex} has a non-finite coordinate")]
+    /// Vertex `vertex` has a non-finite coordinate.
     NonFinite { vertex: usize },
     #[error("{what} {count} exceeds the format's limit")]
+    /// Too many of `what` (`count`) for the format.
     TooLarge { what: &'static str, count: u64 },
     /// The box's extent on `axis` (0 = x) is beyond `f64`: the stream could not hold it.
     #[error(
         "the bounding box's extent overflows f64: on the {} axis it spans {min:e} to {max:e}",
         AXES[*.axis]
     )]
+    /// The bounding box's extent on `axis` (`min`..`max`) is not finite.
     ExtentOverflow { axis: usize, min: f64, max: f64 },
     /// The quantization grid on `axis` (which spans the largest extent from the axis's minimum)
     /// would end beyond `f64`, so the largest quantized values would decode to infinity.
@@ -56,6 +68,7 @@ pub enum EncodeError {
         "the quantization grid overflows f64: on the {} axis it would span {extent:e} (the largest extent) from {min:e}",
         AXES[*.axis]
     )]
+    /// The quantization grid on `axis` (from `min`, `extent` wide) does not fit.
     GridOverflow { axis: usize, min: f64, extent: f64 },
 }
 
@@ -82,27 +95,40 @@ fn check_grid(lo: [f64; 3], hi: [f64; 3], bits: u8) -> Result<f64, EncodeError> 
 /// Statistics of one compression.
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct EncodeStats {
+    /// Vertices of the input mesh.
     pub input_vertices: usize,
+    /// Triangles of the input mesh.
     pub input_triangles: usize,
+    /// Vertices in the stream.
     pub vertices: usize,
+    /// Triangles in the stream.
     pub triangles: usize,
+    /// Degenerate triangles (a repeated vertex) dropped.
     pub degenerate_dropped: usize,
+    /// Vertices without a face dropped.
     pub unreferenced_dropped: usize,
+    /// Components (STARTs).
     pub components: usize,
+    /// Commands, START and END included.
     pub commands: usize,
+    /// Largest frontier length reached.
     pub max_frontier: usize,
     /// NULLs emitted on an edge that still had a triangle because the frontier was at its limit.
     pub forced_nulls: usize,
+    /// Bits of the command stream.
     pub connectivity_bits: u64,
+    /// Commands per opcode.
     pub histogram: BTreeMap<Opcode, u64>,
     /// REF distances (signed), for the format's rationale.
     pub ref_offsets: BTreeMap<i64, u64>,
+    /// Twin kills set on REFs.
     pub twin_kills: u64,
     /// (offset, kill_right, kill_left) joint counts.
     pub ref_joint: BTreeMap<(i64, bool, bool), u64>,
 }
 
 impl EncodeStats {
+    /// Connectivity bits per triangle (0 without triangles).
     pub fn bits_per_triangle(&self) -> f64 {
         if self.triangles == 0 {
             0.0
@@ -115,7 +141,9 @@ impl EncodeStats {
 /// A compressed stream plus what the compressor saw.
 #[derive(Clone, Debug)]
 pub struct Encoded {
+    /// The stream.
     pub bytes: Vec<u8>,
+    /// What the compressor counted.
     pub stats: EncodeStats,
     /// For each input vertex, its index in the stream's vertex array, or -1 when dropped.
     pub index_map: Vec<i64>,
@@ -220,25 +248,7 @@ pub fn compress_on_grid(mesh: &Mesh, opts: &EncodeOptions, grid: Option<([f64; 3
     }
     let kept = |v: usize| opts.keep_unreferenced || referenced[v];
 
-    // Bounding box of the referenced vertices.
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for (v, p) in mesh.positions.iter().enumerate() {
-        if !kept(v) {
-            continue;
-        }
-        for i in 0..3 {
-            if !p[i].is_finite() {
-                return Err(EncodeError::NonFinite { vertex: v });
-            }
-            lo[i] = lo[i].min(p[i]);
-            hi[i] = hi[i].max(p[i]);
-        }
-    }
-    if lo[0] > hi[0] {
-        lo = [0.0; 3];
-        hi = [0.0; 3];
-    }
+    let (mut lo, mut hi) = bounding_box(mesh, kept)?;
     if let Some((gmin, gmax)) = grid {
         lo = gmin;
         hi = gmax;
@@ -282,17 +292,7 @@ pub fn compress_on_grid(mesh: &Mesh, opts: &EncodeOptions, grid: Option<([f64; 3
     };
     let step = header.step();
     debug_assert_eq!(step.to_bits(), grid_step.to_bits(), "check_grid computes the header's step");
-    let mut vw = BitWriter::new();
-    for &v in &traversal.order {
-        let p = mesh.positions[v as usize];
-        for i in 0..3 {
-            vw.write(format::quantize(p[i], lo[i], step, opts.quant_bits) as u64, opts.quant_bits as u32);
-        }
-        if let Some(c) = &mesh.colors {
-            vw.write(format::pack_colour(c[v as usize]) as u64, 16);
-        }
-    }
-    let (varray, _) = vw.finish();
+    let varray = vertex_array(mesh, &traversal.order, lo, step, opts.quant_bits);
     debug_assert_eq!(varray.len() as u64, header.vertex_array_bytes());
 
     let mut bytes = Vec::with_capacity(HEADER_LEN + varray.len() + cmd_bytes.len() + 4);
@@ -309,10 +309,64 @@ pub fn compress_on_grid(mesh: &Mesh, opts: &EncodeOptions, grid: Option<([f64; 3
     Ok(Encoded { bytes, stats, index_map })
 }
 
+/// Bounding box of the vertices `kept` accepts (all zero when there are none).
+fn bounding_box(mesh: &Mesh, kept: impl Fn(usize) -> bool) -> Result<([f64; 3], [f64; 3]), EncodeError> {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for (v, p) in mesh.positions.iter().enumerate() {
+        if !kept(v) {
+            continue;
+        }
+        for i in 0..3 {
+            if !p[i].is_finite() {
+                return Err(EncodeError::NonFinite { vertex: v });
+            }
+            lo[i] = lo[i].min(p[i]);
+            hi[i] = hi[i].max(p[i]);
+        }
+    }
+    if lo[0] > hi[0] {
+        lo = [0.0; 3];
+        hi = [0.0; 3];
+    }
+    Ok((lo, hi))
+}
+
+/// The vertex array: the records of the input vertices `order` in that order, quantized from `lo` in
+/// steps of `step` with `quant_bits` bits, plus a packed colour when the mesh has colours.
+fn vertex_array(mesh: &Mesh, order: &[u32], lo: [f64; 3], step: f64, quant_bits: u8) -> Vec<u8> {
+    let mut vw = BitWriter::new();
+    for &v in order {
+        let p = mesh.positions[v as usize];
+        for i in 0..3 {
+            vw.write(format::quantize(p[i], lo[i], step, quant_bits) as u64, quant_bits as u32);
+        }
+        if let Some(c) = &mesh.colors {
+            vw.write(format::pack_colour(c[v as usize]) as u64, 16);
+        }
+    }
+    vw.finish().0
+}
+
 struct Traversal {
     commands: Vec<Command>,
     /// Input vertex of each stream vertex, in first-appearance order.
     order: Vec<u32>,
+}
+
+/// The corners of a component's seed: NEW for a vertex the traversal has not met (which it numbers
+/// next), OLD with its stream id otherwise.
+fn seed_corners(seed: [u32; 3], stream_id: &mut [u32], order: &mut Vec<u32>) -> [Corner; 3] {
+    let mut corners = [Corner::New; 3];
+    for (c, &v) in corners.iter_mut().zip(&seed) {
+        if stream_id[v as usize] == u32::MAX {
+            stream_id[v as usize] = order.len() as u32;
+            order.push(v);
+        } else {
+            *c = Corner::Old(stream_id[v as usize]);
+        }
+    }
+    corners
 }
 
 fn traverse(nv: usize, tris: &[[u32; 3]], max_frontier: usize, stats: &mut EncodeStats) -> Traversal {
@@ -341,15 +395,7 @@ fn traverse(nv: usize, tris: &[[u32; 3]], max_frontier: usize, stats: &mut Encod
         let seed = tris[next_seed];
         visited[next_seed] = true;
         stats.components += 1;
-        let mut corners = [Corner::New; 3];
-        for (c, &v) in corners.iter_mut().zip(&seed) {
-            if stream_id[v as usize] == u32::MAX {
-                stream_id[v as usize] = order.len() as u32;
-                order.push(v);
-            } else {
-                *c = Corner::Old(stream_id[v as usize]);
-            }
-        }
+        let corners = seed_corners(seed, &mut stream_id, &mut order);
         emit(&mut commands, Command::Start { status: false, corners });
         fr.seed(seed);
 
@@ -407,7 +453,7 @@ fn traverse(nv: usize, tris: &[[u32; 3]], max_frontier: usize, stats: &mut Encod
                 continue;
             }
             visited[f as usize] = true;
-            if let Some(d) = fr.nearest_offset(w) {
+            if let Some(d) = occurrences::nearest_offset(&fr, w) {
                 let k = crate::frontier::offset_from_signed(d, len).expect("nearest offset is a valid REF");
                 // Twin kills: the new edge a -> w against w -> F[k+1] == a, and the new w -> b against
                 // F[k-1] == b -> w, when neither side still has an unvisited triangle.
