@@ -14,9 +14,6 @@ pub mod format;
 pub mod frontier;
 pub mod generate;
 pub mod io;
-// mesh.rs is being extended elsewhere (its docs come with that change); its fields and counters are
-// the only undocumented public items left.
-#[allow(missing_docs)]
 pub mod mesh;
 pub mod verify;
 

@@ -1,4 +1,4 @@
-//! The plain indexed triangle mesh that the codec reads from and decodes to.
+//! The plain indexed triangle mesh that the codec reads from and decodes to, and its topology.
 
 /// An indexed triangle mesh: positions, optional per-vertex colours, triangles as vertex-index triples
 /// whose cyclic order is the orientation.
@@ -28,6 +28,7 @@ impl Mesh {
 pub struct Characteristics {
     /// Vertices used by at least one triangle.
     pub vertices: usize,
+    /// Triangles (those with every vertex id in range).
     pub triangles: usize,
     /// Distinct undirected edges.
     pub edges: usize,
