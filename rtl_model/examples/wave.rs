@@ -48,13 +48,14 @@ fn main() {
     loop {
         let c = m.cycle().0;
         let ready = stall.is_none_or(|(a, b)| !(a..b).contains(&c));
-        let o = m.clock_probed(Inputs { rst: false, tri_ready: ready, vtx_ready: true, mem_ready: true }, &mut |cy, v| {
-            if (from..=to).contains(&cy.0) {
-                for (r, &i) in rows.iter_mut().zip(&idx) {
-                    r.push(v[i]);
+        let o =
+            m.clock_probed(Inputs { rst: false, tri_ready: ready, vtx_ready: true, mem_ready: true }, &mut |cy, v| {
+                if (from..=to).contains(&cy.0) {
+                    for (r, &i) in rows.iter_mut().zip(&idx) {
+                        r.push(v[i]);
+                    }
                 }
-            }
-        });
+            });
         if o.done || o.error || c > to + 200 {
             break;
         }

@@ -325,7 +325,16 @@ mod tests {
         let c = from_bits("111001");
         assert_eq!((c.op, c.d, kills(&c)), (Op::Ref, 3, (false, true)));
         // `10nnn`: (3), (4), (-3, kill_right), (4, kill_left), (5, kill_left), (-3), (-2), (5).
-        let near = [(3, false, false), (4, false, false), (-3, true, false), (4, false, true), (5, false, true), (-3, false, false), (-2, false, false), (5, false, false)];
+        let near = [
+            (3, false, false),
+            (4, false, false),
+            (-3, true, false),
+            (4, false, true),
+            (5, false, true),
+            (-3, false, false),
+            (-2, false, false),
+            (5, false, false),
+        ];
         for (n, &(d, kr, kl)) in near.iter().enumerate() {
             let c = from_bits(&format!("111010{n:03b}"));
             assert_eq!((c.op, c.d, kills(&c)), (Op::Ref, d, (kr, kl)), "near form {n}");

@@ -235,7 +235,6 @@ fn configs() -> Vec<(&'static str, Config)> {
     vec![("default", d), ("small_frontier", small), ("tiny", tiny), ("wide_window", wide)]
 }
 
-
 #[test]
 fn deep_frontiers_decode_and_match_the_golden_timing() {
     let mut text = String::from(
@@ -252,7 +251,12 @@ fn deep_frontiers_decode_and_match_the_golden_timing() {
                 let mut tris = Vec::new();
                 loop {
                     let cyc = m.cycle().0;
-                    let o = m.clock(Inputs { rst: false, tri_ready: p.bit(tri), vtx_ready: p.bit(vtx), mem_ready: p.bit(mem) });
+                    let o = m.clock(Inputs {
+                        rst: false,
+                        tri_ready: p.bit(tri),
+                        vtx_ready: p.bit(vtx),
+                        mem_ready: p.bit(mem),
+                    });
                     if let Some((i, op)) = o.retired {
                         ret.extend_from_slice(&i.to_le_bytes());
                         ret.push(op as u8);
@@ -329,7 +333,10 @@ fn watchdog_fires_at_the_golden_cycle_when_an_input_stops() {
             let Some(e) = m.error() else {
                 // The memory stopped after the whole stream was fetched.
                 assert!(which == "mem" && from >= 64 && m.done(), "{which} from {from}: finished");
-                text.push_str(&format!("    (\"{which}\", {from}, \"done\", {}),\n", ron::to_string(m.perf()).unwrap()));
+                text.push_str(&format!(
+                    "    (\"{which}\", {from}, \"done\", {}),\n",
+                    ron::to_string(m.perf()).unwrap()
+                ));
                 continue;
             };
             assert_eq!(e.code, ErrorCode::Watchdog, "{which} from {from}");

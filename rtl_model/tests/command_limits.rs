@@ -70,7 +70,10 @@ fn whole_streams_at_the_limits() {
     cmds.extend(std::iter::repeat_n(C::new(), 510));
     cmds.extend(std::iter::repeat_n(C::Null, 513));
     cmds.push(C::End);
-    assert_eq!(outcome(&small, &build(&Spec::plain(513), &cmds)), Err((ErrorCode::FrontierOverflow, (513 << 32) | 512)));
+    assert_eq!(
+        outcome(&small, &build(&Spec::plain(513), &cmds)),
+        Err((ErrorCode::FrontierOverflow, (513 << 32) | 512))
+    );
     // A REF at the exact edge of the canonical range (d = n/2, and -(n - n/2 - 1)), far in the RAM.
     let mut cmds = vec![C::start()];
     cmds.extend(std::iter::repeat_n(C::new(), 97)); // n = 100
@@ -126,8 +129,20 @@ fn ref_growing_to_the_limit() {
 fn ref_magnitude_at_the_gamma_limit() {
     // General-form REF magnitudes: 2^31 is a code (out of range here), 2^31 + 1 is malformed.
     let cfg = Config::default();
-    for (d, want) in [(-(1i64 << 31), ErrorCode::RefOutOfRange), (-(1i64 << 31) - 1, ErrorCode::MalformedCode), (1 << 31 | 2, ErrorCode::MalformedCode)] {
-        let cmds = [C::start(), C::Ref { d, kr: false, kl: false, st: false, form: RefForm::General }, C::Null, C::Null, C::Null, C::Null, C::End];
+    for (d, want) in [
+        (-(1i64 << 31), ErrorCode::RefOutOfRange),
+        (-(1i64 << 31) - 1, ErrorCode::MalformedCode),
+        (1 << 31 | 2, ErrorCode::MalformedCode),
+    ] {
+        let cmds = [
+            C::start(),
+            C::Ref { d, kr: false, kl: false, st: false, form: RefForm::General },
+            C::Null,
+            C::Null,
+            C::Null,
+            C::Null,
+            C::End,
+        ];
         let e = outcome(&cfg, &build(&Spec::plain(3), &cmds)).unwrap_err();
         assert_eq!(e.0, want, "d {d}");
         if want == ErrorCode::MalformedCode {
@@ -145,9 +160,27 @@ fn small_pure_functions() {
     assert_eq!(Cycle(1234).to_string(), "1234");
     let e = ErrorInfo { code: ErrorCode::RefOutOfRange, cycle: Cycle(77), command: 5, bit: 123, detail: 0x2a };
     let shown = e.to_string();
-    assert!(shown.starts_with("error ref_out_of_range (code 5) at cycle 77, command 5, bit 123, detail 0x2a"), "{shown}");
-    let names = [Op::New, Op::CloseRight, Op::CloseLeft, Op::Ref, Op::Null, Op::Old, Op::CloseBoth, Op::Start, Op::End, Op::Fault].map(Op::name);
-    assert_eq!(names, ["NEW", "CLOSE_RIGHT", "CLOSE_LEFT", "REF", "NULL", "OLD", "CLOSE_BOTH", "START", "END", "FAULT"]);
+    assert!(
+        shown.starts_with("error ref_out_of_range (code 5) at cycle 77, command 5, bit 123, detail 0x2a"),
+        "{shown}"
+    );
+    let names = [
+        Op::New,
+        Op::CloseRight,
+        Op::CloseLeft,
+        Op::Ref,
+        Op::Null,
+        Op::Old,
+        Op::CloseBoth,
+        Op::Start,
+        Op::End,
+        Op::Fault,
+    ]
+    .map(Op::name);
+    assert_eq!(
+        names,
+        ["NEW", "CLOSE_RIGHT", "CLOSE_LEFT", "REF", "NULL", "OLD", "CLOSE_BOTH", "START", "END", "FAULT"]
+    );
     for (t, v, mm) in [(true, false, false), (false, true, false), (false, false, true), (true, true, true)] {
         let i = Inputs::from((t, v, mm));
         assert_eq!((i.rst, i.tri_ready, i.vtx_ready, i.mem_ready), (false, t, v, mm));

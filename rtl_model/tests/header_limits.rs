@@ -47,7 +47,14 @@ impl H {
         for (i, x) in self.bbox.iter().enumerate() {
             b[16 + 8 * i..24 + 8 * i].copy_from_slice(&x.to_le_bytes());
         }
-        let f = [self.vertex_count, self.triangle_count, self.command_count, self.component_count, self.max_frontier, self.isolated];
+        let f = [
+            self.vertex_count,
+            self.triangle_count,
+            self.command_count,
+            self.component_count,
+            self.max_frontier,
+            self.isolated,
+        ];
         for (i, x) in f.iter().enumerate() {
             b[64 + 4 * i..68 + 4 * i].copy_from_slice(&x.to_le_bytes());
         }
@@ -190,7 +197,10 @@ fn counts_at_their_limits() {
     h.triangle_count = 4;
     h.command_bits = u32::MAX as u64;
     h.max_frontier = u32::MAX;
-    assert_eq!(h.check_with(1 << 24).map(|_| ()), Err((ErrorCode::FrontierOverflow, ((u32::MAX as u64) << 32) | 1 << 24)));
+    assert_eq!(
+        h.check_with(1 << 24).map(|_| ()),
+        Err((ErrorCode::FrontierOverflow, ((u32::MAX as u64) << 32) | 1 << 24))
+    );
 
     // max_frontier == the RAM depth is accepted (limit = depth), one more overflows the RAM.
     let mut h = H::base();
@@ -216,11 +226,17 @@ fn stream_length_at_its_limits() {
     h.command_bits = 0;
     assert_eq!(h.len(), 100);
     assert!(check_header(&h.bytes(), 100, 4096, 16, 8).is_ok());
-    assert_eq!(check_header(&h.bytes(), 99, 4096, 16, 8).map(|_| ()), Err((ErrorCode::HeaderInvalid, HeaderCheck::TooShort as u64)));
+    assert_eq!(
+        check_header(&h.bytes(), 99, 4096, 16, 8).map(|_| ()),
+        Err((ErrorCode::HeaderInvalid, HeaderCheck::TooShort as u64))
+    );
     let h = H::base();
     for d in [-1i64, 1] {
         let len = (h.len() as i64 + d) as u64;
-        assert_eq!(check_header(&h.bytes(), len, 4096, 16, 8).map(|_| ()), Err((ErrorCode::HeaderInvalid, HeaderCheck::Length as u64)));
+        assert_eq!(
+            check_header(&h.bytes(), len, 4096, 16, 8).map(|_| ()),
+            Err((ErrorCode::HeaderInvalid, HeaderCheck::Length as u64))
+        );
     }
     // Partial bytes round up: 3 vertices of 3 x 1 bit = 9 bits = 2 bytes; 9 command bits = 2 bytes.
     let mut h = H::base();
@@ -250,7 +266,8 @@ fn watchdog_budget_is_the_documented_formula() {
             }
             let len = h.len();
             let x = check_header(&h.bytes(), len, 4096, l, w).unwrap();
-            let want = 65536 + 2 * (l as u64 + 4) * (len / w as u64 + 16) + 32 * h.command_bits + 2 * h.vertex_count as u64;
+            let want =
+                65536 + 2 * (l as u64 + 4) * (len / w as u64 + 16) + 32 * h.command_bits + 2 * h.vertex_count as u64;
             assert_eq!(x.budget, want, "L {l} W {w} {h:?}");
             assert_eq!(x.len, len);
         }

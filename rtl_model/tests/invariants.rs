@@ -28,7 +28,6 @@ fn configs() -> Vec<(String, Config)> {
     v
 }
 
-
 #[test]
 fn outputs_match_the_golden_record_on_every_config_and_stall_pattern() {
     for (name, cfg) in configs() {
@@ -38,7 +37,8 @@ fn outputs_match_the_golden_record_on_every_config_and_stall_pattern() {
                 let mut p = Pattern(0x9e37_79b9_7f4a_7c15 ^ tri ^ (vtx << 9) ^ (mem << 18));
                 let (mut tb, mut vb) = (Vec::new(), Vec::new());
                 loop {
-                    let inp = Inputs { rst: false, tri_ready: p.bit(tri), vtx_ready: p.bit(vtx), mem_ready: p.bit(mem) };
+                    let inp =
+                        Inputs { rst: false, tri_ready: p.bit(tri), vtx_ready: p.bit(vtx), mem_ready: p.bit(mem) };
                     let o = m.clock(inp);
                     if let Some(t) = o.tri {
                         assert!(!t.deleted);
@@ -67,8 +67,15 @@ fn outputs_match_the_golden_record_on_every_config_and_stall_pattern() {
 fn queues_stay_within_their_depths_and_the_memory_count_adds_up() {
     let sigs = signals();
     let idx = |n: &str| sigs.iter().position(|s| s.name == n).unwrap_or_else(|| panic!("no probe {n}"));
-    let (cmdq, cfifo, vfifo, ofifo, outst, req, rsp) =
-        (idx("cmdq.count"), idx("cfifo.count"), idx("vfifo.count"), idx("ofifo.count"), idx("mem.outstanding"), idx("mem.req_valid"), idx("mem.rsp_valid"));
+    let (cmdq, cfifo, vfifo, ofifo, outst, req, rsp) = (
+        idx("cmdq.count"),
+        idx("cfifo.count"),
+        idx("vfifo.count"),
+        idx("ofifo.count"),
+        idx("mem.outstanding"),
+        idx("mem.req_valid"),
+        idx("mem.rsp_valid"),
+    );
     let mut small = Config { cmd_queue: 2, cmd_fifo_words: 3, vtx_fifo_words: 3, out_fifo: 2, ..Default::default() };
     small.mem.max_outstanding = 3;
     small.mem.read_latency = 5;
@@ -98,7 +105,10 @@ fn queues_stay_within_their_depths_and_the_memory_count_adds_up() {
                 }
                 // The outstanding count is the requests issued before this cycle minus the responses.
                 if v[outst] as i64 != in_flight && bad.is_none() {
-                    bad = Some(format!("cycle {}: mem.outstanding = {}, requests - responses = {in_flight}", c.0, v[outst]));
+                    bad = Some(format!(
+                        "cycle {}: mem.outstanding = {}, requests - responses = {in_flight}",
+                        c.0, v[outst]
+                    ));
                 }
                 in_flight += v[req] as i64 - v[rsp] as i64;
             });
@@ -133,7 +143,12 @@ fn counters_match_the_golden_record() {
                 let mut m = Model::new(&cfg, stream).unwrap();
                 let mut p = Pattern(0x5eed ^ tri ^ (vtx << 9) ^ (mem << 18));
                 loop {
-                    let o = m.clock(Inputs { rst: false, tri_ready: p.bit(tri), vtx_ready: p.bit(vtx), mem_ready: p.bit(mem) });
+                    let o = m.clock(Inputs {
+                        rst: false,
+                        tri_ready: p.bit(tri),
+                        vtx_ready: p.bit(vtx),
+                        mem_ready: p.bit(mem),
+                    });
                     if o.done || o.error {
                         break;
                     }

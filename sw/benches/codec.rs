@@ -14,10 +14,8 @@ use std::hint::black_box;
 use std::time::Duration;
 use sw::{Event, Mesh};
 
-const MESHES: [(&str, &str); 2] = [
-    ("bun_zipper", "paper/bun_zipper.ply.gz"),
-    ("dragon_vrip", "paper/dragon_vrip.ply.gz"),
-];
+const MESHES: [(&str, &str); 2] =
+    [("bun_zipper", "paper/bun_zipper.ply.gz"), ("dragon_vrip", "paper/dragon_vrip.ply.gz")];
 
 /// One benchmark mesh, loaded and prepared once.
 struct Case {
@@ -35,13 +33,8 @@ struct Case {
 /// The non-degenerate triangles of `mesh`, vertex-cache then vertex-fetch optimised for meshopt.
 /// Returns the flat index buffer and the number of vertices it uses.
 fn meshopt_indices(mesh: &Mesh) -> (Vec<u32>, usize) {
-    let flat: Vec<u32> = mesh
-        .triangles
-        .iter()
-        .filter(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2])
-        .flatten()
-        .copied()
-        .collect();
+    let flat: Vec<u32> =
+        mesh.triangles.iter().filter(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2]).flatten().copied().collect();
     let nv = mesh.positions.len();
     let mut idx = meshopt::optimize_vertex_cache(&flat, nv);
     let mut pos: Vec<[f32; 3]> = mesh.positions.iter().map(|p| p.map(|c| c as f32)).collect();
@@ -129,8 +122,7 @@ fn benches(c: &mut Criterion) {
         });
         g.bench_function(format!("meshopt_index/{}", case.name), |b| {
             b.iter(|| {
-                let v: Vec<u32> =
-                    meshopt::decode_index_buffer(black_box(&case.meshopt), case.meshopt_indices).unwrap();
+                let v: Vec<u32> = meshopt::decode_index_buffer(black_box(&case.meshopt), case.meshopt_indices).unwrap();
                 black_box(v)
             })
         });

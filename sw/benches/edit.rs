@@ -26,10 +26,8 @@ use std::time::{Duration, Instant};
 use sw::edit::{script, EditOp, EditOptions, Locate, Session};
 use sw::generate::SplitMix64;
 
-const MESHES: [(&str, &str); 2] = [
-    ("bun_zipper", "paper/bun_zipper.ply.gz"),
-    ("dragon_vrip", "paper/dragon_vrip.ply.gz"),
-];
+const MESHES: [(&str, &str); 2] =
+    [("bun_zipper", "paper/bun_zipper.ply.gz"), ("dragon_vrip", "paper/dragon_vrip.ply.gz")];
 
 /// Targets per sequence (faces picked with a fixed seed).
 const TARGETS: usize = 256;
@@ -59,7 +57,12 @@ fn load_cases() -> Option<Vec<Case>> {
         let mesh = sw::io::read_mesh_file(&path).expect("read mesh").mesh;
         let stream = sw::compress(&mesh, &sw::EncodeOptions::default()).expect("compress").bytes;
         let dec = sw::decode_all(&stream).expect("decode");
-        println!("{name}: {} triangles, {} vertices, {} stream bytes", dec.mesh.triangles.len(), dec.mesh.positions.len(), stream.len());
+        println!(
+            "{name}: {} triangles, {} vertices, {} stream bytes",
+            dec.mesh.triangles.len(),
+            dec.mesh.positions.len(),
+            stream.len()
+        );
         cases.push(Case { name, stream, faces: dec.mesh.triangles, positions: dec.mesh.positions });
     }
     Some(cases)

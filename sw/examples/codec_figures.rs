@@ -93,13 +93,8 @@ fn measure(name: &'static str, mesh: &Mesh) -> Row {
     assert_eq!(full.mesh.positions.len(), stats.vertices, "{name}: full decode");
 
     // meshopt on the same (non-degenerate) triangles.
-    let flat: Vec<u32> = mesh
-        .triangles
-        .iter()
-        .filter(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2])
-        .flatten()
-        .copied()
-        .collect();
+    let flat: Vec<u32> =
+        mesh.triangles.iter().filter(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2]).flatten().copied().collect();
     assert_eq!(flat.len(), 3 * n, "{name}: meshopt sees the same triangles");
     let nv = mesh.positions.len();
     let meshopt_raw_bytes = meshopt::encode_index_buffer(&flat, nv).unwrap().len();
@@ -110,10 +105,7 @@ fn measure(name: &'static str, mesh: &Mesh) -> Row {
     let packed = meshopt::encode_index_buffer(&idx, used).unwrap();
     let (meshopt_decode, back) =
         best_of(|| meshopt::decode_index_buffer::<u32>(&packed, idx.len()).expect("meshopt decode"));
-    assert!(
-        back.chunks(3).map(canonical).eq(idx.chunks(3).map(canonical)),
-        "{name}: meshopt round trip"
-    );
+    assert!(back.chunks(3).map(canonical).eq(idx.chunks(3).map(canonical)), "{name}: meshopt round trip");
 
     Row {
         name,

@@ -10,7 +10,13 @@ fn main() {
     for _ in 0..reps {
         let mut d = sw::Decoder::new(&bytes).unwrap();
         let mut out = Vec::with_capacity(d.header().triangle_count as usize);
-        loop { match d.step().unwrap() { sw::Event::Triangle { v, .. } => out.push(v), sw::Event::Finished => break, _ => {} } }
+        loop {
+            match d.step().unwrap() {
+                sw::Event::Triangle { v, .. } => out.push(v),
+                sw::Event::Finished => break,
+                _ => {}
+            }
+        }
         n += out.len() as u64;
     }
     println!("{n}");

@@ -7,7 +7,9 @@ fn main() {
     let k: usize = std::env::args().nth(3).map(|s| s.parse().unwrap()).unwrap_or(EditOptions::default().map_interval);
     let m = sw::io::read_mesh_file(std::path::Path::new(&path)).unwrap().mesh;
     let enc = sw::compress(&m, &Default::default()).unwrap();
-    let mut s = Session::open(&enc.bytes, EditOptions { recompress_threshold: None, map_interval: k, ..Default::default() }).unwrap();
+    let mut s =
+        Session::open(&enc.bytes, EditOptions { recompress_threshold: None, map_interval: k, ..Default::default() })
+            .unwrap();
     let n = s.vertex_count();
     let mut lat = Vec::new();
     let c0 = s.stats.commands_decoded;
@@ -16,7 +18,9 @@ fn main() {
         let t = std::time::Instant::now();
         let r = s.apply(&EditOp::DeleteVertex { v });
         lat.push(t.elapsed().as_secs_f64() * 1e6);
-        if r.is_ok() { s.undo().unwrap(); }
+        if r.is_ok() {
+            s.undo().unwrap();
+        }
     }
     lat.sort_by(|a, b| a.partial_cmp(b).unwrap());
     let q = |p: f64| lat[((lat.len() - 1) as f64 * p) as usize];

@@ -194,7 +194,8 @@ mod tests {
     #[test]
     fn write_read_round_trip() {
         let mut w = BitWriter::new();
-        let vals: Vec<(u64, u32)> = (0..500).map(|i| ((i * 7919) as u64 % (1 << (i % 40 + 1)), (i % 40 + 1) as u32)).collect();
+        let vals: Vec<(u64, u32)> =
+            (0..500).map(|i| ((i * 7919) as u64 % (1 << (i % 40 + 1)), (i % 40 + 1) as u32)).collect();
         for &(v, n) in &vals {
             w.write(v, n);
         }

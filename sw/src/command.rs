@@ -277,7 +277,12 @@ pub fn parse_head(c: &mut BitReader, ctx: &CodeContext) -> Result<(Opcode, bool)
 
 /// Parses what follows the opcode (and status bit) of `op`.
 #[inline(always)]
-pub fn parse_payload(c: &mut BitReader, ctx: &CodeContext, op: Opcode, status: bool) -> Result<Command, CommandErrorKind> {
+pub fn parse_payload(
+    c: &mut BitReader,
+    ctx: &CodeContext,
+    op: Opcode,
+    status: bool,
+) -> Result<Command, CommandErrorKind> {
     Ok(match op {
         Opcode::New => Command::New { status },
         Opcode::CloseRight => Command::CloseRight { status },

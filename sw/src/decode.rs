@@ -234,7 +234,9 @@ impl<'a> Decoder<'a> {
             Opcode::CloseLeft => self.close_left(status, bit),
             Opcode::Null => self.null(bit),
             Opcode::Ref => match parse_payload(&mut self.reader, &self.ctx, op, status)? {
-                Command::Ref { offset, kill_right, kill_left, .. } => self.reference(offset, kill_right, kill_left, status, bit),
+                Command::Ref { offset, kill_right, kill_left, .. } => {
+                    self.reference(offset, kill_right, kill_left, status, bit)
+                }
                 _ => unreachable!("a REF opcode parses to a REF"),
             },
             _ => {
@@ -350,7 +352,14 @@ impl<'a> Decoder<'a> {
     }
 
     #[inline(always)]
-    fn reference(&mut self, offset: i64, kill_right: bool, kill_left: bool, status: bool, bit: u64) -> Result<Event, CommandErrorKind> {
+    fn reference(
+        &mut self,
+        offset: i64,
+        kill_right: bool,
+        kill_left: bool,
+        status: bool,
+        bit: u64,
+    ) -> Result<Event, CommandErrorKind> {
         let (a, b) = self.current_edge(Opcode::Ref)?;
         let len = self.frontier.len();
         let k = offset_from_signed(offset, len).ok_or(CommandErrorKind::RefOutOfRange { offset, len: len as u32 })?;
@@ -409,12 +418,18 @@ impl<'a> Decoder<'a> {
                 self.frontier.extend(w);
                 Ok(self.face([a, b, w], status, op, bit))
             }
-            Command::Ref { offset, kill_right, kill_left, .. } => self.reference(offset, kill_right, kill_left, status, bit),
+            Command::Ref { offset, kill_right, kill_left, .. } => {
+                self.reference(offset, kill_right, kill_left, status, bit)
+            }
             Command::CloseBoth { .. } => {
                 let (a, b) = self.current_edge(op)?;
                 let len = self.frontier.len();
                 if len != 3 {
-                    return Err(CommandErrorKind::FrontierTooShort { op: "CLOSE_BOTH (exactly)", need: 3, len: len as u32 });
+                    return Err(CommandErrorKind::FrontierTooShort {
+                        op: "CLOSE_BOTH (exactly)",
+                        need: 3,
+                        len: len as u32,
+                    });
                 }
                 let w = self.frontier.vertex(2);
                 self.frontier.close_both();

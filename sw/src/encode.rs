@@ -210,7 +210,11 @@ pub fn compress(mesh: &Mesh, opts: &EncodeOptions) -> Result<Encoded, EncodeErro
 
 /// As [`compress`], on a given quantization box (min, max) instead of the mesh's own bounding box, so a
 /// recompression keeps every quantized coordinate. Positions must lie inside the box.
-pub fn compress_on_grid(mesh: &Mesh, opts: &EncodeOptions, grid: Option<([f64; 3], [f64; 3])>) -> Result<Encoded, EncodeError> {
+pub fn compress_on_grid(
+    mesh: &Mesh,
+    opts: &EncodeOptions,
+    grid: Option<([f64; 3], [f64; 3])>,
+) -> Result<Encoded, EncodeError> {
     if !(1..=16).contains(&opts.quant_bits) {
         return Err(EncodeError::QuantBits(opts.quant_bits));
     }

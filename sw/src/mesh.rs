@@ -163,7 +163,10 @@ mod tests {
         tris.push([8, 9, 10]);
         let m = Mesh { positions: vec![[0.0; 3]; 12], colors: None, triangles: tris };
         let c = characteristics(&m);
-        assert_eq!(c, Characteristics { vertices: 11, triangles: 9, edges: 15, components: 3, boundary_loops: 1, genus: Some(0) });
+        assert_eq!(
+            c,
+            Characteristics { vertices: 11, triangles: 9, edges: 15, components: 3, boundary_loops: 1, genus: Some(0) }
+        );
         // Three triangles on one edge: not edge-manifold, no genus.
         let fin = Mesh { positions: vec![[0.0; 3]; 5], colors: None, triangles: vec![[0, 1, 2], [1, 0, 3], [0, 1, 4]] };
         assert_eq!(characteristics(&fin).genus, None);

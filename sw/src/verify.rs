@@ -1,8 +1,8 @@
 //! Independent round-trip check: the decoded triangles against the input mesh, as multisets with
 //! orientation, and the decoded positions against the input within half a quantization step.
 
-use crate::encode::Encoded;
 use crate::decode::Decoded;
+use crate::encode::Encoded;
 use crate::mesh::Mesh;
 use std::collections::HashMap;
 

@@ -68,7 +68,8 @@ fn appended_region_lookups_match_a_reopened_session() {
     let nv = dec.positions.len() as u32;
     for locate in [Locate::Jump, Locate::Paper] {
         for (map_interval, jump_interval) in [(100, 25), (8, 2), (1, 0)] {
-            let opts = EditOptions { locate, map_interval, jump_interval, recompress_threshold: None, cross_check: true };
+            let opts =
+                EditOptions { locate, map_interval, jump_interval, recompress_threshold: None, cross_check: true };
             let mut s = Session::open(&bytes, opts.clone()).unwrap();
             // Many instances per vertex: 300 faces over few vertices.
             let adds = random_adds(nv, &dec.triangles, 300, 7 + map_interval as u64);
@@ -111,7 +112,8 @@ fn many_appended_components_match_the_generic_editor() {
     let (bytes, dec) = stream_of(&mesh);
     let nv = dec.positions.len() as u32;
     for locate in [Locate::Jump, Locate::Paper] {
-        let opts = EditOptions { locate, map_interval: 12, jump_interval: 4, recompress_threshold: None, cross_check: true };
+        let opts =
+            EditOptions { locate, map_interval: 12, jump_interval: 4, recompress_threshold: None, cross_check: true };
         let mut s = Session::open(&bytes, opts).unwrap();
         let h = *s.header();
         let span = h.step() * ((1u64 << h.quant_bits) - 1) as f64;
@@ -120,7 +122,11 @@ fn many_appended_components_match_the_generic_editor() {
         let mut rng = SplitMix64(5);
         let check = |s: &Session, g: &GenericEditor, what: &str| {
             let m = s.live_mesh().unwrap();
-            assert_eq!(triangle_multiset(m.triangles.iter().copied()), triangle_multiset(g.live_triangles()), "{locate:?}: {what}");
+            assert_eq!(
+                triangle_multiset(m.triangles.iter().copied()),
+                triangle_multiset(g.live_triangles()),
+                "{locate:?}: {what}"
+            );
         };
         for (i, op) in adds.iter().enumerate() {
             assert_eq!(s.apply(op).is_ok(), g.apply(op).is_ok(), "{locate:?}: add {i}");
@@ -150,7 +156,10 @@ fn many_appended_components_match_the_generic_editor() {
         // A face live again is a duplicate; a batch that ends in a failing op leaves everything as it was.
         let live = s.live_mesh().unwrap().triangles;
         let t = live[live.len() - 1];
-        assert!(matches!(s.apply(&EditOp::AddFace { v0: t[1], v1: t[2], v2: t[0] }), Err(EditError::DuplicateFace { .. })));
+        assert!(matches!(
+            s.apply(&EditOp::AddFace { v0: t[1], v1: t[2], v2: t[0] }),
+            Err(EditError::DuplicateFace { .. })
+        ));
         let before = s.bytes().to_vec();
         let mut batch = random_adds(nv, &g.live_triangles(), 50, 12);
         batch.push(EditOp::AddFace { v0: t[0], v1: t[1], v2: t[2] });
@@ -165,6 +174,9 @@ fn many_appended_components_match_the_generic_editor() {
             assert!(g.undo());
         }
         check(&s, &g, "after undoing everything");
-        assert_eq!(triangle_multiset(s.live_mesh().unwrap().triangles.iter().copied()), triangle_multiset(dec.triangles.iter().copied()));
+        assert_eq!(
+            triangle_multiset(s.live_mesh().unwrap().triangles.iter().copied()),
+            triangle_multiset(dec.triangles.iter().copied())
+        );
     }
 }

@@ -98,10 +98,7 @@ fn endless_readers_fail_fast_within_the_cap() {
         ("bb.ply", binary_head, b"\0", too_large),
     ];
     for (name, prefix, unit, want) in cases {
-        let mut reader = Counting {
-            inner: Cycle::new(prefix, unit),
-            given: 0,
-        };
+        let mut reader = Counting { inner: Cycle::new(prefix, unit), given: 0 };
         let (r, peak, dt) = measured(|| read_mesh_from(name, &mut reader, &limits(cap)));
         let msg = message(name, r);
         assert!(msg.contains(want), "{name}: {msg}");
@@ -132,10 +129,7 @@ fn gzip_is_capped_after_decompression_and_before() {
     assert!(bomb.len() < 1 << 20);
     let (r, peak, _) = measured(|| read_mesh_from("bomb.obj.gz", &bomb[..], &limits(cap)));
     let msg = message("bomb.obj.gz", r);
-    assert_eq!(
-        msg,
-        "bomb.obj.gz: decompressed input is larger than the 1 MiB cap (raise it with --max-input-mib)"
-    );
+    assert_eq!(msg, "bomb.obj.gz: decompressed input is larger than the 1 MiB cap (raise it with --max-input-mib)");
     assert!(peak as u64 <= cap + 512 * 1024, "peak {peak}");
     // The same through the pure entry point.
     let msg = message("bomb.obj.gz", read_mesh_bytes_with("bomb.obj.gz", &bomb, &limits(cap)));
@@ -150,13 +144,8 @@ fn gzip_is_capped_after_decompression_and_before() {
 
     // Empty gzip members forever decompress to nothing: the compressed bytes are capped too.
     let empty_member = gzip(b"");
-    let (r, peak, dt) = measured(|| {
-read_mesh_from("e.obj.gz", Cycle::new(b"", &empty_member), &limits(cap))
-    });
-    assert_eq!(
-        message("e.obj.gz", r),
-        "e.obj.gz: input is larger than the 1 MiB cap (raise it with --max-input-mib)"
-    );
+    let (r, peak, dt) = measured(|| read_mesh_from("e.obj.gz", Cycle::new(b"", &empty_member), &limits(cap)));
+    assert_eq!(message("e.obj.gz", r), "e.obj.gz: input is larger than the 1 MiB cap (raise it with --max-input-mib)");
     assert!(peak < 1 << 20 && dt < Duration::from_secs(5), "peak {peak}, {dt:?}");
 }
 
@@ -170,10 +159,7 @@ fn the_cap_is_exact() {
     ] {
         assert_eq!(read("t.ply", text.as_bytes(), &limits(n)).unwrap().mesh.triangle_count(), 2);
         let msg = message("t.ply", read("t.ply", text.as_bytes(), &limits(n - 1)));
-        assert_eq!(
-            msg,
-            format!("t.ply: input is larger than the {}-byte cap (raise it with --max-input-mib)", n - 1)
-        );
+        assert_eq!(msg, format!("t.ply: input is larger than the {}-byte cap (raise it with --max-input-mib)", n - 1));
         let gz = gzip(text.as_bytes());
         assert_eq!(read("t.ply.gz", &gz, &limits(n)).unwrap().mesh.triangle_count(), 2);
         assert!(message("t.ply.gz", read("t.ply.gz", &gz, &limits(n - 1))).contains("decompressed input is larger"));
@@ -189,7 +175,10 @@ fn chunking_does_not_change_the_result() {
         ("a.ply", ascii_ply(4, 2, TETRA_BODY).into_bytes()),
         ("le.ply", binary_ply(false)),
         ("be.ply", binary_ply(true)),
-        ("c.off", b"\xef\xbb\xbf# comment\nCOFF 3 1\n0 0 0 1 2 3\n1 0 0 4 5 6\n0 1 0 7 8 9 255\n3 0 1 2 1 1 1\n".to_vec()),
+        (
+            "c.off",
+            b"\xef\xbb\xbf# comment\nCOFF 3 1\n0 0 0 1 2 3\n1 0 0 4 5 6\n0 1 0 7 8 9 255\n3 0 1 2 1 1 1\n".to_vec(),
+        ),
         ("o.obj", b"# caf\xe9\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1\n".to_vec()),
     ];
     for (name, data) in &inputs {
@@ -265,4 +254,3 @@ fn files_that_are_endless_devices_fail_fast() {
     assert!(matches!(e, MeshIoError::Unsupported { .. }), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
-

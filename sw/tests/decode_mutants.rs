@@ -79,7 +79,8 @@ impl S {
         }
     }
     fn bytes_with(&self, patch: impl FnOnce(&mut Header)) -> Vec<u8> {
-        let ctx = CodeContext { status_bits: self.status_bits, vertex_id_bits: format::id_bits(self.records.len() as u32) };
+        let ctx =
+            CodeContext { status_bits: self.status_bits, vertex_id_bits: format::id_bits(self.records.len() as u32) };
         let mut w = BitWriter::new();
         for c in &self.cmds {
             write_command(&mut w, &ctx, c);
@@ -179,7 +180,17 @@ fn each_degenerate_seed_names_its_vertex() {
 fn old_vertices_at_the_edges_of_their_range() {
     // 6 vertices, 1 isolated (id 5): after the tetrahedron's START and NEW, ids 0..=3 are seen.
     let run = |id: u32| {
-        let c = vec![start(), new(), Command::Old { status: false, vertex: id }, Command::Null, Command::Null, Command::Null, Command::Null, Command::Null, Command::End];
+        let c = vec![
+            start(),
+            new(),
+            Command::Old { status: false, vertex: id },
+            Command::Null,
+            Command::Null,
+            Command::Null,
+            Command::Null,
+            Command::Null,
+            Command::End,
+        ];
         let mut s = S::plain(6, c);
         s.isolated = 1;
         // Vertex 4 is never introduced, so traversed must be 4: two isolated.
@@ -192,7 +203,10 @@ fn old_vertices_at_the_edges_of_their_range() {
     }
     // vertex_count itself and beyond: rejected.
     for id in [6, 7] {
-        assert!(matches!(run(id), Err(StreamError::Command(e)) if e.command == 2 && e.kind == CommandErrorKind::OldOutOfRange { vertex: id, seen: 4 }), "OLD {id}");
+        assert!(
+            matches!(run(id), Err(StreamError::Command(e)) if e.command == 2 && e.kind == CommandErrorKind::OldOutOfRange { vertex: id, seen: 4 }),
+            "OLD {id}"
+        );
     }
     // Not yet seen, not isolated: rejected (traversed 5, seen 4: id 4 is the next NEW's).
     let c = vec![start(), new(), Command::Old { status: false, vertex: 4 }];
@@ -201,7 +215,17 @@ fn old_vertices_at_the_edges_of_their_range() {
     assert_eq!(command_error(&s.bytes()), (2, CommandErrorKind::OldOutOfRange { vertex: 4, seen: 4 }));
     // A seed corner naming an isolated vertex is accepted; naming an unseen one is not.
     let seeded = |corners: [Corner; 3]| {
-        vec![start(), Command::Null, Command::Null, Command::Null, Command::Start { status: false, corners }, Command::Null, Command::Null, Command::Null, Command::End]
+        vec![
+            start(),
+            Command::Null,
+            Command::Null,
+            Command::Null,
+            Command::Start { status: false, corners },
+            Command::Null,
+            Command::Null,
+            Command::Null,
+            Command::End,
+        ]
     };
     let mut s = S::plain(5, seeded([Corner::Old(0), Corner::Old(4), Corner::Old(2)]));
     s.isolated = 2;
@@ -215,22 +239,49 @@ fn old_vertices_at_the_edges_of_their_range() {
 #[test]
 fn frontier_at_exactly_max_frontier() {
     // START NEW NEW: 5 entries.
-    let c = vec![start(), new(), new(), Command::Null, Command::Null, Command::Null, Command::Null, Command::Null, Command::End];
+    let c = vec![
+        start(),
+        new(),
+        new(),
+        Command::Null,
+        Command::Null,
+        Command::Null,
+        Command::Null,
+        Command::Null,
+        Command::End,
+    ];
     let s = S::plain(5, c);
     let d = decode_all(&s.bytes()).unwrap();
     assert_eq!(d.stats.max_frontier, 5);
-    assert_eq!(command_error(&s.bytes_with(|h| h.max_frontier = 4)), (2, CommandErrorKind::FrontierOverflow { len: 5, max: 4 }));
+    assert_eq!(
+        command_error(&s.bytes_with(|h| h.max_frontier = 4)),
+        (2, CommandErrorKind::FrontierOverflow { len: 5, max: 4 })
+    );
     assert!(decode_all(&s.bytes_with(|h| h.max_frontier = 6)).is_ok());
     // A REF that reaches it: max_frontier 4 with START NEW-less REF.
-    let c = vec![start(), Command::Ref { status: false, offset: -1, kill_right: false, kill_left: false }, Command::Null, Command::Null, Command::Null, Command::Null, Command::End];
+    let c = vec![
+        start(),
+        Command::Ref { status: false, offset: -1, kill_right: false, kill_left: false },
+        Command::Null,
+        Command::Null,
+        Command::Null,
+        Command::Null,
+        Command::End,
+    ];
     let s = S::plain(3, c);
     assert_eq!(decode_all(&s.bytes()).unwrap().stats.max_frontier, 4);
-    assert_eq!(command_error(&s.bytes_with(|h| h.max_frontier = 3)), (1, CommandErrorKind::FrontierOverflow { len: 4, max: 3 }));
+    assert_eq!(
+        command_error(&s.bytes_with(|h| h.max_frontier = 3)),
+        (1, CommandErrorKind::FrontierOverflow { len: 4, max: 3 })
+    );
     // The seed alone: 3, and 2 is too small.
     let c = vec![start(), Command::Null, Command::Null, Command::Null, Command::End];
     let s = S::plain(3, c);
     assert_eq!(decode_all(&s.bytes()).unwrap().stats.max_frontier, 3);
-    assert_eq!(command_error(&s.bytes_with(|h| h.max_frontier = 2)), (0, CommandErrorKind::FrontierOverflow { len: 3, max: 2 }));
+    assert_eq!(
+        command_error(&s.bytes_with(|h| h.max_frontier = 2)),
+        (0, CommandErrorKind::FrontierOverflow { len: 3, max: 2 })
+    );
 }
 
 #[test]
@@ -260,7 +311,8 @@ fn every_end_check() {
         c
     });
     assert!(decode_all(&s.bytes()).is_ok());
-    let mismatch = |what: &'static str, found: u64, expected: u64| CommandErrorKind::CountMismatch { what, found, expected };
+    let mismatch =
+        |what: &'static str, found: u64, expected: u64| CommandErrorKind::CountMismatch { what, found, expected };
     let mut s5 = S::plain(5, s.cmds.clone());
     s5.isolated = 0;
     assert_eq!(command_error(&s5.bytes()), (4, mismatch("vertices", 4, 5)));
@@ -335,17 +387,34 @@ fn every_statistic_of_decode_all() {
     let st = &d.stats;
     let h = Header::parse(&b).unwrap();
     assert_eq!(
-        (st.vertices, st.isolated, st.triangles, st.deleted, st.commands, st.components, st.appended_components, st.status_bits),
+        (
+            st.vertices,
+            st.isolated,
+            st.triangles,
+            st.deleted,
+            st.commands,
+            st.components,
+            st.appended_components,
+            st.status_bits
+        ),
         (6, 1, 6, 4, 11, 1, 0, 6)
     );
     assert_eq!(st.connectivity_bits, h.command_bits);
     assert_eq!(st.max_frontier, 6);
-    let hist: BTreeMap<Opcode, u64> =
-        [(Opcode::Start, 1), (Opcode::New, 2), (Opcode::Ref, 1), (Opcode::CloseRight, 1), (Opcode::CloseLeft, 1), (Opcode::Null, 4), (Opcode::End, 1)]
-            .into_iter()
-            .collect();
+    let hist: BTreeMap<Opcode, u64> = [
+        (Opcode::Start, 1),
+        (Opcode::New, 2),
+        (Opcode::Ref, 1),
+        (Opcode::CloseRight, 1),
+        (Opcode::CloseLeft, 1),
+        (Opcode::Null, 4),
+        (Opcode::End, 1),
+    ]
+    .into_iter()
+    .collect();
     assert_eq!(st.histogram, hist);
-    let del: BTreeMap<Opcode, u64> = [(Opcode::Start, 1), (Opcode::New, 1), (Opcode::Ref, 1), (Opcode::CloseLeft, 1)].into_iter().collect();
+    let del: BTreeMap<Opcode, u64> =
+        [(Opcode::Start, 1), (Opcode::New, 1), (Opcode::Ref, 1), (Opcode::CloseLeft, 1)].into_iter().collect();
     assert_eq!(st.deleted_histogram, del);
     assert_eq!(d.faces.iter().filter(|f| f.1).count(), 4);
     assert_eq!(d.mesh.triangles.len(), 2);

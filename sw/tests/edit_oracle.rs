@@ -54,7 +54,11 @@ fn compare(name: &str, s: &Session, g: &GenericEditor, step: f64) -> Result<(), 
     let a = triangle_multiset(m.triangles.iter().copied());
     let b = triangle_multiset(g.live_triangles());
     if a != b {
-        return Err(format!("{name}: live triangles differ: cde {} generic {}", m.triangles.len(), g.live_triangles().len()));
+        return Err(format!(
+            "{name}: live triangles differ: cde {} generic {}",
+            m.triangles.len(),
+            g.live_triangles().len()
+        ));
     }
     if m.positions.len() != g.positions.len() {
         return Err(format!("{name}: vertex count {} vs {}", m.positions.len(), g.positions.len()));
@@ -75,7 +79,14 @@ fn run(name: &str, mesh: &Mesh, seed: u64, ops: usize, opts: EditOptions) -> Res
 }
 
 /// As `run`, comparing the full meshes every `every` ops (and at the end).
-fn run_checked(name: &str, mesh: &Mesh, seed: u64, ops: usize, opts: EditOptions, every: usize) -> Result<usize, String> {
+fn run_checked(
+    name: &str,
+    mesh: &Mesh,
+    seed: u64,
+    ops: usize,
+    opts: EditOptions,
+    every: usize,
+) -> Result<usize, String> {
     let enc = compress(mesh, &EncodeOptions::default()).map_err(|e| e.to_string())?;
     let dec = decode_all(&enc.bytes).map_err(|e| e.to_string())?;
     let mut s = Session::open(&enc.bytes, opts).map_err(|e| e.to_string())?;
@@ -89,7 +100,9 @@ fn run_checked(name: &str, mesh: &Mesh, seed: u64, ops: usize, opts: EditOptions
     let mut applied = 0;
     for i in 0..ops {
         let op = random_op(&g, &mut rng, h.bbox_min, hi);
-        if std::env::var("ORACLE_TRACE").is_ok() { eprintln!("op {i}: {op:?}"); }
+        if std::env::var("ORACLE_TRACE").is_ok() {
+            eprintln!("op {i}: {op:?}");
+        }
         let a = s.apply(&op);
         let b = g.apply(&op);
         match (&a, &b) {
@@ -135,7 +148,8 @@ fn cde_matches_generic_on_generated_meshes() {
             let mesh = generate::by_name(name, size, k as u64).unwrap();
             for thresh in [None, Some(0.3)] {
                 let opts = EditOptions { recompress_threshold: thresh, cross_check: true, ..Default::default() };
-                total += run(&format!("{name}/{size}/{thresh:?}"), &mesh, size as u64 * 31 + k as u64, 60, opts).unwrap();
+                total +=
+                    run(&format!("{name}/{size}/{thresh:?}"), &mesh, size as u64 * 31 + k as u64, 60, opts).unwrap();
             }
         }
     }
@@ -171,7 +185,8 @@ fn script_applies_whole_or_not_at_all() {
 #[test]
 fn regression_undo_across_recompression() {
     let mesh = generate::by_name("sphere", 6, 4632146493830005919).unwrap();
-    let opts = EditOptions { map_interval: 1, recompress_threshold: Some(0.25), cross_check: true, ..Default::default() };
+    let opts =
+        EditOptions { map_interval: 1, recompress_threshold: Some(0.25), cross_check: true, ..Default::default() };
     run("sphere", &mesh, 4632146493830005919, 40, opts).unwrap();
 }
 
@@ -182,9 +197,14 @@ fn cde_matches_generic_on_real_meshes() {
     for (k, path) in files.iter().enumerate() {
         let mesh = sw::io::read_mesh_file(path).unwrap().mesh;
         let big = mesh.triangles.len() > 50_000;
-        let opts = EditOptions { recompress_threshold: (k % 3 == 0).then_some(0.002), cross_check: !big, ..Default::default() };
+        let opts = EditOptions {
+            recompress_threshold: (k % 3 == 0).then_some(0.002),
+            cross_check: !big,
+            ..Default::default()
+        };
         let name = path.file_name().unwrap().to_string_lossy().to_string();
-        total += run_checked(&name, &mesh, k as u64, if big { 120 } else { 80 }, opts, if big { 40 } else { 1 }).unwrap();
+        total +=
+            run_checked(&name, &mesh, k as u64, if big { 120 } else { 80 }, opts, if big { 40 } else { 1 }).unwrap();
     }
     eprintln!("{total} primitives applied on {} real meshes", files.len());
     assert!(total > 1000);
@@ -193,7 +213,8 @@ fn cde_matches_generic_on_real_meshes() {
 #[test]
 fn regression_jump_undo_after_recompression() {
     let mesh = generate::by_name("sphere", 4, 10346037747283621785).unwrap();
-    let opts = EditOptions { map_interval: 19, recompress_threshold: Some(0.25), cross_check: true, ..Default::default() };
+    let opts =
+        EditOptions { map_interval: 19, recompress_threshold: Some(0.25), cross_check: true, ..Default::default() };
     run("sphere", &mesh, 10346037747283621785, 40, opts).unwrap();
 }
 
@@ -201,7 +222,8 @@ fn regression_jump_undo_after_recompression() {
 fn paper_method_matches_generic() {
     for name in ["torus_holes", "soup", "grid"] {
         let mesh = generate::by_name(name, 10, 7).unwrap();
-        let opts = EditOptions { locate: sw::edit::Locate::Paper, recompress_threshold: Some(0.3), ..Default::default() };
+        let opts =
+            EditOptions { locate: sw::edit::Locate::Paper, recompress_threshold: Some(0.3), ..Default::default() };
         run(&format!("paper/{name}"), &mesh, 99, 80, opts).unwrap();
     }
 }
@@ -227,7 +249,10 @@ fn batches_match_sequential_deletes() {
         for _ in 0..size {
             assert!(a.undo().unwrap());
         }
-        assert_eq!(triangle_multiset(a.live_mesh().unwrap().triangles), triangle_multiset(decode_all(&enc.bytes).unwrap().mesh.triangles));
+        assert_eq!(
+            triangle_multiset(a.live_mesh().unwrap().triangles),
+            triangle_multiset(decode_all(&enc.bytes).unwrap().mesh.triangles)
+        );
     }
     // A failing op in a batch leaves the session untouched, byte for byte and with no undo step left,
     // whether the batch rolls back by undoing (deletes and moves) or from a copy (add-face), with
@@ -236,8 +261,17 @@ fn batches_match_sequential_deletes() {
     let to = (h.bbox_min[0], h.bbox_min[1], h.bbox_min[2]);
     let batches: Vec<Vec<EditOp>> = vec![
         vec![EditOp::DeleteVertex { v: 3 }, EditOp::DeleteVertex { v: 3 }],
-        vec![EditOp::DeleteVertex { v: 3 }, EditOp::MoveVertex { v: 9, to }, EditOp::DeleteFace { v0: 0, v1: 0, v2: 1 }],
-        vec![EditOp::MoveVertex { v: 9, to }, EditOp::DeleteVertex { v: 5 }, EditOp::DeleteVertex { v: 6 }, EditOp::DeleteVertex { v: u32::MAX }],
+        vec![
+            EditOp::DeleteVertex { v: 3 },
+            EditOp::MoveVertex { v: 9, to },
+            EditOp::DeleteFace { v0: 0, v1: 0, v2: 1 },
+        ],
+        vec![
+            EditOp::MoveVertex { v: 9, to },
+            EditOp::DeleteVertex { v: 5 },
+            EditOp::DeleteVertex { v: 6 },
+            EditOp::DeleteVertex { v: u32::MAX },
+        ],
         vec![EditOp::DeleteVertex { v: 3 }, EditOp::AddFace { v0: 1, v1: 2, v2: 300 }, EditOp::DeleteVertex { v: 3 }],
     ];
     for locate in [sw::edit::Locate::Jump, sw::edit::Locate::Paper] {

@@ -21,7 +21,8 @@ fn batch_reports_the_first_failing_op_like_a_script() {
         let opts = EditOptions { locate, cross_check: true, ..Default::default() };
         let s = Session::open(&enc.bytes, opts).unwrap();
         let out_of_range = s.vertex_count() + 1;
-        let ops = [EditOp::DeleteVertex { v: 0 }, EditOp::DeleteVertex { v: 0 }, EditOp::DeleteVertex { v: out_of_range }];
+        let ops =
+            [EditOp::DeleteVertex { v: 0 }, EditOp::DeleteVertex { v: 0 }, EditOp::DeleteVertex { v: out_of_range }];
         let (mut a, mut b) = (s.clone(), s.clone());
         let script = a.apply_script(&ops).unwrap_err();
         let batch = b.apply_batch(&ops).unwrap_err();

@@ -37,11 +37,7 @@ fn all_finite(m: &Mesh) -> bool {
 /// Compresses `mesh`; if the stream is written, checks that it decodes (directly and through an
 /// editing session) to finite coordinates close to the input. Returns whether it was written.
 fn check(mesh: &Mesh, bits: u8, status_bits: bool) -> Result<bool, TestCaseError> {
-    let opts = EncodeOptions {
-        quant_bits: bits,
-        status_bits,
-        ..Default::default()
-    };
+    let opts = EncodeOptions { quant_bits: bits, status_bits, ..Default::default() };
     let fits = grid_fits(mesh, bits);
     let enc = match compress(mesh, &opts) {
         Ok(enc) => enc,
@@ -81,7 +77,8 @@ fn check(mesh: &Mesh, bits: u8, status_bits: bool) -> Result<bool, TestCaseError
     }
 
     // An editing session reads it and writes a stream that decodes as well.
-    let session = Session::open(&enc.bytes, EditOptions::default()).map_err(|e| TestCaseError::fail(format!("open: {e}")))?;
+    let session =
+        Session::open(&enc.bytes, EditOptions::default()).map_err(|e| TestCaseError::fail(format!("open: {e}")))?;
     let (bytes, _) = session.finalize().map_err(|e| TestCaseError::fail(format!("finalize: {e}")))?;
     let fin = decode_all(&bytes).map_err(|e| TestCaseError::fail(format!("decode finalized: {e}")))?;
     prop_assert!(all_finite(&fin.mesh));
@@ -171,7 +168,8 @@ fn mesh_from(positions: Vec<[f64; 3]>, tris: Vec<[usize; 3]>) -> Mesh {
 fn extreme_mesh() -> impl Strategy<Value = Mesh> {
     let points = prop_oneof![
         prop::collection::vec(prop::array::uniform3(coordinate()), 3..10),
-        (coordinate(), 3usize..10).prop_flat_map(|(base, n)| prop::collection::vec(tiny_extent_point(base.clamp(-1e308, 1e308)), n)),
+        (coordinate(), 3usize..10)
+            .prop_flat_map(|(base, n)| prop::collection::vec(tiny_extent_point(base.clamp(-1e308, 1e308)), n)),
     ];
     (points, prop::collection::vec(prop::array::uniform3(0usize..100), 1..12))
         .prop_map(|(p, t)| mesh_from(p, t))
@@ -188,11 +186,7 @@ proptest! {
 }
 
 fn tri(p: [[f64; 3]; 3]) -> Mesh {
-    Mesh {
-        positions: p.to_vec(),
-        colors: None,
-        triangles: vec![[0, 1, 2]],
-    }
+    Mesh { positions: p.to_vec(), colors: None, triangles: vec![[0, 1, 2]] }
 }
 
 #[test]
@@ -200,10 +194,7 @@ fn the_issue_case_is_refused_at_compress_time() {
     // printf 'v 9e307 0 0\nv -9e307 0 0\nv 0 1 0\nf 1 2 3\n': the x extent is 1.8e308.
     let m = tri([[9e307, 0.0, 0.0], [-9e307, 0.0, 0.0], [0.0, 1.0, 0.0]]);
     let e = compress(&m, &EncodeOptions::default()).unwrap_err();
-    assert_eq!(
-        e.to_string(),
-        "the bounding box's extent overflows f64: on the x axis it spans -9e307 to 9e307"
-    );
+    assert_eq!(e.to_string(), "the bounding box's extent overflows f64: on the x axis it spans -9e307 to 9e307");
     assert!(matches!(e, EncodeError::ExtentOverflow { axis: 0, .. }));
 }
 

@@ -90,7 +90,9 @@ struct Check {
 
 fn same_state(name: &str, g: &GenericEditor, h: &HalfEdgeEditor, exact: bool, validate: bool) -> Result<(), String> {
     let (a, b) = (g.live_triangles(), h.live_triangles());
-    if fingerprint(&a) != fingerprint(&b) || (exact && triangle_multiset(a.iter().copied()) != triangle_multiset(b.iter().copied())) {
+    if fingerprint(&a) != fingerprint(&b)
+        || (exact && triangle_multiset(a.iter().copied()) != triangle_multiset(b.iter().copied()))
+    {
         return Err(format!("{name}: live triangles differ: generic {} half-edge {}", a.len(), b.len()));
     }
     if validate {
@@ -159,7 +161,9 @@ fn halfedge_matches_generic_on_generated_meshes() {
         for size in [2u32, 3, 6, 12, 20] {
             for seed in 0..4u64 {
                 let mesh = generate::by_name(name, size, seed * 7 + k as u64).unwrap();
-                total += run(&format!("{name}/{size}/{seed}"), &mesh, seed * 1000 + size as u64 * 31 + k as u64, 150, &c).unwrap();
+                total +=
+                    run(&format!("{name}/{size}/{seed}"), &mesh, seed * 1000 + size as u64 * 31 + k as u64, 150, &c)
+                        .unwrap();
             }
         }
     }
@@ -181,7 +185,11 @@ fn halfedge_matches_generic_on_long_scripts() {
 }
 
 fn tri_mesh(n: u32, tris: &[[u32; 3]]) -> Mesh {
-    Mesh { positions: (0..n).map(|i| [i as f64, (i * i % 7) as f64, 0.0]).collect(), colors: None, triangles: tris.to_vec() }
+    Mesh {
+        positions: (0..n).map(|i| [i as f64, (i * i % 7) as f64, 0.0]).collect(),
+        colors: None,
+        triangles: tris.to_vec(),
+    }
 }
 
 #[test]
@@ -202,8 +210,14 @@ fn twins_follow_the_pairing_rule_on_dirty_edges() {
     // Inconsistent orientation: two faces both 0->1 never pair.
     let mut h2 = HalfEdgeEditor::new(&tri_mesh(4, &[[0, 1, 2], [0, 1, 3]]), ([-1.0; 3], [100.0; 3]));
     assert!(h2.half_edges.iter().all(|e| e.twin().is_none()));
-    assert_eq!(h2.apply(&EditOp::AddFace { v0: 1, v1: 2, v2: 0 }), Err(EditError::DuplicateFace { v0: 1, v1: 2, v2: 0 }));
-    assert_eq!(h2.apply(&EditOp::AddFace { v0: 1, v1: 1, v2: 0 }), Err(EditError::RepeatedVertex { v0: 1, v1: 1, v2: 0 }));
+    assert_eq!(
+        h2.apply(&EditOp::AddFace { v0: 1, v1: 2, v2: 0 }),
+        Err(EditError::DuplicateFace { v0: 1, v1: 2, v2: 0 })
+    );
+    assert_eq!(
+        h2.apply(&EditOp::AddFace { v0: 1, v1: 1, v2: 0 }),
+        Err(EditError::RepeatedVertex { v0: 1, v1: 1, v2: 0 })
+    );
     assert_eq!(h2.apply(&EditOp::DeleteVertex { v: 9 }), Err(EditError::VertexOutOfRange { v: 9, count: 4 }));
     assert_eq!(h2.apply(&EditOp::DeleteEdge { v0: 2, v1: 3 }), Err(EditError::NoSuchEdge { v0: 2, v1: 3 }));
     h2.apply(&EditOp::DeleteEdge { v0: 1, v1: 0 }).unwrap();
@@ -252,7 +266,11 @@ fn halfedge_matches_generic_on_real_meshes() {
         // Fingerprints after every op on all; exact multisets and structural validation as often as
         // the mesh size allows.
         let small = mesh.triangles.len() <= 5_000;
-        let c = if small { Check { exact_every: 1, validate_every: 5 } } else { Check { exact_every: 25, validate_every: 75 } };
+        let c = if small {
+            Check { exact_every: 1, validate_every: 5 }
+        } else {
+            Check { exact_every: 25, validate_every: 75 }
+        };
         let name = path.file_name().unwrap().to_string_lossy().to_string();
         let t0 = std::time::Instant::now();
         total += run(&name, &mesh, 1000 + k as u64, 300, &c).unwrap();

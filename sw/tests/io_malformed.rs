@@ -20,21 +20,15 @@ fn truncated_files_are_errors() {
         4,
     );
     let off = "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
-    for (name, full) in [
-        ("t.ply", ply_bin.clone()),
-        ("t.ply", ply_ascii.into_bytes()),
-        ("t.off", off.as_bytes().to_vec()),
-    ] {
+    for (name, full) in
+        [("t.ply", ply_bin.clone()), ("t.ply", ply_ascii.into_bytes()), ("t.off", off.as_bytes().to_vec())]
+    {
         read_mesh_bytes(name, &full).unwrap();
         // Every cut before the end of the last value is an error (all values here are one
         // digit, or binary, so no shorter prefix is a different valid file).
         let needed = full.len() - full.iter().rev().take_while(|b| b.is_ascii_whitespace()).count();
         for n in 0..needed {
-            assert!(
-                read_mesh_bytes(name, &full[..n]).is_err(),
-                "{name} cut at {n} of {} should fail",
-                full.len()
-            );
+            assert!(read_mesh_bytes(name, &full[..n]).is_err(), "{name} cut at {n} of {} should fail", full.len());
         }
         let gz = gzip(&full);
         let gz_name = format!("{name}.gz");
@@ -114,10 +108,7 @@ fn hostile_header_counts_fail_fast() {
     err("h.off", b"OFF\n4000000000 4000000000 0\n0 0 0\n");
     err("h.off", b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n4000000000 0 1 2\n");
     err("h.off", b"OFF\n99999999999999999999999 1 0\n");
-    err(
-        "h.off",
-        b"OFF\n3 99999999999999999999 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n",
-    );
+    err("h.off", b"OFF\n3 99999999999999999999 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
     assert!(t.elapsed().as_secs_f64() < 2.0, "hostile inputs took {:?}", t.elapsed());
 }
 
@@ -141,10 +132,7 @@ fn mutated_files_never_panic() {
         ("m.ply", ply_ascii.into_bytes()),
         ("m.obj", obj),
         ("m.off", SQUARE_OFF.as_bytes().to_vec()),
-        (
-            "m.off",
-            b"COFF 3 1\n0 0 0 1 2 3\n1 0 0 4 5 6\n0 1 0 7 8 9\n3 0 1 2 1 1 1\n".to_vec(),
-        ),
+        ("m.off", b"COFF 3 1\n0 0 0 1 2 3\n1 0 0 4 5 6\n0 1 0 7 8 9\n3 0 1 2 1 1 1\n".to_vec()),
     ];
     let mut state = 0x9e37_79b9_7f4a_7c15u64;
     let mut next = move || {
@@ -159,11 +147,8 @@ fn mutated_files_never_panic() {
             let mut d = data.clone();
             for _ in 0..1 + next() % 4 {
                 let at = (next() as usize) % d.len().max(1);
-                let byte = if next() % 2 == 0 {
-                    interesting[(next() as usize) % interesting.len()]
-                } else {
-                    next() as u8
-                };
+                let byte =
+                    if next() % 2 == 0 { interesting[(next() as usize) % interesting.len()] } else { next() as u8 };
                 match next() % 4 {
                     0 if !d.is_empty() => {
                         d.remove(at);
@@ -179,4 +164,3 @@ fn mutated_files_never_panic() {
         }
     }
 }
-

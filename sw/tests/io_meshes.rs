@@ -36,10 +36,7 @@ fn expected_counts(dir: &Path) -> BTreeMap<String, (usize, usize)> {
     let text = std::fs::read_to_string(dir.join("SOURCES.md")).unwrap();
     let num = |s: &str| -> usize {
         let first = s.split_whitespace().next().unwrap();
-        first
-            .replace(',', "")
-            .parse()
-            .unwrap_or_else(|_| panic!("bad count {s:?} in SOURCES.md"))
+        first.replace(',', "").parse().unwrap_or_else(|_| panic!("bad count {s:?} in SOURCES.md"))
     };
     let mut out = BTreeMap::new();
     for line in text.lines() {
@@ -81,9 +78,7 @@ fn real_meshes_match_sources_md() {
     assert_eq!(files.len(), 32, "mesh files under {}", dir.display());
     for path in &files {
         let rel = path.strip_prefix(&dir).unwrap().to_string_lossy().replace('\\', "/");
-        let &(nv, nf) = expected
-            .get(&rel)
-            .unwrap_or_else(|| panic!("{rel} is not in SOURCES.md"));
+        let &(nv, nf) = expected.get(&rel).unwrap_or_else(|| panic!("{rel} is not in SOURCES.md"));
         let t = Instant::now();
         let m = read_mesh_file(path).unwrap_or_else(|e| panic!("{e}"));
         let ms = t.elapsed().as_secs_f64() * 1e3;
@@ -131,33 +126,17 @@ fn real_mesh_details() {
     for rel in ["paper/horse.ply.gz", "awkward/cycloidal.ply.gz"] {
         assert!(load(&dir, rel).mesh.colors.is_some(), "{rel} has vertex colours");
     }
-    for rel in [
-        "paper/bun_zipper.ply.gz",
-        "awkward/spider.ply",
-        "awkward/turbineblade.ply.gz",
-        "awkward/beetle.obj",
-    ] {
+    for rel in ["paper/bun_zipper.ply.gz", "awkward/spider.ply", "awkward/turbineblade.ply.gz", "awkward/beetle.obj"] {
         assert!(load(&dir, rel).mesh.colors.is_none(), "{rel} has no vertex colours");
     }
 
     // A face with a repeated vertex is kept (draco_deg_faces has one).
     let deg = load(&dir, "edgecases/draco_deg_faces.obj");
-    assert_eq!(
-        deg.mesh
-            .triangles
-            .iter()
-            .filter(|t| t[0] == t[1] || t[1] == t[2] || t[0] == t[2])
-            .count(),
-        1
-    );
+    assert_eq!(deg.mesh.triangles.iter().filter(|t| t[0] == t[1] || t[1] == t[2] || t[0] == t[2]).count(), 1);
     // Unreferenced vertices stay: 114 v records, 97 used.
     let nm = load(&dir, "edgecases/draco_test_nm.obj");
     let mut used = vec![false; nm.mesh.vertex_count()];
-    nm.mesh
-        .triangles
-        .iter()
-        .flatten()
-        .for_each(|&v| used[v as usize] = true);
+    nm.mesh.triangles.iter().flatten().for_each(|&v| used[v as usize] = true);
     assert_eq!((nm.mesh.vertex_count(), used.iter().filter(|&&u| u).count()), (114, 97));
 
     // Spot values straight from the files.
@@ -165,10 +144,7 @@ fn real_mesh_details() {
     assert_eq!(cube.mesh.positions[1], [-1.0, 1.0, -1.0]);
     assert_eq!(cube.mesh.triangles[0], [3, 1, 0]);
     let b9 = load(&dir, "awkward/b9_mesh.off.gz");
-    assert_eq!(
-        b9.mesh.positions[0],
-        [-27.28214092287622, -24.079727561885825, -9.598219350036809]
-    );
+    assert_eq!(b9.mesh.positions[0], [-27.28214092287622, -24.079727561885825, -9.598219350036809]);
 }
 
 /// Every OBJ in the set, face by face, against `tobj` (which renumbers vertices and uses f32).
@@ -188,11 +164,7 @@ fn obj_faces_match_tobj() {
         } else {
             text = raw;
         }
-        let opts = tobj::LoadOptions {
-            single_index: false,
-            triangulate: false,
-            ..Default::default()
-        };
+        let opts = tobj::LoadOptions { single_index: false, triangulate: false, ..Default::default() };
         let (models, _) = tobj::load_obj_buf(&mut &text[..], &opts, |_| Err(tobj::LoadError::OpenFileFailed)).unwrap();
         // Rebuild tobj's faces as corner positions, in file order, fanned like ours.
         let mut theirs: Vec<[[f32; 3]; 3]> = Vec::new();
@@ -202,11 +174,8 @@ fn obj_faces_match_tobj() {
                 let i = i as usize * 3;
                 [mesh.positions[i], mesh.positions[i + 1], mesh.positions[i + 2]]
             };
-            let arities: Vec<u32> = if mesh.face_arities.is_empty() {
-                vec![3; mesh.indices.len() / 3]
-            } else {
-                mesh.face_arities.clone()
-            };
+            let arities: Vec<u32> =
+                if mesh.face_arities.is_empty() { vec![3; mesh.indices.len() / 3] } else { mesh.face_arities.clone() };
             let mut at = 0;
             for a in arities {
                 let poly = &mesh.indices[at..at + a as usize];
@@ -223,10 +192,7 @@ fn obj_faces_match_tobj() {
                 let p = m.positions[tri[k] as usize];
                 for c in 0..3 {
                     let (a, b) = (p[c], f64::from(their[k][c]));
-                    assert!(
-                        (a - b).abs() <= 1e-6 * a.abs().max(1.0),
-                        "{name}: triangle {t} corner {k}: {a} vs {b}"
-                    );
+                    assert!((a - b).abs() <= 1e-6 * a.abs().max(1.0), "{name}: triangle {t} corner {k}: {a} vs {b}");
                 }
             }
         }
@@ -281,4 +247,3 @@ fn real_mesh_round_trips() {
         assert_eq!(round_trip_obj(&m), m, "{rel} via OBJ");
     }
 }
-

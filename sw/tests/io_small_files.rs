@@ -15,28 +15,14 @@ fn off_variants() {
     assert_eq!(m.mesh.vertex_count(), 5);
 
     // Counts on the keyword line, comments everywhere, no edge count, face colours, CRLF.
-    let m = ok(
-        "a.off",
-        "# c\nOFF 3 1 # counts\r\n0 0 0 # v0\r\n1 0 0\r\n# between\n0 1 0\r\n3 0 1 2 255 0 0\r\n",
-    );
+    let m = ok("a.off", "# c\nOFF 3 1 # counts\r\n0 0 0 # v0\r\n1 0 0\r\n# between\n0 1 0\r\n3 0 1 2 255 0 0\r\n");
     assert_eq!((m.mesh.vertex_count(), m.mesh.triangles.clone()), (3, vec![[0, 1, 2]]));
     // Counts alone on a line after the keyword, with blank lines.
-    assert_eq!(
-        ok("a.off", "OFF\n\n3 1 0\n\n0 0 0\n1 0 0\n0 1 0\n\n3 2 1 0\n")
-            .mesh
-            .triangles,
-        vec![[2, 1, 0]]
-    );
+    assert_eq!(ok("a.off", "OFF\n\n3 1 0\n\n0 0 0\n1 0 0\n0 1 0\n\n3 2 1 0\n").mesh.triangles, vec![[2, 1, 0]]);
     // No keyword at all.
-    assert_eq!(
-        ok("a.off", "3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n").mesh.vertex_count(),
-        3
-    );
+    assert_eq!(ok("a.off", "3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n").mesh.vertex_count(), 3);
     // COFF with integer and float colours; NOFF with normals.
-    let m = ok(
-        "c.off",
-        "COFF\n3 1 0\n0 0 0 255 0 0 255\n1 0 0 0 128 0 255\n0 1 0 1 2 3\n3 0 1 2\n",
-    );
+    let m = ok("c.off", "COFF\n3 1 0\n0 0 0 255 0 0 255\n1 0 0 0 128 0 255\n0 1 0 1 2 3\n3 0 1 2\n");
     assert_eq!(m.mesh.colors, Some(vec![[255, 0, 0], [0, 128, 0], [1, 2, 3]]));
     let m = ok("c.off", "COFF\n2 0 0\n0 0 0 1.0 0.5 0 1\n1 0 0 0 0 1e0\n");
     assert_eq!(m.mesh.colors, Some(vec![[255, 128, 0], [0, 0, 255]]));
@@ -45,15 +31,9 @@ fn off_variants() {
     assert_eq!(m.mesh.positions[2], [0.0, 1.0, 0.0]);
     assert_eq!(m.mesh.colors, None);
     // Comments after the faces are fine; anything else there is an error.
-    assert_eq!(
-        ok("a.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n# end\n\n").faces_read,
-        1
-    );
-    assert!(err(
-        "a.off",
-        b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n# end\n1 2 3 garbage\n"
-    )
-    .contains("line 8: unexpected \"1\" after the last face"));
+    assert_eq!(ok("a.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n# end\n\n").faces_read, 1);
+    assert!(err("a.off", b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n# end\n1 2 3 garbage\n")
+        .contains("line 8: unexpected \"1\" after the last face"));
 
     assert!(err("x.off", b"4OFF\n1 0 0\n0 0 0 0\n").contains("unsupported"));
     assert!(err("x.off", b"OFF BINARY\n").contains("unsupported"));
@@ -63,25 +43,16 @@ fn off_variants() {
 #[test]
 fn face_index_errors_name_the_face() {
     let off = "OFF\n4 2 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n3 0 1 7\n";
-    assert_eq!(
-        err("bad.off", off.as_bytes()),
-        "bad.off: face 1 refers to vertex 7 but there are 4 vertices"
-    );
+    assert_eq!(err("bad.off", off.as_bytes()), "bad.off: face 1 refers to vertex 7 but there are 4 vertices");
     assert_eq!(
         err("bad.off", b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 -1 2\n"),
         "bad.off: face 0 refers to vertex -1 but there are 3 vertices"
     );
     let ply = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n\
                element face 2\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n3 0 3 1\n";
-    assert_eq!(
-        err("horse.ply", ply.as_bytes()),
-        "horse.ply: face 1 refers to vertex 3 but there are 3 vertices"
-    );
+    assert_eq!(err("horse.ply", ply.as_bytes()), "horse.ply: face 1 refers to vertex 3 but there are 3 vertices");
     let obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 4\n";
-    assert_eq!(
-        err("m.obj", obj.as_bytes()),
-        "m.obj: face 1 refers to vertex 4 but there are 3 vertices"
-    );
+    assert_eq!(err("m.obj", obj.as_bytes()), "m.obj: face 1 refers to vertex 4 but there are 3 vertices");
     assert_eq!(
         err("m.obj", b"v 0 0 0\nv 1 0 0\nf -1 -2 -3\nv 0 1 0\n"),
         "m.obj: face 0 refers to vertex -3 but there are 2 vertices"
@@ -109,10 +80,7 @@ fn obj_features() {
     assert_eq!(m.mesh.colors, Some(vec![[255, 0, 128], [0, 2, 0]]));
     assert_eq!(ok("c.obj", "v 0 0 0 1 0 0\nv 1 0 0\n").mesh.colors, None);
     // Full f64 precision (tobj would give f32).
-    assert_eq!(
-        ok("p.obj", "v 0.1 0.2 0.30000000000000004\n").mesh.positions[0],
-        [0.1, 0.2, 0.30000000000000004]
-    );
+    assert_eq!(ok("p.obj", "v 0.1 0.2 0.30000000000000004\n").mesh.positions[0], [0.1, 0.2, 0.30000000000000004]);
     // Latin-1 bytes in a comment or group name are fine.
     let m = read_mesh_bytes("l.obj", b"# caf\xe9\ng \xe9\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
     assert_eq!(m.mesh.triangle_count(), 1);
@@ -141,10 +109,7 @@ fn ply_features() {
     let m = ok("f.ply", text);
     assert_eq!(m.format, MeshFormat::Ply);
     assert_eq!(m.mesh.positions[0], [0.1, 0.0, 0.0]);
-    assert_eq!(
-        m.mesh.colors,
-        Some(vec![[255, 0, 128], [0, 255, 0], [0, 0, 255], [51, 51, 51]])
-    );
+    assert_eq!(m.mesh.colors, Some(vec![[255, 0, 128], [0, 255, 0], [0, 0, 255], [51, 51, 51]]));
     assert_eq!(m.mesh.triangles, vec![[0, 1, 2], [0, 2, 3], [3, 2, 1]]);
     assert_eq!((m.faces_read, m.faces_skipped, m.polygons_fanned), (3, 1, 1));
 
@@ -152,12 +117,7 @@ fn ply_features() {
     let m = ok("p.ply", "ply\r\nformat ascii 1.0\r\nelement vertex 2\r\nproperty float x\r\nproperty float y\r\nproperty float z\r\nend_header\r\n1 2 3\r\n4 5 6\r\n");
     assert_eq!((m.mesh.vertex_count(), m.mesh.triangle_count()), (2, 0));
     // Last record without a newline.
-    assert_eq!(
-        ok("n.ply", &ascii_ply(xyz, "0 0 0\n1 0 0\n0 1 0\n", "3 0 1 2", 3, 1))
-            .mesh
-            .triangle_count(),
-        1
-    );
+    assert_eq!(ok("n.ply", &ascii_ply(xyz, "0 0 0\n1 0 0\n0 1 0\n", "3 0 1 2", 3, 1)).mesh.triangle_count(), 1);
 
     // Big endian, written by hand: double coordinates, short list counts, ushort indices.
     let mut b = b"ply\nformat binary_big_endian 1.0\nelement vertex 3\nproperty double x\nproperty double y\nproperty double z\n\
@@ -182,11 +142,6 @@ fn ply_features() {
         b"ply\nformat ascii 1.0\nelement face 0\nproperty list uchar int vertex_indices\nend_header\n"
     )
     .contains("no vertex element"));
-    assert!(err(
-        "x.ply",
-        ascii_ply("property float x\nproperty float y\n", "", "", 0, 0).as_bytes()
-    )
-    .contains("no z"));
+    assert!(err("x.ply", ascii_ply("property float x\nproperty float y\n", "", "", 0, 0).as_bytes()).contains("no z"));
     assert!(err("x.ply", ascii_ply(xyz, "0 0 inf\n", "", 1, 0).as_bytes()).contains("x.ply"));
 }
-

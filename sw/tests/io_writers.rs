@@ -34,21 +34,9 @@ fn ply_writer_uses_float_when_exact() {
 
 #[test]
 fn writers_reject_invalid_meshes() {
-    let bad_index = Mesh {
-        positions: vec![[0.0; 3]; 3],
-        colors: None,
-        triangles: vec![[0, 1, 3]],
-    };
-    let bad_colors = Mesh {
-        colors: Some(vec![[0; 3]]),
-        triangles: vec![],
-        ..bad_index.clone()
-    };
-    let nan = Mesh {
-        positions: vec![[f64::NAN, 0.0, 0.0]],
-        colors: None,
-        triangles: vec![],
-    };
+    let bad_index = Mesh { positions: vec![[0.0; 3]; 3], colors: None, triangles: vec![[0, 1, 3]] };
+    let bad_colors = Mesh { colors: Some(vec![[0; 3]]), triangles: vec![], ..bad_index.clone() };
+    let nan = Mesh { positions: vec![[f64::NAN, 0.0, 0.0]], colors: None, triangles: vec![] };
     for m in [bad_index, bad_colors, nan] {
         assert!(write_ply(&m, &mut Vec::new()).is_err());
         assert!(write_obj(&m, &mut Vec::new()).is_err());
@@ -90,36 +78,19 @@ fn write_mesh_file_by_extension() {
             }
             assert_eq!(&r.mesh, m, "{}", path.display());
             assert_eq!(r.gzipped, ext.ends_with("gz") || ext.ends_with("GZ"));
-            assert_eq!(
-                r.format,
-                if ext.starts_with("ply") {
-                    MeshFormat::Ply
-                } else {
-                    MeshFormat::Obj
-                }
-            );
+            assert_eq!(r.format, if ext.starts_with("ply") { MeshFormat::Ply } else { MeshFormat::Obj });
         }
     }
     // No temporary files left behind.
-    let names: Vec<String> = std::fs::read_dir(&tmp.0)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
+    let names: Vec<String> =
+        std::fs::read_dir(&tmp.0).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
     assert!(names.iter().all(|n| !n.starts_with('.')), "{names:?}");
     assert_eq!(names.len(), meshes.len() * 4);
 
     let e = write_mesh_file(&meshes[1], &tmp.0.join("m.off")).unwrap_err();
     assert!(matches!(e, MeshIoError::Unsupported { .. }), "{e}");
     let e = write_mesh_file(&meshes[1], &tmp.0.join("no/such/dir/m.ply")).unwrap_err();
-    assert!(
-        matches!(e, MeshIoError::Io { .. }) && e.to_string().contains("m.ply"),
-        "{e}"
-    );
+    assert!(matches!(e, MeshIoError::Io { .. }) && e.to_string().contains("m.ply"), "{e}");
     let e = read_mesh_file(&tmp.0.join("missing.ply")).unwrap_err();
-    assert!(
-        e.to_string()
-            .starts_with(&tmp.0.join("missing.ply").to_string_lossy().into_owned()),
-        "{e}"
-    );
+    assert!(e.to_string().starts_with(&tmp.0.join("missing.ply").to_string_lossy().into_owned()), "{e}");
 }
-

@@ -111,7 +111,11 @@ fn bit_flips_with_recomputed_crc_are_typed_errors_or_consistent() {
                 Ok(()) => "Ok".to_string(),
                 Err(StreamError::Command(c)) => kind_name(&c.kind),
                 Err(StreamError::Format(f)) => {
-                    assert!(!matches!(f, FormatError::CrcMismatch { .. }), "{}: flip {bit}: CRC was recomputed", s.name);
+                    assert!(
+                        !matches!(f, FormatError::CrcMismatch { .. }),
+                        "{}: flip {bit}: CRC was recomputed",
+                        s.name
+                    );
                     format_name(f)
                 }
             };
@@ -134,7 +138,15 @@ fn bit_flips_with_recomputed_crc_are_typed_errors_or_consistent() {
     for k in ["Truncated", "CountMismatch"] {
         assert!(cmd_hist.contains_key(k), "no {k} among {cmd_hist:?}");
     }
-    let structural = ["BadOpcode", "RefOutOfRange", "OldOutOfRange", "TooManyVertices", "FrontierTooShort", "NoComponent", "UnexpectedStart"];
+    let structural = [
+        "BadOpcode",
+        "RefOutOfRange",
+        "OldOutOfRange",
+        "TooManyVertices",
+        "FrontierTooShort",
+        "NoComponent",
+        "UnexpectedStart",
+    ];
     assert!(structural.iter().filter(|k| cmd_hist.contains_key(**k)).count() >= 2, "{cmd_hist:?}");
 }
 
@@ -273,7 +285,9 @@ fn random_command_sequences_are_typed_errors_or_consistent() {
             let mut w = sw::bits::BitWriter::new();
             for c in &cmds {
                 let c = match *c {
-                    Command::Old { status, vertex } => Command::Old { status, vertex: vertex & ((1 << ctx.vertex_id_bits) - 1) },
+                    Command::Old { status, vertex } => {
+                        Command::Old { status, vertex: vertex & ((1 << ctx.vertex_id_bits) - 1) }
+                    }
                     c => c,
                 };
                 write_command(&mut w, &ctx, &c);
@@ -328,7 +342,10 @@ fn body_stream_decode(p: &BodyParams, mut body_for: impl FnMut(&Header) -> (Vec<
         fix_crc(&mut b);
         match decode_checked(&b) {
             Ok(()) => return "Ok".into(),
-            Err(StreamError::Command(CommandError { kind: CommandErrorKind::CountMismatch { what, found, .. }, .. })) => {
+            Err(StreamError::Command(CommandError {
+                kind: CommandErrorKind::CountMismatch { what, found, .. },
+                ..
+            })) => {
                 last = format!("CountMismatch({what})");
                 let found = found as u32;
                 match what {
@@ -352,7 +369,8 @@ fn body_stream_decode(p: &BodyParams, mut body_for: impl FnMut(&Header) -> (Vec<
 fn fuzz_regressions() {
     let cases: &[&str] = &[];
     for hex in cases {
-        let bytes: Vec<u8> = (0..hex.len()).step_by(2).map(|i| u8::from_str_radix(&hex[i..i + 2], 16).unwrap()).collect();
+        let bytes: Vec<u8> =
+            (0..hex.len()).step_by(2).map(|i| u8::from_str_radix(&hex[i..i + 2], 16).unwrap()).collect();
         let _ = decode_checked(&bytes);
     }
 }

@@ -99,7 +99,11 @@ fn reserved_flag_bits_and_bytes_are_rejected() {
         }
         for off in 9..16 {
             let b = patch(&s.bytes, off, &[1]);
-            assert!(matches!(Decoder::new(&b), Err(FormatError::BadHeader { field: "reserved", .. })), "{}: byte {off}", s.name);
+            assert!(
+                matches!(Decoder::new(&b), Err(FormatError::BadHeader { field: "reserved", .. })),
+                "{}: byte {off}",
+                s.name
+            );
         }
         // isolated_vertices (bytes 84..88) above vertex_count is a header error.
         let b = patch(&s.bytes, 84, &u32::MAX.to_le_bytes());
@@ -238,7 +242,12 @@ fn hostile_headers_are_rejected_without_allocating() {
             let b = with_header(&s.bytes, &hh);
             let (r, largest) = largest_alloc(|| decode_checked(&b));
             let e = r.expect_err(&format!("{}: {name} decoded", s.name));
-            assert!(largest < 1 << 16, "{}: {name}: allocated {largest} bytes at once for a {}-byte stream", s.name, b.len());
+            assert!(
+                largest < 1 << 16,
+                "{}: {name}: allocated {largest} bytes at once for a {}-byte stream",
+                s.name,
+                b.len()
+            );
             let key = match &e {
                 StreamError::Format(f) => format_name(f),
                 StreamError::Command(c) => kind_name(&c.kind),
@@ -265,7 +274,10 @@ fn lowered_max_frontier_overflows() {
             hh.max_frontier = max;
             let b = with_header(&s.bytes, &hh);
             match decode_checked(&b) {
-                Err(StreamError::Command(CommandError { kind: CommandErrorKind::FrontierOverflow { len, max: m }, .. })) => {
+                Err(StreamError::Command(CommandError {
+                    kind: CommandErrorKind::FrontierOverflow { len, max: m },
+                    ..
+                })) => {
                     assert_eq!(m, max, "{}", s.name);
                     assert!(len > max && len <= real.max(3), "{}: len {len} max {max}", s.name);
                 }
@@ -280,4 +292,3 @@ fn lowered_max_frontier_overflows() {
     }
     assert!(checked > 20);
 }
-

@@ -7,8 +7,11 @@ fn soup() -> impl Strategy<Value = Mesh> {
     (1u32..40).prop_flat_map(|nv| {
         let tri = prop::array::uniform3(0..nv);
         let pos = prop::collection::vec(prop::array::uniform3(-100.0f64..100.0), nv as usize);
-        (pos, prop::collection::vec(tri, 0..120))
-            .prop_map(|(positions, triangles)| Mesh { positions, colors: None, triangles })
+        (pos, prop::collection::vec(tri, 0..120)).prop_map(|(positions, triangles)| Mesh {
+            positions,
+            colors: None,
+            triangles,
+        })
     })
 }
 

@@ -18,7 +18,14 @@ fn generated_meshes_round_trip() {
                     let mesh = generate::by_name(name, size, seed).unwrap();
                     let s = round_trip(&format!("{name}/{size}/{seed}"), &mesh, &opts);
                     if size == 60 && seed == 0 && !status_bits {
-                        eprintln!("{name}: {} tris {:.3} bits/tri, max frontier {}, comps {}, hist {:?}", s.triangles, s.bits_per_triangle(), s.max_frontier, s.components, s.histogram);
+                        eprintln!(
+                            "{name}: {} tris {:.3} bits/tri, max frontier {}, comps {}, hist {:?}",
+                            s.triangles,
+                            s.bits_per_triangle(),
+                            s.max_frontier,
+                            s.components,
+                            s.histogram
+                        );
                     }
                 }
             }

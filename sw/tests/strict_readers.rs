@@ -25,17 +25,24 @@ fn ply_body_must_match_the_header() {
     let msg = bytes_err("x.ply", ascii_ply(4, 2, &TETRA_BODY.replacen("3 0 2 1", "3 0 2 1 3", 1)).as_bytes());
     assert!(msg.contains("face 0 has more values"), "{msg}");
     // Too few values, and a list shorter than its count.
-    assert!(bytes_err("x.ply", ascii_ply(4, 2, &TETRA_BODY.replacen("1 0 0", "1 0", 1)).as_bytes()).contains("vertex 1 has fewer values"));
-    assert!(bytes_err("x.ply", ascii_ply(4, 2, &TETRA_BODY.replacen("3 0 2 1", "4 0 2 1", 1)).as_bytes()).contains("face 0"));
+    assert!(bytes_err("x.ply", ascii_ply(4, 2, &TETRA_BODY.replacen("1 0 0", "1 0", 1)).as_bytes())
+        .contains("vertex 1 has fewer values"));
+    assert!(bytes_err("x.ply", ascii_ply(4, 2, &TETRA_BODY.replacen("3 0 2 1", "4 0 2 1", 1)).as_bytes())
+        .contains("face 0"));
     // A value that is not of its type.
-    assert!(bytes_err("x.ply", ascii_ply(4, 2, &TETRA_BODY.replacen("3 0 2 1", "3 0 2 1.5", 1)).as_bytes()).contains("bad int value \"1.5\""));
-    assert!(bytes_err("x.ply", ascii_ply(4, 2, &TETRA_BODY.replacen("3 0 2 1", "256 0 2 1", 1)).as_bytes()).contains("bad uchar value \"256\""));
+    assert!(bytes_err("x.ply", ascii_ply(4, 2, &TETRA_BODY.replacen("3 0 2 1", "3 0 2 1.5", 1)).as_bytes())
+        .contains("bad int value \"1.5\""));
+    assert!(bytes_err("x.ply", ascii_ply(4, 2, &TETRA_BODY.replacen("3 0 2 1", "256 0 2 1", 1)).as_bytes())
+        .contains("bad uchar value \"256\""));
 
     // Trailing garbage after the last element.
     let msg = bytes_err("t.ply", ascii_ply(4, 2, &format!("{TETRA_BODY}garbage\n")).as_bytes());
     assert_eq!(msg, "t.ply: line 16: data after the last element the header declares");
     // Trailing whitespace is fine.
-    assert_eq!(bytes_ok("t.ply", ascii_ply(4, 2, &format!("{TETRA_BODY}\n \r\n\n")).as_bytes()).mesh.triangle_count(), 2);
+    assert_eq!(
+        bytes_ok("t.ply", ascii_ply(4, 2, &format!("{TETRA_BODY}\n \r\n\n")).as_bytes()).mesh.triangle_count(),
+        2
+    );
 
     // Binary: trailing bytes are an error, except one line end.
     for big in [false, true] {
@@ -67,7 +74,9 @@ fn ply_header_is_strict() {
         let msg = bytes_err("h.ply", text.as_bytes());
         assert!(msg.contains(want), "{header:?}: {msg}");
     }
-    let dup = format!("ply\nformat ascii 1.0\nelement vertex 3\n{XYZ}property float x\nelement face 1\n{FACE_LIST}end_header\n{body}");
+    let dup = format!(
+        "ply\nformat ascii 1.0\nelement vertex 3\n{XYZ}property float x\nelement face 1\n{FACE_LIST}end_header\n{body}"
+    );
     assert!(bytes_err("h.ply", dup.as_bytes()).contains("a second property \"x\""));
     let no_format = format!("ply\nelement vertex 3\n{XYZ}end_header\n{body}");
     assert!(bytes_err("h.ply", no_format.as_bytes()).contains("no format line"));
@@ -88,10 +97,7 @@ fn random_bytes_are_not_an_obj() {
     let msg = bytes_err("r.obj", &bytes);
     assert!(msg.contains("binary data") && msg.contains("not an OBJ file"), "{msg}");
     // Also through the allow-everything limits and gzip.
-    let lax = ReadLimits {
-        allow_empty: true,
-        ..Default::default()
-    };
+    let lax = ReadLimits { allow_empty: true, ..Default::default() };
     assert!(message("r.obj", read_mesh_bytes_with("r.obj", &bytes, &lax)).contains("binary data"));
     assert!(message("r.obj.gz", read_mesh_bytes_with("r.obj.gz", &gzip(&bytes), &lax)).contains("binary data"));
     // One NUL in an otherwise fine file.
@@ -109,10 +115,7 @@ fn obj_corners_must_be_well_formed() {
     let head = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
     // The case.
     let msg = bytes_err("c.obj", format!("{head}f 1/ 2/x/ 3//\n").as_bytes());
-    assert_eq!(
-        msg,
-        "c.obj: line 4: face 0: bad corner \"1/\" (expected v, v/vt, v//vn or v/vt/vn)"
-    );
+    assert_eq!(msg, "c.obj: line 4: face 0: bad corner \"1/\" (expected v, v/vt, v//vn or v/vt/vn)");
     for bad in ["2/x/", "3//", "1/2/3/4", "1//x", "/1", "1x", "1/1.5", ""] {
         let line = format!("{head}f 1 2 {bad} 3\n");
         if bad.is_empty() {
@@ -175,10 +178,7 @@ fn off_counts_and_trailing_tokens_are_strict() {
 
 #[test]
 fn a_mesh_without_faces_needs_allow_empty() {
-    let allow = ReadLimits {
-        allow_empty: true,
-        ..Default::default()
-    };
+    let allow = ReadLimits { allow_empty: true, ..Default::default() };
     let cases: [(&str, &[u8], usize); 5] = [
         ("e.obj", b"", 0),
         ("p.obj", b"v 0 0 0\nv 1 0 0\n", 0),
@@ -227,13 +227,10 @@ fn fuzz_seeds_are_accepted() {
         let named_gz = p & 4 != 0;
         let data = if named_gz && p & 8 == 0 { gzip(rest) } else { rest.to_vec() };
         let name = format!("seed.{ext}{}", if named_gz { ".gz" } else { "" });
-        let limits = ReadLimits {
-            max_bytes: if p & 0x80 != 0 { 4 << 10 } else { 1 << 20 },
-            allow_empty: p & 0x40 != 0,
-        };
+        let limits =
+            ReadLimits { max_bytes: if p & 0x80 != 0 { 4 << 10 } else { 1 << 20 }, allow_empty: p & 0x40 != 0 };
         read_mesh_bytes_with(&name, &data, &limits).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         seen += 1;
     }
     assert!(seen >= 10, "{seen} seeds in {}", dir.display());
 }
-

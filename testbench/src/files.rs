@@ -20,7 +20,11 @@ pub fn cannot(verb: &str, path: &Path, reason: impl Display) -> anyhow::Error {
 /// Refuses, before any work, outputs that are inputs or each other or special files (see
 /// [`output::check_paths`]); `None` entries are left out. `in_place` lists the (input, output) pairs
 /// that may be the same file (an update by rename).
-pub fn check_paths(inputs: &[(Option<&Path>, &str)], outputs: &[(Option<&Path>, &str)], in_place: &[(&Path, &Path)]) -> Result<()> {
+pub fn check_paths(
+    inputs: &[(Option<&Path>, &str)],
+    outputs: &[(Option<&Path>, &str)],
+    in_place: &[(&Path, &Path)],
+) -> Result<()> {
     output::check_paths(&present(inputs), &present(outputs), in_place).map_err(|(p, why)| cannot("write", &p, why))
 }
 
@@ -67,7 +71,12 @@ pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
 
 /// Writes a stream and, when asked, its index map: both appear, or after an error neither is new
 /// (see [`output::commit_together`]).
-pub fn write_stream_and_map(output: &Path, bytes: &[u8], index_map: Option<&Path>, map_text: impl FnOnce() -> Vec<u8>) -> Result<()> {
+pub fn write_stream_and_map(
+    output: &Path,
+    bytes: &[u8],
+    index_map: Option<&Path>,
+    map_text: impl FnOnce() -> Vec<u8>,
+) -> Result<()> {
     let stream = Staged::create(output, |w| w.write_all(bytes)).map_err(|e| cannot("write", output, e))?;
     let mut staged = vec![stream];
     if let Some(p) = index_map {

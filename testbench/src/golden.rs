@@ -46,7 +46,11 @@ pub enum GoldenEnd {
     /// stream with its CRC recomputed.
     Integrity(String),
     /// Failed at a command: the model must fail at the same command.
-    Command { command: u64, bit: u64, message: String },
+    Command {
+        command: u64,
+        bit: u64,
+        message: String,
+    },
 }
 
 impl std::fmt::Display for GoldenEnd {
@@ -134,11 +138,21 @@ impl Golden {
                     }
                     g.commands.push(GoldenCommand { op: op_of(op), bit, status: deleted, appended, instance });
                 }
-                Ok(Event::NullEdge { bit, .. }) => {
-                    g.commands.push(GoldenCommand { op: Op::Null, bit, status: false, appended: false, instance: false })
-                }
+                Ok(Event::NullEdge { bit, .. }) => g.commands.push(GoldenCommand {
+                    op: Op::Null,
+                    bit,
+                    status: false,
+                    appended: false,
+                    instance: false,
+                }),
                 Ok(Event::Finished) => {
-                    g.commands.push(GoldenCommand { op: Op::End, bit, status: false, appended: false, instance: false });
+                    g.commands.push(GoldenCommand {
+                        op: Op::End,
+                        bit,
+                        status: false,
+                        appended: false,
+                        instance: false,
+                    });
                     g.end = end_if_ok;
                     break;
                 }

@@ -97,7 +97,8 @@ fn hex_digits(width: u8) -> usize {
 /// `VALUE NAME` per value (VALUE in hex, padded as GTKWave shows it), after a `#` comment.
 pub fn translate_filter(table: NameTable, width: u8) -> String {
     let d = hex_digits(width);
-    let mut s = format!("# cde: {} names for a {width}-bit bus shown in hex (GTKWave translate filter)\n", table_label(table));
+    let mut s =
+        format!("# cde: {} names for a {width}-bit bus shown in hex (GTKWave translate filter)\n", table_label(table));
     for (v, name) in table.entries() {
         if width >= 64 || v >> width == 0 {
             let _ = writeln!(s, "{v:0d$X} {name}");
@@ -138,7 +139,10 @@ fn filter_widths(signals: &[Signal]) -> Vec<(NameTable, u8, &'static str)> {
 /// Display flags of a bus by its name: hex for addresses, data words and CRCs, decimal otherwise.
 fn bus_is_hex(name: &str) -> bool {
     let leaf = name.rsplit('.').next().unwrap_or(name);
-    leaf.contains("addr") || leaf.contains("data") || leaf == "q" || matches!(name, "crc.v" | "crc.c" | "crc.stored" | "err.detail")
+    leaf.contains("addr")
+        || leaf.contains("data")
+        || leaf == "q"
+        || matches!(name, "crc.v" | "crc.c" | "crc.stored" | "err.detail")
 }
 
 /// The save file for the VCD at `vcd_path` (written into `[dumpfile]` as given) holding `signals`

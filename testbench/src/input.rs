@@ -100,9 +100,7 @@ fn open(path: &Path) -> io::Result<(File, u64)> {
 
 fn bar(path: &Path, len: u64) -> ProgressBar {
     let pb = ProgressBar::with_draw_target(Some(len), crate::progress::target());
-    pb.set_style(
-        ProgressStyle::with_template("reading {msg} {wide_bar} {bytes}/{total_bytes} [{elapsed}]").unwrap(),
-    );
+    pb.set_style(ProgressStyle::with_template("reading {msg} {wide_bar} {bytes}/{total_bytes} [{elapsed}]").unwrap());
     pb.set_message(path.display().to_string());
     pb
 }

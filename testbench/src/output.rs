@@ -137,7 +137,12 @@ pub fn write_mesh(mesh: &sw::Mesh, dest: &Path) -> io::Result<()> {
     let ply = match base.rsplit_once('.') {
         Some((_, "ply")) => true,
         Some((_, "obj")) => false,
-        _ => return Err(io::Error::new(io::ErrorKind::InvalidInput, "can only write .ply or .obj (optionally with .gz)")),
+        _ => {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                "can only write .ply or .obj (optionally with .gz)",
+            ))
+        }
     };
     let write = |w: &mut dyn Write| -> io::Result<()> {
         let mut w = w;
@@ -181,9 +186,7 @@ fn temp_path(dest: &Path, kind: &str) -> io::Result<PathBuf> {
 }
 
 fn dir_and_name(dest: &Path) -> io::Result<(PathBuf, std::ffi::OsString)> {
-    let name = dest
-        .file_name()
-        .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "path has no file name"))?;
+    let name = dest.file_name().ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "path has no file name"))?;
     let dir = match dest.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
@@ -272,7 +275,11 @@ fn file_id(p: &Path) -> Option<FileId> {
 /// once it is complete (`cde edit a.bft -o a.bft`). Returns the offending output and the reason.
 ///
 /// Each file comes with what the command calls it in messages (`"the input"`, `"--index-map"`).
-pub fn check_paths(inputs: &[(&Path, &str)], outputs: &[(&Path, &str)], in_place: &[(&Path, &Path)]) -> Result<(), (PathBuf, String)> {
+pub fn check_paths(
+    inputs: &[(&Path, &str)],
+    outputs: &[(&Path, &str)],
+    in_place: &[(&Path, &Path)],
+) -> Result<(), (PathBuf, String)> {
     for (i, &(path, _)) in outputs.iter().enumerate() {
         if let Err(e) = refuse_special(path) {
             return Err((path.to_path_buf(), e.to_string()));

@@ -18,16 +18,36 @@ use sw::edit::{EditOp, EditOptions, Session};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub enum CaseCmd {
-    New { st: bool },
-    CloseRight { st: bool },
-    CloseLeft { st: bool },
+    New {
+        st: bool,
+    },
+    CloseRight {
+        st: bool,
+    },
+    CloseLeft {
+        st: bool,
+    },
     /// `d`: signed frontier offset; `kr`, `kl`: twin kills; `general`: force the general form.
-    Ref { d: i64, kr: bool, kl: bool, st: bool, general: bool },
+    Ref {
+        d: i64,
+        kr: bool,
+        kl: bool,
+        st: bool,
+        general: bool,
+    },
     Null,
-    Old { id: u32, st: bool },
-    CloseBoth { st: bool },
+    Old {
+        id: u32,
+        st: bool,
+    },
+    CloseBoth {
+        st: bool,
+    },
     /// Corners: None = NEW, Some(id) = OLD.
-    Start { corners: [Option<u32>; 3], st: bool },
+    Start {
+        corners: [Option<u32>; 3],
+        st: bool,
+    },
     End,
 }
 
@@ -148,7 +168,8 @@ impl Case {
     pub fn stream(&self) -> Result<Vec<u8>, String> {
         let mut bytes = match &self.source {
             Source::Mesh { generator, size, seed, status_bits, max_frontier } => {
-                let mesh = sw::generate::by_name(generator, *size, *seed).ok_or_else(|| format!("unknown generator {generator}"))?;
+                let mesh = sw::generate::by_name(generator, *size, *seed)
+                    .ok_or_else(|| format!("unknown generator {generator}"))?;
                 let mut opts = sw::EncodeOptions { status_bits: *status_bits, ..Default::default() };
                 if let Some(m) = max_frontier {
                     opts.max_frontier = *m as usize;
@@ -309,7 +330,8 @@ pub fn run_case(path: &Path, case: &Case, configs: &Path) -> Result<Outcome, Cas
 /// Every `*.ron` case under `dir`, sorted by path.
 pub fn case_files(dir: &Path) -> Result<Vec<PathBuf>, CaseError> {
     let rd = std::fs::read_dir(dir).map_err(|e| CaseError::Io { path: dir.to_path_buf(), source: e })?;
-    let mut v: Vec<PathBuf> = rd.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "ron")).collect();
+    let mut v: Vec<PathBuf> =
+        rd.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "ron")).collect();
     v.sort();
     Ok(v)
 }

@@ -268,7 +268,8 @@ impl Camera {
         // half-extents of its projection on the screen axes.
         let centre = [0, 1, 2].map(|k| lo[k] / 2.0 + hi[k] / 2.0);
         let half = [0, 1, 2].map(|k| hi[k] / 2.0 - lo[k] / 2.0);
-        let (hx, hy) = ((0..3).map(|k| right[k].abs() * half[k]).sum::<f64>(), (0..3).map(|k| up[k].abs() * half[k]).sum::<f64>());
+        let (hx, hy) =
+            ((0..3).map(|k| right[k].abs() * half[k]).sum::<f64>(), (0..3).map(|k| up[k].abs() * half[k]).sum::<f64>());
         let units_per_pixel = (hx / width as f64).max(hy / height as f64) * 2.0;
         let zoom = if view.zoom.is_finite() && view.zoom > 0.0 { view.zoom } else { 1.0 };
         let scale = if units_per_pixel > 0.0 && units_per_pixel.is_finite() {
@@ -330,7 +331,12 @@ impl RenderStats {
 }
 
 /// Visits every covered pixel of every triangle (no depth test), with the fill rule of the module doc.
-pub fn rasterize(positions: &[[f64; 3]], triangles: &[[u32; 3]], view: &View, mut visit: impl FnMut(&Fragment)) -> RenderStats {
+pub fn rasterize(
+    positions: &[[f64; 3]],
+    triangles: &[[u32; 3]],
+    view: &View,
+    mut visit: impl FnMut(&Fragment),
+) -> RenderStats {
     let cam = Camera::new(view, positions);
     let projected: Vec<[f64; 3]> = positions.iter().map(|&p| cam.project(p)).collect();
     let mut stats = RenderStats { triangles: triangles.len() as u64, ..Default::default() };

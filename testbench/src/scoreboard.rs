@@ -75,10 +75,19 @@ impl<'g> Scoreboard<'g> {
         self.mismatch.as_ref()
     }
 
-    fn fail(&mut self, channel: Channel, cycle: Cycle, index: usize, command: Option<u64>, expected: String, actual: String) {
+    fn fail(
+        &mut self,
+        channel: Channel,
+        cycle: Cycle,
+        index: usize,
+        command: Option<u64>,
+        expected: String,
+        actual: String,
+    ) {
         if self.mismatch.is_none() {
             let bit = command.and_then(|c| self.g.bit_of(c));
-            self.mismatch = Some(Mismatch { channel, cycle: cycle.0, index: index as u64, command, bit, expected, actual });
+            self.mismatch =
+                Some(Mismatch { channel, cycle: cycle.0, index: index as u64, command, bit, expected, actual });
         }
     }
 
@@ -91,7 +100,14 @@ impl<'g> Scoreboard<'g> {
             match self.g.live.get(self.tri) {
                 Some(e) if *e == t => {}
                 Some(e) => self.fail(Channel::Triangle, cycle, self.tri, Some(e.command), show_tri(e), show_tri(&t)),
-                None => self.fail(Channel::Triangle, cycle, self.tri, Some(t.command), "no more triangles".into(), show_tri(&t)),
+                None => self.fail(
+                    Channel::Triangle,
+                    cycle,
+                    self.tri,
+                    Some(t.command),
+                    "no more triangles".into(),
+                    show_tri(&t),
+                ),
             }
             self.tri += 1;
         }
@@ -99,9 +115,14 @@ impl<'g> Scoreboard<'g> {
             match self.g.suppressed.get(self.sup) {
                 Some(e) if *e == t => {}
                 Some(e) => self.fail(Channel::Suppressed, cycle, self.sup, Some(e.command), show_tri(e), show_tri(&t)),
-                None => {
-                    self.fail(Channel::Suppressed, cycle, self.sup, Some(t.command), "no more deleted faces".into(), show_tri(&t))
-                }
+                None => self.fail(
+                    Channel::Suppressed,
+                    cycle,
+                    self.sup,
+                    Some(t.command),
+                    "no more deleted faces".into(),
+                    show_tri(&t),
+                ),
             }
             self.sup += 1;
         }
@@ -109,7 +130,9 @@ impl<'g> Scoreboard<'g> {
             match self.g.vertices.get(self.vtx) {
                 Some(e) if *e == v => {}
                 Some(e) => self.fail(Channel::Vertex, cycle, self.vtx, None, show_vtx(e), show_vtx(&v)),
-                None => self.fail(Channel::Vertex, cycle, self.vtx, None, "no more vertex records".into(), show_vtx(&v)),
+                None => {
+                    self.fail(Channel::Vertex, cycle, self.vtx, None, "no more vertex records".into(), show_vtx(&v))
+                }
             }
             self.vtx += 1;
         }
@@ -122,7 +145,13 @@ impl<'g> Scoreboard<'g> {
     /// With `hardware_limit`, a run the golden decoder completes may instead stop with a frontier
     /// overflow (the RAM is shallower than the stream's frontier) or the watchdog (configured shorter
     /// than the memory latency): limits of the hardware, not decoding errors.
-    pub fn finish(&mut self, cycle: Cycle, done: bool, error: Option<ErrorInfo>, hardware_limit: bool) -> Option<&Mismatch> {
+    pub fn finish(
+        &mut self,
+        cycle: Cycle,
+        done: bool,
+        error: Option<ErrorInfo>,
+        hardware_limit: bool,
+    ) -> Option<&Mismatch> {
         if self.mismatch.is_some() {
             return self.mismatch.as_ref();
         }
@@ -142,7 +171,12 @@ impl<'g> Scoreboard<'g> {
                     let cmd = error.map(|e| e.command);
                     self.fail(Channel::End, cycle, 0, cmd, "done".into(), show_err(&error));
                 } else if !delivered(self) {
-                    let expected = format!("{} triangles, {} deleted, {} vertices", g.live.len(), g.suppressed.len(), g.vertices.len());
+                    let expected = format!(
+                        "{} triangles, {} deleted, {} vertices",
+                        g.live.len(),
+                        g.suppressed.len(),
+                        g.vertices.len()
+                    );
                     let actual = format!("{} triangles, {} deleted, {} vertices", self.tri, self.sup, self.vtx);
                     self.fail(Channel::End, cycle, 0, None, expected, actual);
                 }
@@ -157,7 +191,14 @@ impl<'g> Scoreboard<'g> {
             },
             GoldenEnd::Command { command, message, .. } => match error {
                 Some(e) if e.command == *command => {}
-                other => self.fail(Channel::End, cycle, 0, Some(*command), format!("error at command {command} ({message})"), show_err(&other)),
+                other => self.fail(
+                    Channel::End,
+                    cycle,
+                    0,
+                    Some(*command),
+                    format!("error at command {command} ({message})"),
+                    show_err(&other),
+                ),
             },
         }
         self.mismatch.as_ref()
@@ -189,7 +230,13 @@ impl Verdict {
 
 /// Runs the model on `bytes` with `cfg` and the stimulus, scoring every cycle against `g`. Stops at the
 /// model's done/error (the watchdog bounds the run) or at the first mismatch.
-pub fn verify(cfg: &Config, bytes: &[u8], g: &Golden, stim: &Stimulus, hardware_limit: bool) -> Result<Verdict, rtl_model::ConfigError> {
+pub fn verify(
+    cfg: &Config,
+    bytes: &[u8],
+    g: &Golden,
+    stim: &Stimulus,
+    hardware_limit: bool,
+) -> Result<Verdict, rtl_model::ConfigError> {
     verify_bounded(cfg, bytes, g, stim, hardware_limit, u64::MAX, &mut |_| {})
 }
 
@@ -214,7 +261,15 @@ pub fn verify_bounded(
         let cycle = m.cycle();
         if cycle.0 >= max_cycles {
             let cov = cov; // not finished: no end-of-run bins
-            return Ok(Verdict { perf: *m.perf(), done: false, error: None, mismatch: sb.mismatch().cloned(), coverage: cov, checksum: crc.finalize(), triangles });
+            return Ok(Verdict {
+                perf: *m.perf(),
+                done: false,
+                error: None,
+                mismatch: sb.mismatch().cloned(),
+                coverage: cov,
+                checksum: crc.finalize(),
+                triangles,
+            });
         }
         if cycle.0 & ((1 << 20) - 1) == 0 && cycle.0 > 0 {
             tick(cycle.0);
@@ -235,5 +290,13 @@ pub fn verify_bounded(
     let (done, error) = (m.done(), m.error());
     sb.finish(m.cycle(), done, error, hardware_limit);
     cov.finish(m.perf(), cfg, error);
-    Ok(Verdict { perf: *m.perf(), done, error, mismatch: sb.mismatch().cloned(), coverage: cov, checksum: crc.finalize(), triangles })
+    Ok(Verdict {
+        perf: *m.perf(),
+        done,
+        error,
+        mismatch: sb.mismatch().cloned(),
+        coverage: cov,
+        checksum: crc.finalize(),
+        triangles,
+    })
 }

@@ -32,14 +32,17 @@ pub fn build_run(seed: u64) -> Result<SoakRun, String> {
     let size = 2 + r.below(23) as u32;
     let mesh = sw::generate::by_name(generator, size, r.next_u64()).ok_or("unknown generator")?;
     let status_bits = r.below(4) != 0;
-    let enc = sw::compress(&mesh, &sw::EncodeOptions { status_bits, ..Default::default() }).map_err(|e| e.to_string())?;
+    let enc =
+        sw::compress(&mesh, &sw::EncodeOptions { status_bits, ..Default::default() }).map_err(|e| e.to_string())?;
     let mut stream = enc.bytes;
     let mut edits = Vec::new();
     if status_bits && !mesh.triangles.is_empty() {
-        let mut s = Session::open(&stream, EditOptions { recompress_threshold: None, ..Default::default() }).map_err(|e| e.to_string())?;
+        let mut s = Session::open(&stream, EditOptions { recompress_threshold: None, ..Default::default() })
+            .map_err(|e| e.to_string())?;
         let n = s.vertex_count();
         let h = *s.header();
-        let faces: Vec<[u32; 3]> = sw::decode_all(&stream).map_err(|e| e.to_string())?.faces.iter().map(|f| f.0).collect();
+        let faces: Vec<[u32; 3]> =
+            sw::decode_all(&stream).map_err(|e| e.to_string())?.faces.iter().map(|f| f.0).collect();
         let ops = if faces.is_empty() { 0 } else { r.below(24) };
         for _ in 0..ops {
             let v = r.below(n as u64) as u32;
@@ -72,7 +75,11 @@ pub fn build_run(seed: u64) -> Result<SoakRun, String> {
     }
     let depth = sw::Header::parse(&stream).map_err(|e| e.to_string())?.max_frontier;
     let config = random_config(r.next_u64(), depth.max(3));
-    let stimulus = if r.below(4) == 0 { Stimulus { seed: r.next_u64(), ..Stimulus::ALWAYS_READY } } else { Stimulus::random(r.next_u64()) };
+    let stimulus = if r.below(4) == 0 {
+        Stimulus { seed: r.next_u64(), ..Stimulus::ALWAYS_READY }
+    } else {
+        Stimulus::random(r.next_u64())
+    };
     Ok(SoakRun { seed, generator, size, status_bits, edits, config, stimulus, stream })
 }
 

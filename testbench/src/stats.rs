@@ -60,7 +60,11 @@ impl StreamReport {
             components: s.components,
             appended_components: s.appended_components,
             status_bit_count: s.status_bits,
-            status_bit_overhead: if s.connectivity_bits == 0 { 0.0 } else { s.status_bits as f64 / s.connectivity_bits as f64 },
+            status_bit_overhead: if s.connectivity_bits == 0 {
+                0.0
+            } else {
+                s.status_bits as f64 / s.connectivity_bits as f64
+            },
             connectivity_bits: s.connectivity_bits,
             bits_per_triangle: if s.triangles == 0 { 0.0 } else { s.connectivity_bits as f64 / s.triangles as f64 },
             max_frontier: s.max_frontier,
@@ -104,7 +108,11 @@ impl StreamReport {
         row(&mut o, "max frontier", format!("{} (header {})", self.max_frontier, self.header_max_frontier));
         row(&mut o, "quantization", format!("{} bits", self.quant_bits));
         let sb = if self.status_bits {
-            format!("yes: {} bits, {:.1}% of the command stream", self.status_bit_count, 100.0 * self.status_bit_overhead)
+            format!(
+                "yes: {} bits, {:.1}% of the command stream",
+                self.status_bit_count,
+                100.0 * self.status_bit_overhead
+            )
         } else {
             "no".to_string()
         };

@@ -403,10 +403,15 @@ impl<R: BufRead> Checker<R> {
                     return Err(err(vline, CheckErrorKind::BadValue { name, value }));
                 }
                 if value.len() > info.width as usize {
-                    return Err(err(vline, CheckErrorKind::TooWide { name, bits: value.len(), value, width: info.width }));
+                    return Err(err(
+                        vline,
+                        CheckErrorKind::TooWide { name, bits: value.len(), value, width: info.width },
+                    ));
                 }
             }
-            "real" if value.parse::<f64>().is_err() => return Err(err(vline, CheckErrorKind::BadValue { name, value })),
+            "real" if value.parse::<f64>().is_err() => {
+                return Err(err(vline, CheckErrorKind::BadValue { name, value }))
+            }
             _ => {}
         }
         self.changed(&id);

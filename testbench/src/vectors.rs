@@ -63,21 +63,38 @@ pub fn vectors(bytes: &[u8], cfg: &Config) -> Result<Vectors, String> {
     };
     let tri = |t: &rtl_model::Triangle| (t.v[0] as u128) << 64 | (t.v[1] as u128) << 32 | t.v[2] as u128;
     let files = vec![
-        ("stream.hex", hex_lines("the stream, one byte a line (reg [7:0] stream [0:BYTES-1])", 2, bytes.iter().map(|&b| b as u128))),
+        (
+            "stream.hex",
+            hex_lines(
+                "the stream, one byte a line (reg [7:0] stream [0:BYTES-1])",
+                2,
+                bytes.iter().map(|&b| b as u128),
+            ),
+        ),
         (
             "triangles.hex",
-            hex_lines("live triangles in output order: {v0, v1, v2}, 32 bits each (reg [95:0])", 24, g.live.iter().map(tri)),
+            hex_lines(
+                "live triangles in output order: {v0, v1, v2}, 32 bits each (reg [95:0])",
+                24,
+                g.live.iter().map(tri),
+            ),
         ),
         (
             "suppressed.hex",
-            hex_lines("faces the status-bit filter drops, in order: {v0, v1, v2} (reg [95:0])", 24, g.suppressed.iter().map(tri)),
+            hex_lines(
+                "faces the status-bit filter drops, in order: {v0, v1, v2} (reg [95:0])",
+                24,
+                g.suppressed.iter().map(tri),
+            ),
         ),
         (
             "vertices.hex",
             hex_lines(
                 "vertex channel in order: {x, y, z, colour}, 16 bits each (reg [63:0])",
                 16,
-                g.vertices.iter().map(|v| (v.q[0] as u128) << 48 | (v.q[1] as u128) << 32 | (v.q[2] as u128) << 16 | v.colour as u128),
+                g.vertices.iter().map(|v| {
+                    (v.q[0] as u128) << 48 | (v.q[1] as u128) << 32 | (v.q[2] as u128) << 16 | v.colour as u128
+                }),
             ),
         ),
         (
@@ -85,15 +102,29 @@ pub fn vectors(bytes: &[u8], cfg: &Config) -> Result<Vectors, String> {
             hex_lines(
                 "bytes, triangles, suppressed, vertices, commands, cycles, checksum (reg [63:0] counts [0:6])",
                 16,
-                [summary.bytes, summary.triangles, summary.suppressed, summary.vertices, summary.commands, summary.cycles, summary.checksum as u64]
-                    .map(|x| x as u128),
+                [
+                    summary.bytes,
+                    summary.triangles,
+                    summary.suppressed,
+                    summary.vertices,
+                    summary.commands,
+                    summary.cycles,
+                    summary.checksum as u64,
+                ]
+                .map(|x| x as u128),
             ),
         ),
         (
             "expected.txt",
             format!(
                 "bytes {}\ntriangles {}\nsuppressed {}\nvertices {}\ncommands {}\ncycles {}\nchecksum {:08x}\n",
-                summary.bytes, summary.triangles, summary.suppressed, summary.vertices, summary.commands, summary.cycles, summary.checksum
+                summary.bytes,
+                summary.triangles,
+                summary.suppressed,
+                summary.vertices,
+                summary.commands,
+                summary.cycles,
+                summary.checksum
             ),
         ),
     ];

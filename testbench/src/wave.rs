@@ -60,7 +60,14 @@ pub fn filter_paths(gtkw: &Path) -> Vec<std::path::PathBuf> {
 }
 
 /// Writes `DIR/NAME.vcd` and `DIR/NAME.gtkw` around a mismatch, replaying the run.
-pub fn write_failure_vcd(dir: &Path, name: &str, cfg: &rtl_model::Config, bytes: &[u8], stim: &Stimulus, m: &Mismatch) -> Result<PathBuf> {
+pub fn write_failure_vcd(
+    dir: &Path,
+    name: &str,
+    cfg: &rtl_model::Config,
+    bytes: &[u8],
+    stim: &Stimulus,
+    m: &Mismatch,
+) -> Result<PathBuf> {
     std::fs::create_dir_all(dir).map_err(|e| cannot("create", dir, e))?;
     let vcd = dir.join(format!("{name}.vcd"));
     let from = m.cycle.saturating_sub(VCD_BEFORE);

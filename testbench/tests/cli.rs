@@ -3,63 +3,14 @@
 
 use std::collections::HashMap;
 use std::fs;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 
 use serde_json::Value;
 use sw::Mesh;
 
-const CDE: &str = env!("CARGO_BIN_EXE_cde");
-
-/// A fresh directory under the system temp dir, removed when dropped.
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(tag: &str) -> TempDir {
-        use std::sync::atomic::{AtomicU64, Ordering};
-        static N: AtomicU64 = AtomicU64::new(0);
-        let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_nanos();
-        let dir = std::env::temp_dir().join(format!(
-            "cde-cli-{tag}-{}-{nanos}-{}",
-            std::process::id(),
-            N.fetch_add(1, Ordering::Relaxed)
-        ));
-        fs::create_dir_all(&dir).unwrap();
-        TempDir(dir)
-    }
-    fn path(&self, name: &str) -> PathBuf {
-        self.0.join(name)
-    }
-    /// Names in the directory, sorted (temporaries start with a dot and would show up here).
-    fn entries(&self) -> Vec<String> {
-        let mut v: Vec<String> =
-            fs::read_dir(&self.0).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
-        v.sort();
-        v
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = fs::remove_dir_all(&self.0);
-    }
-}
-
-fn cde(args: &[&dyn AsRef<std::ffi::OsStr>]) -> Output {
-    Command::new(CDE).args(args.iter().map(|a| a.as_ref())).output().expect("run cde")
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-#[track_caller]
-fn assert_ok(o: &Output) {
-    assert!(o.status.success(), "cde failed: {:?}\nstdout:\n{}\nstderr:\n{}", o.status, stdout(o), stderr(o));
-}
+mod common;
+use common::{assert_ok, cde, stderr, stdout, write_obj, TempDir, CDE};
 
 /// Exit code 1 and exactly one stderr line that starts with `cde:` and names `file`.
 #[track_caller]
@@ -88,12 +39,6 @@ fn dirty_mesh() -> Mesh {
 
 fn non_degenerate(m: &Mesh) -> Vec<[u32; 3]> {
     m.triangles.iter().copied().filter(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2]).collect()
-}
-
-fn write_obj(dir: &TempDir, name: &str, m: &Mesh) -> PathBuf {
-    let p = dir.path(name);
-    sw::io::write_mesh_file(m, &p).unwrap();
-    p
 }
 
 fn stats_json(bft: &Path) -> Value {
@@ -437,11 +382,30 @@ fn verify_passes_and_reports() {
     // A mismatch (the testbench's self-test corrupts one golden triangle): exit 1, the report names
     // the cycle, command and bit, the replay line carries the seed, and the VCD around it is written.
     let fails = dir.path("fails");
-    let o = cde(&[&"verify", &edited, &"--seed", &"3", &"--vcd-on-fail", &fails, &"--inject-golden-fault", &"100", &"--verbose"]);
+    let o = cde(&[
+        &"verify",
+        &edited,
+        &"--seed",
+        &"3",
+        &"--vcd-on-fail",
+        &fails,
+        &"--inject-golden-fault",
+        &"100",
+        &"--verbose",
+    ]);
     assert_eq!(o.status.code(), Some(1), "{}", stdout(&o));
     assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
     let text = stdout(&o);
-    for want in ["FAIL (seed 3)", "Triangle #100 at cycle", ", command ", ", bit ", "expected ", "got ", "replay: cde verify", "--seed 3"] {
+    for want in [
+        "FAIL (seed 3)",
+        "Triangle #100 at cycle",
+        ", command ",
+        ", bit ",
+        "expected ",
+        "got ",
+        "replay: cde verify",
+        "--seed 3",
+    ] {
         assert!(text.contains(want), "no {want:?} in {text}");
     }
     let vcd = fails.join("e-seed3.vcd");
@@ -468,7 +432,12 @@ fn regress_replays_and_blesses() {
     std::os::unix::fs::symlink(traces.join("configs"), dir.path("configs")).unwrap();
     let src = fs::read_to_string(traces.join("cases/torus_holes_plain.ron")).unwrap();
     let case = cases.join("c.ron");
-    fs::write(&case, src.replace("expect: Some(", "expect: None, _was: Some(").split(", _was:").next().unwrap().to_string() + ",\n)\n").unwrap();
+    fs::write(
+        &case,
+        src.replace("expect: Some(", "expect: None, _was: Some(").split(", _was:").next().unwrap().to_string()
+            + ",\n)\n",
+    )
+    .unwrap();
     let o = cde(&[&"regress", &cases]);
     assert_eq!(o.status.code(), Some(1), "an unblessed case fails: {}", stdout(&o));
     assert_ok(&cde(&[&"regress", &cases, &"--bless"]));

@@ -190,7 +190,8 @@ fn gtkwave_reads_the_model_values() {
         }
         assert_eq!(get("err.code", 4), error_name(row[idx("err.code")]).unwrap());
         assert_eq!(get("fc.stall_cause", 3), stall_name(row[idx("fc.stall_cause")]).unwrap());
-        let want_name = if row[idx("fc.retire")] == 1 { op_name(row[idx("fc.retire_opcode")]).unwrap() } else { NO_NAME };
+        let want_name =
+            if row[idx("fc.retire")] == 1 { op_name(row[idx("fc.retire_opcode")]).unwrap() } else { NO_NAME };
         assert_eq!(get("fc.retire_opcode_name", 1), want_name);
         assert_eq!(get("frontier.len", 25), row[idx("frontier.len")].to_string(), "decimal");
         assert_eq!(get("clk.cycle", 64), c.to_string(), "decimal");

@@ -88,7 +88,11 @@ fn stream_reads_stop_at_the_declared_length() {
     assert!(fs::metadata(&big).unwrap().len() > 1 << 20);
     assert_ok(&cde(&[&"stats", &big]));
     assert_one_line_error(&cde(&[&"stats", &big, &"--max-input-mib", &"1"]), &big, "--max-input-mib");
-    assert_one_line_error(&cde(&[&"compress", &obj, &"-o", &dir.path("x.bft"), &"--max-input-mib", &"1"]), &obj, "--max-input-mib");
+    assert_one_line_error(
+        &cde(&[&"compress", &obj, &"-o", &dir.path("x.bft"), &"--max-input-mib", &"1"]),
+        &obj,
+        "--max-input-mib",
+    );
 }
 
 /// Item 3: every reproduction of an output that is an input (or another output) is refused, with the
@@ -366,7 +370,11 @@ fn max_cycles_ends_a_run() {
     assert_eq!(v["cycles"], 100);
     assert_eq!(v["stopped_at_max_cycles"], Value::Bool(true));
     let vcd = dir.path("w.vcd");
-    assert_one_line_error(&cde(&[&"sim", &bft, &"--max-cycles", &"50", &"--vcd", &vcd]), &bft, "stopped at --max-cycles 50");
+    assert_one_line_error(
+        &cde(&[&"sim", &bft, &"--max-cycles", &"50", &"--vcd", &vcd]),
+        &bft,
+        "stopped at --max-cycles 50",
+    );
     assert_one_line_error(&cde(&[&"verify", &bft, &"--max-cycles", &"100"]), &bft, "stopped at --max-cycles 100");
     // A limit the run does not reach changes nothing.
     let o = cde(&[&"sim", &bft, &"--json", &"--max-cycles", &"100000000"]);

@@ -4,9 +4,9 @@
 //! seeded random back-pressure. Also: malformed streams end in the same command on both sides.
 
 use rtl_model::{Config, Model, Triangle, VertexRecord};
-use testbench::scoreboard::op_of;
 use sw::generate::SplitMix64;
 use sw::{EncodeOptions, Event, Header, Opcode};
+use testbench::scoreboard::op_of;
 
 /// What the golden decoder says a stream contains.
 struct Golden {
@@ -16,7 +16,6 @@ struct Golden {
     /// (command index, bit, opcode) of every face command, for setting status bits.
     faces: Vec<(u64, u64, Opcode)>,
 }
-
 
 fn golden(bytes: &[u8]) -> Golden {
     let mut d = sw::Decoder::new(bytes).expect("golden decoder accepts the stream");

@@ -20,7 +20,10 @@ fn regression_cases_replay_as_blessed_and_cover_every_bin() {
         let case = Case::parse(path, &std::fs::read_to_string(path).unwrap()).unwrap();
         let out = run_case(path, &case, &traces().join("configs")).unwrap_or_else(|e| panic!("{e}"));
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
-        eprintln!("{name}: {} / {} / {} triangles / {} cycles", out.got.scoreboard, out.got.outcome, out.got.triangles, out.got.cycles);
+        eprintln!(
+            "{name}: {} / {} / {} triangles / {} cycles",
+            out.got.scoreboard, out.got.outcome, out.got.triangles, out.got.cycles
+        );
         if out.got.scoreboard != "pass" {
             problems.push(format!("{name}: scoreboard: {}", out.got.scoreboard));
         }
@@ -69,12 +72,18 @@ fn soak_runs_pass_the_scoreboard() {
 /// missing or one vertex record off is reported at that event, with its cycle, command and bit.
 #[test]
 fn the_scoreboard_reports_the_first_difference() {
-    use testbench::scoreboard::{verify, Channel, Golden, Stimulus};
     use testbench::regress::{Damage, Source};
+    use testbench::scoreboard::{verify, Channel, Golden, Stimulus};
     // A stream with every fifth face deleted, so the suppressed channel is exercised.
     let case = Case {
         about: String::new(),
-        source: Source::Mesh { generator: "torus_holes".into(), size: 10, seed: 2, status_bits: true, max_frontier: None },
+        source: Source::Mesh {
+            generator: "torus_holes".into(),
+            size: 10,
+            seed: 2,
+            status_bits: true,
+            max_frontier: None,
+        },
         edits: vec![],
         damage: vec![Damage::SetStatusBits { every: 5, offset: 0 }],
         config: "default".into(),

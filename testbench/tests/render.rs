@@ -110,12 +110,8 @@ fn fill_rule_on_pixel_centres() {
     let view = View { zoom: zoom_for(80.0, 101), ..front_view(101, 101) };
     let cam = Camera::new(&view, &pos);
     assert!((cam.project(pos[0])[0] - 10.5).abs() < 1e-9 && (cam.project(pos[2])[1] - 10.5).abs() < 1e-9);
-    let splits: [[[u32; 3]; 2]; 4] = [
-        [[0, 1, 2], [0, 2, 3]],
-        [[0, 1, 3], [1, 2, 3]],
-        [[0, 2, 1], [0, 3, 2]],
-        [[0, 3, 1], [1, 3, 2]],
-    ];
+    let splits: [[[u32; 3]; 2]; 4] =
+        [[[0, 1, 2], [0, 2, 3]], [[0, 1, 3], [1, 2, 3]], [[0, 2, 1], [0, 3, 2]], [[0, 3, 1], [1, 3, 2]]];
     for tris in splits {
         let h = hits(&pos, &tris, &view);
         assert!(h.values().all(|v| v.len() == 1), "{tris:?}: a pixel drawn twice");
@@ -177,11 +173,15 @@ fn outside_rim(rim: &[[f64; 3]], c: (f64, f64)) -> bool {
 fn grid_seen_at_an_angle_has_no_gaps_or_overlaps() {
     let mesh = sw::generate::grid_with_holes(7, 5, 0, 1);
     for (az, el) in [(0.0, 0.0), (23.0, 31.0), (-50.0, 10.0), (180.0, -35.0), (10.0, 80.0)] {
-        let view = View { azimuth: az, elevation: el, width: 160, height: 120, shading: Shading::Flat, ..View::default() };
+        let view =
+            View { azimuth: az, elevation: el, width: 160, height: 120, shading: Shading::Flat, ..View::default() };
         let h = hits(&mesh.positions, &mesh.triangles, &view);
         assert!(h.values().all(|v| v.len() == 1), "az {az} el {el}: a pixel drawn twice");
         let cam = Camera::new(&view, &mesh.positions);
-        let corners: Vec<[f64; 3]> = [[0.0, 0.0, 0.0], [7.0, 0.0, 0.0], [7.0, 5.0, 0.0], [0.0, 5.0, 0.0]].iter().map(|p| cam.project(*p)).collect();
+        let corners: Vec<[f64; 3]> = [[0.0, 0.0, 0.0], [7.0, 0.0, 0.0], [7.0, 5.0, 0.0], [0.0, 5.0, 0.0]]
+            .iter()
+            .map(|p| cam.project(*p))
+            .collect();
         let mut inside = 0;
         for y in 0..120u32 {
             for x in 0..160u32 {
@@ -208,7 +208,8 @@ fn grid_seen_at_an_angle_has_no_gaps_or_overlaps() {
 #[test]
 fn near_triangle_hides_far_one_in_either_order() {
     // A front-facing triangle and a back-facing one overlap; each in turn is nearer (z = 1).
-    let near_front = [[0.0, 0.0, 1.0], [1.0, 0.0, 1.0], [0.0, 1.0, 1.0], [0.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.0]];
+    let near_front =
+        [[0.0, 0.0, 1.0], [1.0, 0.0, 1.0], [0.0, 1.0, 1.0], [0.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.0]];
     let near_back = near_front.map(|p| [p[0], p[1], 1.0 - p[2]]);
     let tris = [[0u32, 1, 2], [3, 4, 5]];
     let view = front_view(64, 64);
@@ -309,7 +310,11 @@ fn golden_and_model_renders_are_identical() {
         ("grid", &plain, front_view(200, 150)),
         ("edited grid", &edited, front_view(200, 150)),
         ("edited torus", &tedited, View::default()),
-        ("edited torus, flat, from below", &tedited, View { elevation: -60.0, shading: Shading::Flat, ..View::default() }),
+        (
+            "edited torus, flat, from below",
+            &tedited,
+            View { elevation: -60.0, shading: Shading::Flat, ..View::default() },
+        ),
     ] {
         let g = golden_scene(bytes).unwrap();
         let m = model_scene(&cfg, bytes).unwrap();
@@ -364,7 +369,8 @@ fn view_strings() {
 #[test]
 fn zero_sized_or_odd_views_do_not_panic() {
     let mesh = sw::generate::grid_with_holes(3, 3, 0, 1);
-    let img = render(&mesh.positions, &mesh.triangles, &View { width: 0, height: 0, zoom: f64::NAN, ..View::default() });
+    let img =
+        render(&mesh.positions, &mesh.triangles, &View { width: 0, height: 0, zoom: f64::NAN, ..View::default() });
     assert_eq!((img.width, img.height), (1, 1));
     assert!(!encode_png(&img).is_empty());
     // Zoomed far in: triangles beyond the guard band are skipped, the rest still draw.
@@ -406,14 +412,19 @@ fn cde_render_end_to_end() {
     let (_, edited, _) = edited_grid();
     let input = dir.join("edited.bft");
     std::fs::write(&input, &edited).unwrap();
-    let cde = |args: &[&str]| std::process::Command::new(env!("CARGO_BIN_EXE_cde")).arg("render").args(args).output().unwrap();
+    let cde = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_cde")).arg("render").args(args).output().unwrap()
+    };
     let arg = |p: &std::path::Path| p.to_str().unwrap().to_string();
     let (g, m) = (dir.join("g.png"), dir.join("m.png"));
     let view = "az=0,el=0,size=200x150,shade=flat";
     let out = cde(&[&arg(&input), "-o", &arg(&g), "--view", view]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let line = String::from_utf8(out.stdout).unwrap();
-    assert!(line.contains("golden decoder") && line.contains("1 deleted faces left out") && line.lines().count() == 1, "{line}");
+    assert!(
+        line.contains("golden decoder") && line.contains("1 deleted faces left out") && line.lines().count() == 1,
+        "{line}"
+    );
     let out = cde(&[&arg(&input), "-o", &arg(&m), "--from", "model", "--view", view]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let (gb, mb) = (std::fs::read(&g).unwrap(), std::fs::read(&m).unwrap());
@@ -425,13 +436,19 @@ fn cde_render_end_to_end() {
     for (args, needle) in [
         (vec![arg(&input), "-o".into(), arg(&bad), "--view".into(), "az=1,tilt=2".into()], "unknown key"),
         (vec![arg(&dir.join("missing.bft")), "-o".into(), arg(&bad)], "cannot read"),
-        (vec![arg(&input), "-o".into(), arg(&bad), "--from".into(), "model".into(), "--config".into(), arg(&input)], "cannot read"),
+        (
+            vec![arg(&input), "-o".into(), arg(&bad), "--from".into(), "model".into(), "--config".into(), arg(&input)],
+            "cannot read",
+        ),
     ] {
         let args: Vec<&str> = args.iter().map(String::as_str).collect();
         let out = cde(&args);
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
-        assert!(err.starts_with("cde: ") && err.contains(needle) && err.trim_end().lines().count() == 1, "{args:?}: {err}");
+        assert!(
+            err.starts_with("cde: ") && err.contains(needle) && err.trim_end().lines().count() == 1,
+            "{args:?}: {err}"
+        );
         assert!(!bad.exists());
     }
     std::fs::remove_dir_all(&dir).unwrap();

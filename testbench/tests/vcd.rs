@@ -52,7 +52,9 @@ fn every_small_stream_passes_the_checker() {
             assert_eq!(by_path.get("cde_decoder.frontier.head"), Some(&("wire", 24)));
             assert_eq!(by_path.get("cde_decoder.clk"), Some(&("wire", 1)));
             assert_eq!(by_path.get("cde_decoder.rst"), Some(&("wire", 1)));
-            for d in ["dec.opcode_name", "fc.retire_opcode_name", "cmdq.head_opcode_name", "fc.stall_name", "err.code_name"] {
+            for d in
+                ["dec.opcode_name", "fc.retire_opcode_name", "cmdq.head_opcode_name", "fc.stall_name", "err.code_name"]
+            {
                 assert_eq!(by_path.get(format!("{TOP_SCOPE}.{d}").as_str()).map(|x| x.0), Some("string"), "{d}");
             }
             let text = String::from_utf8(bytes).unwrap();
@@ -74,7 +76,13 @@ fn same_input_same_bytes() {
     assert!(run(&s, pressure, &w).0 == run(&s, pressure, &w).0);
     // Another timescale and period: still valid, still deterministic.
     let o = RunOptions {
-        vcd: VcdOptions { timescale: 100, unit: TimescaleUnit::PS, period: 2, reset_cycles: 3, ..VcdOptions::default() },
+        vcd: VcdOptions {
+            timescale: 100,
+            unit: TimescaleUnit::PS,
+            period: 2,
+            reset_cycles: 3,
+            ..VcdOptions::default()
+        },
         ..RunOptions::default()
     };
     let (c, rc) = run(&s, always, &o);
@@ -169,7 +177,12 @@ fn wellen_reads_back_the_model_samples() {
     for (name, s, window) in
         [("ref_ram", ref_ram(), None), ("deleted", deleted(), None), ("torus", torus(), Some((50, 170)))]
     {
-        let opts = RunOptions { vcd: VcdOptions { window, ..VcdOptions::default() }, record: Record::All, collect: false, max_cycles: None };
+        let opts = RunOptions {
+            vcd: VcdOptions { window, ..VcdOptions::default() },
+            record: Record::All,
+            collect: false,
+            max_cycles: None,
+        };
         let (bytes, r) = run(&s, pressure, &opts);
         let from = window.map_or(0, |w| w.0);
         let rec = &r.recorded;
@@ -200,8 +213,11 @@ fn wellen_reads_back_the_model_samples() {
             assert_eq!(w.num_at("cde_decoder.rst", 15), Some(0));
         }
         // The opcode names do appear (every opcode of the stream, by name).
-        let names: std::collections::HashSet<String> =
-            rec.cycles.iter().filter_map(|&c| w.at("cde_decoder.fc.retire_opcode_name", time_of(&o, c).unwrap() + 5)).collect();
+        let names: std::collections::HashSet<String> = rec
+            .cycles
+            .iter()
+            .filter_map(|&c| w.at("cde_decoder.fc.retire_opcode_name", time_of(&o, c).unwrap() + 5))
+            .collect();
         assert!(names.contains("NEW"), "{name}: {names:?}");
     }
 }

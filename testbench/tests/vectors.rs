@@ -8,7 +8,10 @@ use std::process::Command;
 const CDE: &str = env!("CARGO_BIN_EXE_cde");
 
 fn hex_words(text: &str) -> Vec<u128> {
-    text.lines().filter(|l| !l.starts_with("//") && !l.trim().is_empty()).map(|l| u128::from_str_radix(l.trim(), 16).unwrap()).collect()
+    text.lines()
+        .filter(|l| !l.starts_with("//") && !l.trim().is_empty())
+        .map(|l| u128::from_str_radix(l.trim(), 16).unwrap())
+        .collect()
 }
 
 #[test]
@@ -20,7 +23,9 @@ fn vectors_read_back_and_run_under_icarus() {
     let mesh = sw::generate::torus_with_holes(24, 12, 3, 2);
     let enc = sw::compress(&mesh, &sw::EncodeOptions { status_bits: true, ..Default::default() }).unwrap();
     let mut s = sw::edit::Session::open(&enc.bytes, Default::default()).unwrap();
-    let ops = sw::edit::script::parse_script("[ DeleteVertex(v: 10), DeleteVertex(v: 30), AddFace(v0: 1, v1: 50, v2: 90) ]").unwrap();
+    let ops =
+        sw::edit::script::parse_script("[ DeleteVertex(v: 10), DeleteVertex(v: 30), AddFace(v0: 1, v1: 50, v2: 90) ]")
+            .unwrap();
     s.apply_script(&ops).unwrap();
     let bft = dir.join("e.bft");
     std::fs::write(&bft, s.bytes()).unwrap();
@@ -33,18 +38,32 @@ fn vectors_read_back_and_run_under_icarus() {
     let stream: Vec<u8> = hex_words(&read("stream.hex")).into_iter().map(|b| b as u8).collect();
     assert_eq!(stream, s.bytes());
     let d = sw::decode_all(&stream).unwrap();
-    let tris: Vec<[u32; 3]> = hex_words(&read("triangles.hex")).into_iter().map(|w| [(w >> 64) as u32, (w >> 32) as u32, w as u32]).collect();
+    let tris: Vec<[u32; 3]> =
+        hex_words(&read("triangles.hex")).into_iter().map(|w| [(w >> 64) as u32, (w >> 32) as u32, w as u32]).collect();
     assert_eq!(tris, d.mesh.triangles);
     let suppressed = hex_words(&read("suppressed.hex")).len() as u64;
     assert_eq!(suppressed, d.stats.deleted);
     let counts = hex_words(&read("counts.hex"));
     let cycles = rtl_model::simulate(&rtl_model::Config::default(), &stream, false).unwrap().perf.cycles;
-    assert_eq!(counts[..6], [stream.len() as u128, tris.len() as u128, suppressed as u128, d.mesh.positions.len() as u128, counts[4], cycles as u128]);
+    assert_eq!(
+        counts[..6],
+        [
+            stream.len() as u128,
+            tris.len() as u128,
+            suppressed as u128,
+            d.mesh.positions.len() as u128,
+            counts[4],
+            cycles as u128
+        ]
+    );
 
     // The Verilog snippet.
     let have = Command::new("iverilog").arg("-V").output().is_ok();
     if !have {
-        assert!(std::env::var("CI").as_deref() != Ok("true"), "iverilog is missing under CI=true (.ci/run installs it)");
+        assert!(
+            std::env::var("CI").as_deref() != Ok("true"),
+            "iverilog is missing under CI=true (.ci/run installs it)"
+        );
         eprintln!("skipping the Icarus Verilog run: iverilog not installed");
         return;
     }
@@ -63,8 +82,14 @@ fn vectors_read_back_and_run_under_icarus() {
         a.wrapping_add(q[0]).wrapping_add(q[1]).wrapping_add(q[2])
     });
     assert!(text.contains("magic CDEB"), "{text}");
-    assert!(text.contains(&format!("bytes {} triangles {} suppressed {suppressed}", stream.len(), tris.len())), "{text}");
+    assert!(
+        text.contains(&format!("bytes {} triangles {} suppressed {suppressed}", stream.len(), tris.len())),
+        "{text}"
+    );
     assert!(text.contains(&format!("cycles {cycles}")), "{text}");
-    assert!(text.contains(&format!("sums {byte_sum} {tri_sum} {vert_sum}")), "{text} / want sums {byte_sum} {tri_sum} {vert_sum}");
+    assert!(
+        text.contains(&format!("sums {byte_sum} {tri_sum} {vert_sum}")),
+        "{text} / want sums {byte_sum} {tri_sum} {vert_sum}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

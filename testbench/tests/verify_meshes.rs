@@ -38,7 +38,8 @@ fn random_edits(s: &mut Session, faces: &[[u32; 3]], n: usize, seed: u64) -> usi
 
 #[test]
 fn every_mesh_plain_and_edited_on_every_config_passes_the_scoreboard() {
-    let Some(files) = sw::corpus::meshes_or_skip("every_mesh_plain_and_edited_on_every_config_passes_the_scoreboard") else {
+    let Some(files) = sw::corpus::meshes_or_skip("every_mesh_plain_and_edited_on_every_config_passes_the_scoreboard")
+    else {
         return;
     };
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../traces/configs");
@@ -46,7 +47,12 @@ fn every_mesh_plain_and_edited_on_every_config_passes_the_scoreboard() {
         .unwrap()
         .map(|e| e.unwrap().path())
         .filter(|p| p.extension().is_some_and(|x| x == "ron"))
-        .map(|p| (p.file_stem().unwrap().to_string_lossy().into_owned(), rtl_model::Config::from_ron(&std::fs::read_to_string(&p).unwrap()).unwrap()))
+        .map(|p| {
+            (
+                p.file_stem().unwrap().to_string_lossy().into_owned(),
+                rtl_model::Config::from_ron(&std::fs::read_to_string(&p).unwrap()).unwrap(),
+            )
+        })
         .collect();
     configs.sort_by(|a, b| a.0.cmp(&b.0));
     assert!(configs.len() >= 4);
@@ -56,7 +62,11 @@ fn every_mesh_plain_and_edited_on_every_config_passes_the_scoreboard() {
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
         for (ci, (cname, cfg)) in configs.iter().enumerate() {
             let seed = (i * 16 + ci) as u64;
-            let opts = sw::EncodeOptions { status_bits: true, max_frontier: cfg.frontier.depth as usize, ..Default::default() };
+            let opts = sw::EncodeOptions {
+                status_bits: true,
+                max_frontier: cfg.frontier.depth as usize,
+                ..Default::default()
+            };
             let plain = sw::compress(&mesh, &sw::EncodeOptions { status_bits: false, ..opts.clone() }).unwrap();
             let sb = sw::compress(&mesh, &opts).unwrap();
             let faces: Vec<[u32; 3]> = sw::decode_all(&sb.bytes).unwrap().mesh.triangles;

@@ -298,4 +298,3 @@ impl FrontierCtl {
         self.regs.copy_from(n);
     }
 }
-

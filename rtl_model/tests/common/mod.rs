@@ -22,7 +22,13 @@ pub fn check_golden(name: &str, text: &str, what: &str) {
     }
     let want = std::fs::read_to_string(&path).unwrap_or_default();
     if want != text {
-        let diff: Vec<String> = want.lines().zip(text.lines()).filter(|(a, b)| a != b).take(3).map(|(a, b)| format!("expected {a}\n     got {b}")).collect();
+        let diff: Vec<String> = want
+            .lines()
+            .zip(text.lines())
+            .filter(|(a, b)| a != b)
+            .take(3)
+            .map(|(a, b)| format!("expected {a}\n     got {b}"))
+            .collect();
         panic!("{what} from {} (re-bless on purpose with CDE_BLESS=1):\n{}", path.display(), diff.join("\n"));
     }
 }

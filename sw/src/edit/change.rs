@@ -163,7 +163,8 @@ impl Session {
         let mut taken = vec![false; met.len()];
         for (k, r) in ss.into_iter().enumerate() {
             let s = r.map_err(|e| (k, e))?;
-            let mine: Vec<usize> = (0..met.len()).filter(|&i| !taken[i] && !met[i].deleted && met[i].v.contains(&s)).collect();
+            let mine: Vec<usize> =
+                (0..met.len()).filter(|&i| !taken[i] && !met[i].deleted && met[i].v.contains(&s)).collect();
             if mine.is_empty() {
                 return Err((k, EditError::NoLiveFace { v: vs[k] }));
             }

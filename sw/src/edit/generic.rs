@@ -90,7 +90,8 @@ impl GenericEditor {
             EditOp::DeleteEdge { v0, v1 } => {
                 self.check(v0)?;
                 self.check(v1)?;
-                let fs: Vec<u32> = self.live_faces_of(v0).filter(|&f| v0 != v1 && self.faces[f as usize].contains(&v1)).collect();
+                let fs: Vec<u32> =
+                    self.live_faces_of(v0).filter(|&f| v0 != v1 && self.faces[f as usize].contains(&v1)).collect();
                 if fs.is_empty() {
                     return Err(EditError::NoSuchEdge { v0, v1 });
                 }

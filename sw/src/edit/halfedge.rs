@@ -423,7 +423,8 @@ impl HalfEdgeEditor {
                     self.check(v)?;
                 }
                 let t = [v0, v1, v2];
-                let f = self.corners(v0).into_iter().map(|h| self.face(h)).find(|&f| same_oriented(self.triangle(f), t));
+                let f =
+                    self.corners(v0).into_iter().map(|h| self.face(h)).find(|&f| same_oriented(self.triangle(f), t));
                 let Some(f) = f else { return Err(EditError::NoSuchFace { v0, v1, v2 }) };
                 self.delete(vec![f]);
             }

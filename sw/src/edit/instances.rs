@@ -39,7 +39,8 @@ impl InstanceTable {
     /// (Commands grow from one append to the next, so each vertex's list is in stream order, newest
     /// first.)
     pub(super) fn insert_appended(&mut self, v: u32, c: u64) {
-        let i = u32::try_from(self.chain.len()).ok().filter(|&i| i != NONE).expect("fewer than 2^32 - 1 appended corners");
+        let i =
+            u32::try_from(self.chain.len()).ok().filter(|&i| i != NONE).expect("fewer than 2^32 - 1 appended corners");
         let prev = self.heads.insert(v, i).unwrap_or(NONE);
         self.chain.push((c, prev));
     }

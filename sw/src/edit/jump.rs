@@ -128,7 +128,14 @@ impl Session {
     }
 
     /// One resumed window of the jump method; see [`Self::faces_of_jump`].
-    pub(super) fn jump_window(&mut self, s: u32, cp: &Checkpoint, stop: JumpStop, js: &mut JumpScratch, out: &mut Vec<Met>) -> Result<(), EditError> {
+    pub(super) fn jump_window(
+        &mut self,
+        s: u32,
+        cp: &Checkpoint,
+        stop: JumpStop,
+        js: &mut JumpScratch,
+        out: &mut Vec<Met>,
+    ) -> Result<(), EditError> {
         let buf = std::mem::take(&mut self.spare);
         let p = cp.point;
         // Only the head region this window will pop is written exactly, extended as the window advances.

@@ -45,14 +45,16 @@ impl Session {
                 a.sort_unstable();
                 b.sort_unstable();
                 if a != b {
-                    return Err(corrupt(format!("locate methods disagree on vertex {}: jump {a:?}, paper {b:?}", targets[0])));
+                    return Err(corrupt(format!(
+                        "locate methods disagree on vertex {}: jump {a:?}, paper {b:?}",
+                        targets[0]
+                    )));
                 }
             }
             return Ok(jumped);
         }
         self.faces_of_paper(targets)
     }
-
 
     /// The face of the appended component whose START is command `c` (in the appended region), read
     /// from the START's corners.
@@ -69,10 +71,11 @@ impl Session {
                 status_bit: bit + Opcode::Start.code_len() as u64,
                 unknown_below: 0,
             }),
-            other => Err(corrupt(format!("appended component at command {c} does not start with START(OLD, OLD, OLD): {other:?}"))),
+            other => Err(corrupt(format!(
+                "appended component at command {c} does not start with START(OLD, OLD, OLD): {other:?}"
+            ))),
         }
     }
-
 
     /// Gives faces met in instance windows with corners on the dummy frontier their real vertices, by decoding from the
     /// start of their component (where the frontier is empty, so every vertex is known).

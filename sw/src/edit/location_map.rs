@@ -83,9 +83,8 @@ pub(super) fn with_status_bits(bytes: &[u8]) -> Result<Vec<u8>, StreamError> {
     let mut r = crate::bits::BitReader::new(cmds, h.command_bits);
     let mut w = BitWriter::new();
     loop {
-        let cmd = parse_command(&mut r, &ctx).map_err(|kind| {
-            StreamError::Command(format::CommandError { bit: r.pos(), command: 0, kind })
-        })?;
+        let cmd = parse_command(&mut r, &ctx)
+            .map_err(|kind| StreamError::Command(format::CommandError { bit: r.pos(), command: 0, kind }))?;
         write_command(&mut w, &out_ctx, &cmd);
         if cmd == Command::End {
             break;
@@ -201,7 +200,6 @@ impl Session {
         &self.bytes[self.header.command_offset()..self.bytes.len() - CRC_LEN]
     }
 
-
     // ---- incremental decompression ---------------------------------------------------------------
 
     /// Location entries: the location map's (one per `map_interval` commands of the indexed stream),
@@ -239,7 +237,13 @@ impl Session {
     /// [`Frontier::dummy_head_exact`]).
     pub(super) fn resume_head_exact(&self, cp: &Checkpoint, buf: DummyBuffer) -> Result<Decoder<'_>, EditError> {
         let p = cp.point;
-        let f = Frontier::dummy_head_exact(p.pops, p.frontier_len as usize, self.exit_dead.as_raw_slice(), cp.tail_dead, buf);
+        let f = Frontier::dummy_head_exact(
+            p.pops,
+            p.frontier_len as usize,
+            self.exit_dead.as_raw_slice(),
+            cp.tail_dead,
+            buf,
+        );
         Decoder::resume(&self.bytes, &p, f).map_err(|e| EditError::Stream(e.into()))
     }
 
@@ -309,5 +313,4 @@ impl Session {
     pub(super) fn entry_of_command(&self, c: u64) -> usize {
         self.last_entry_where(|e| e.point.command <= c)
     }
-
 }

@@ -29,8 +29,8 @@ use bitvec::vec::BitVec;
 use change::Undo;
 use instances::{AppendedRegion, InstanceTable};
 use jump::JumpScratch;
-use location_map::{with_status_bits, FineEntry};
 pub use location_map::MapEntry;
+use location_map::{with_status_bits, FineEntry};
 pub use script::EditOp;
 use thiserror::Error;
 
@@ -66,7 +66,13 @@ pub struct EditOptions {
 
 impl Default for EditOptions {
     fn default() -> Self {
-        EditOptions { map_interval: 100, jump_interval: 25, locate: Locate::Jump, recompress_threshold: Some(0.5), cross_check: false }
+        EditOptions {
+            map_interval: 100,
+            jump_interval: 25,
+            locate: Locate::Jump,
+            recompress_threshold: Some(0.5),
+            cross_check: false,
+        }
     }
 }
 
@@ -207,7 +213,6 @@ impl Session {
         Ok(s)
     }
 
-
     /// The edited stream (with status bits).
     pub fn bytes(&self) -> &[u8] {
         &self.bytes
@@ -266,5 +271,4 @@ impl Session {
         }
         self.to_session.as_ref().map_or(s, |m| m[s as usize])
     }
-
 }

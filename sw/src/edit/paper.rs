@@ -64,7 +64,13 @@ impl Session {
 
     /// Decodes from entry `j`, past command `until`, until every target vertex that appeared has left
     /// the frontier again. Returns the faces using any target and the command index where it stopped.
-    pub(super) fn window(&mut self, j: usize, targets: &[u32], until: u64, instance: bool) -> Result<Vec<Met>, EditError> {
+    pub(super) fn window(
+        &mut self,
+        j: usize,
+        targets: &[u32],
+        until: u64,
+        instance: bool,
+    ) -> Result<Vec<Met>, EditError> {
         let buf = std::mem::take(&mut self.spare);
         let unknown_below = self.entry(j).point.next_vertex;
         let mut d = self.resume_at(j, buf)?;

@@ -92,7 +92,12 @@ impl Session {
     }
 
     /// Compresses `mesh` on this stream's grid (its bounding box and quantization bits).
-    pub(super) fn encode_on_grid(&self, mesh: &Mesh, status_bits: bool, keep: bool) -> Result<crate::encode::Encoded, EditError> {
+    pub(super) fn encode_on_grid(
+        &self,
+        mesh: &Mesh,
+        status_bits: bool,
+        keep: bool,
+    ) -> Result<crate::encode::Encoded, EditError> {
         let h = self.header;
         let opts = EncodeOptions {
             quant_bits: h.quant_bits,

@@ -74,7 +74,8 @@ pub enum ScriptError {
 
 /// Parses a RON script. Errors carry RON's line and column.
 pub fn parse_script(text: &str) -> Result<Vec<EditOp>, ScriptError> {
-    ron::from_str(text).map_err(|e| ScriptError::Parse(format!("line {}, column {}: {}", e.position.line, e.position.col, e.code)))
+    ron::from_str(text)
+        .map_err(|e| ScriptError::Parse(format!("line {}, column {}: {}", e.position.line, e.position.col, e.code)))
 }
 
 /// Writes a script in the same syntax (one op per line).

@@ -15,8 +15,8 @@ mod watch;
 
 /// The encoder's occurrence table (defined with the encoder; re-exported here, where it always was).
 pub use crate::encode::occurrences::Occurrences;
-use dummy::Written;
 pub use dummy::DummyBuffer;
+use dummy::Written;
 pub use watch::Watch;
 
 /// Entries live at `buf[push_number & mask]`: the head is push number `pops`, the tail `pushes - 1`, so an

@@ -56,11 +56,7 @@ pub(super) struct Cursor<'a> {
 
 impl<'a> Cursor<'a> {
     pub(super) fn new(data: &'a [u8]) -> Self {
-        Cursor {
-            rest_of_data: data,
-            line: &[],
-            line_no: 0,
-        }
+        Cursor { rest_of_data: data, line: &[], line_no: 0 }
     }
 
     /// 1-based number of the line the last token came from (0 before the first token).

@@ -67,10 +67,7 @@ pub struct ReadLimits {
 
 impl Default for ReadLimits {
     fn default() -> Self {
-        ReadLimits {
-            max_bytes: DEFAULT_MAX_INPUT_BYTES,
-            allow_empty: false,
-        }
+        ReadLimits { max_bytes: DEFAULT_MAX_INPUT_BYTES, allow_empty: false }
     }
 }
 
@@ -130,12 +127,7 @@ pub enum MeshIoError {
     /// `face` counts face records from 0 in file order; `vertex` is the index as written in the
     /// file (1-based or negative for OBJ).
     #[error("{file}: face {face} refers to vertex {vertex} but there are {vertex_count} vertices")]
-    FaceIndexOutOfRange {
-        file: String,
-        face: usize,
-        vertex: i64,
-        vertex_count: usize,
-    },
+    FaceIndexOutOfRange { file: String, face: usize, vertex: i64, vertex_count: usize },
     /// The input (or what it decompresses to) goes beyond [`ReadLimits::max_bytes`].
     #[error(
         "{file}: {} is larger than the {} cap (raise it with {MAX_INPUT_OPTION})",
@@ -171,14 +163,7 @@ fn show_cap(bytes: u64) -> String {
 /// This is the permissive form, as it always was: a mesh without faces is accepted, and gzip data
 /// may decompress to up to [`DEFAULT_MAX_INPUT_BYTES`]. See [`read_mesh_bytes_with`].
 pub fn read_mesh_bytes(name: &str, bytes: &[u8]) -> Result<LoadedMesh, MeshIoError> {
-    read_mesh_bytes_with(
-        name,
-        bytes,
-        &ReadLimits {
-            allow_empty: true,
-            ..ReadLimits::default()
-        },
-    )
+    read_mesh_bytes_with(name, bytes, &ReadLimits { allow_empty: true, ..ReadLimits::default() })
 }
 
 /// As [`read_mesh_bytes`], under `limits`: `bytes` (and what they decompress to) must not be
@@ -189,11 +174,7 @@ pub fn read_mesh_bytes_with(name: &str, bytes: &[u8], limits: &ReadLimits) -> Re
         return read_mesh_from(name, bytes, limits);
     }
     if bytes.len() as u64 > limits.max_bytes {
-        return Err(MeshIoError::TooLarge {
-            file: name.to_owned(),
-            max_bytes: limits.max_bytes,
-            decompressed: false,
-        });
+        return Err(MeshIoError::TooLarge { file: name.to_owned(), max_bytes: limits.max_bytes, decompressed: false });
     }
     let mut sniffer = source::Sniffer::new(format);
     sniffer.feed(bytes, true).map_err(|f| f.into_error(name))?;
@@ -221,10 +202,7 @@ pub fn read_mesh_file_with(path: &Path, limits: &ReadLimits) -> Result<LoadedMes
     let name = path.to_string_lossy();
     // The name first: an unknown extension is an error before the file is opened.
     format_of(&name)?;
-    let file = fs::File::open(path).map_err(|source| MeshIoError::Io {
-        file: name.to_string(),
-        source,
-    })?;
+    let file = fs::File::open(path).map_err(|source| MeshIoError::Io { file: name.to_string(), source })?;
     read_mesh_from(&name, file, limits)
 }
 
@@ -249,25 +227,12 @@ fn finish(
         MeshFormat::Off => off::read(data),
     }
     .map_err(|f| f.into_error(name))?;
-    let Parsed {
-        positions,
-        colors,
-        faces,
-        statements_skipped,
-        first_skipped,
-    } = parsed;
+    let Parsed { positions, colors, faces, statements_skipped, first_skipped } = parsed;
     if faces.triangles.is_empty() && !limits.allow_empty {
-        return Err(MeshIoError::Empty {
-            file: name.to_owned(),
-            faces_skipped: faces.faces_skipped,
-        });
+        return Err(MeshIoError::Empty { file: name.to_owned(), faces_skipped: faces.faces_skipped });
     }
     Ok(LoadedMesh {
-        mesh: Mesh {
-            positions,
-            colors,
-            triangles: faces.triangles,
-        },
+        mesh: Mesh { positions, colors, triangles: faces.triangles },
         format,
         gzipped,
         input_bytes: data.len() as u64,
@@ -300,13 +265,9 @@ pub fn write_mesh_file(mesh: &Mesh, path: &Path) -> Result<(), MeshIoError> {
             })
         }
     };
-    let io_err = |source| MeshIoError::Io {
-        file: name.clone(),
-        source,
-    };
-    let file_name = path
-        .file_name()
-        .ok_or_else(|| io_err(io::Error::new(io::ErrorKind::InvalidInput, "path has no file name")))?;
+    let io_err = |source| MeshIoError::Io { file: name.clone(), source };
+    let file_name =
+        path.file_name().ok_or_else(|| io_err(io::Error::new(io::ErrorKind::InvalidInput, "path has no file name")))?;
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
@@ -314,11 +275,7 @@ pub fn write_mesh_file(mesh: &Mesh, path: &Path) -> Result<(), MeshIoError> {
     static COUNTER: AtomicU64 = AtomicU64::new(0);
     let mut tmp_name = std::ffi::OsString::from(".");
     tmp_name.push(file_name);
-    tmp_name.push(format!(
-        ".tmp-{}-{}",
-        std::process::id(),
-        COUNTER.fetch_add(1, Ordering::Relaxed)
-    ));
+    tmp_name.push(format!(".tmp-{}-{}", std::process::id(), COUNTER.fetch_add(1, Ordering::Relaxed)));
     let tmp = dir.join(tmp_name);
 
     let write = || -> io::Result<()> {
@@ -366,10 +323,7 @@ fn format_from_name(name: &str) -> Option<(MeshFormat, bool)> {
 }
 
 fn malformed(file: &str, reason: impl Into<String>) -> MeshIoError {
-    MeshIoError::Malformed {
-        file: file.to_owned(),
-        reason: reason.into(),
-    }
+    MeshIoError::Malformed { file: file.to_owned(), reason: reason.into() }
 }
 
 /// What a format reader returns before the file name is attached.
@@ -394,11 +348,7 @@ impl Parsed {
 enum Fail {
     Malformed(String),
     Unsupported(String),
-    FaceIndex {
-        face: usize,
-        vertex: i64,
-        vertex_count: usize,
-    },
+    FaceIndex { face: usize, vertex: i64, vertex_count: usize },
 }
 
 impl Fail {
@@ -407,16 +357,9 @@ impl Fail {
         match self {
             Fail::Malformed(reason) => MeshIoError::Malformed { file, reason },
             Fail::Unsupported(reason) => MeshIoError::Unsupported { file, reason },
-            Fail::FaceIndex {
-                face,
-                vertex,
-                vertex_count,
-            } => MeshIoError::FaceIndexOutOfRange {
-                file,
-                face,
-                vertex,
-                vertex_count,
-            },
+            Fail::FaceIndex { face, vertex, vertex_count } => {
+                MeshIoError::FaceIndexOutOfRange { file, face, vertex, vertex_count }
+            }
         }
     }
 }
@@ -436,10 +379,7 @@ struct FaceSink {
 
 impl FaceSink {
     fn with_capacity(triangles: usize) -> Self {
-        FaceSink {
-            triangles: Vec::with_capacity(triangles),
-            ..Default::default()
-        }
+        FaceSink { triangles: Vec::with_capacity(triangles), ..Default::default() }
     }
 
     /// Index (from 0) the next face record will get.
@@ -463,10 +403,7 @@ impl FaceSink {
 /// Checks that every coordinate is finite.
 fn check_finite(positions: &[[f64; 3]]) -> Result<(), Fail> {
     match positions.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
-        Some(i) => Err(fail(format!(
-            "vertex {i} has a non-finite coordinate {:?}",
-            positions[i]
-        ))),
+        Some(i) => Err(fail(format!("vertex {i} has a non-finite coordinate {:?}", positions[i]))),
         None => Ok(()),
     }
 }
@@ -484,20 +421,10 @@ fn check_mesh_for_writing(mesh: &Mesh) -> io::Result<()> {
         }
     }
     if let Some(i) = mesh.positions.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
-        return invalid(format!(
-            "vertex {i} has a non-finite coordinate {:?}",
-            mesh.positions[i]
-        ));
+        return invalid(format!("vertex {i} has a non-finite coordinate {:?}", mesh.positions[i]));
     }
-    if let Some((t, tri)) = mesh
-        .triangles
-        .iter()
-        .enumerate()
-        .find(|(_, t)| t.iter().any(|&v| v as usize >= n))
-    {
-        return invalid(format!(
-            "triangle {t} {tri:?} refers to a vertex beyond the {n} vertices"
-        ));
+    if let Some((t, tri)) = mesh.triangles.iter().enumerate().find(|(_, t)| t.iter().any(|&v| v as usize >= n)) {
+        return invalid(format!("triangle {t} {tri:?} refers to a vertex beyond the {n} vertices"));
     }
     Ok(())
 }

@@ -27,10 +27,43 @@ use crate::mesh::Mesh;
 /// Statements of the OBJ specification that this reader does not use; they are skipped without
 /// being counted. Any other keyword is an unknown statement: skipped and counted.
 const IGNORED: &[&[u8]] = &[
-    b"vt", b"vn", b"vp", b"g", b"o", b"s", b"mg", b"usemtl", b"mtllib", b"l", b"p", b"cstype", b"deg",
-    b"bmat", b"step", b"curv", b"curv2", b"surf", b"parm", b"trim", b"hole", b"scrv", b"sp", b"end",
-    b"con", b"bevel", b"c_interp", b"d_interp", b"lod", b"shadow_obj", b"trace_obj", b"ctech",
-    b"stech", b"maplib", b"usemap", b"call", b"csh",
+    b"vt",
+    b"vn",
+    b"vp",
+    b"g",
+    b"o",
+    b"s",
+    b"mg",
+    b"usemtl",
+    b"mtllib",
+    b"l",
+    b"p",
+    b"cstype",
+    b"deg",
+    b"bmat",
+    b"step",
+    b"curv",
+    b"curv2",
+    b"surf",
+    b"parm",
+    b"trim",
+    b"hole",
+    b"scrv",
+    b"sp",
+    b"end",
+    b"con",
+    b"bevel",
+    b"c_interp",
+    b"d_interp",
+    b"lod",
+    b"shadow_obj",
+    b"trace_obj",
+    b"ctech",
+    b"stech",
+    b"maplib",
+    b"usemap",
+    b"call",
+    b"csh",
 ];
 
 pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
@@ -83,27 +116,15 @@ pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
         return Err(Fail::Unsupported(format!("{nv} vertices (at most {MAX_VERTICES})")));
     }
     if let Some(&(face, v)) = forward.iter().find(|&&(_, v)| v > nv as u64) {
-        return Err(Fail::FaceIndex {
-            face,
-            vertex: v as i64,
-            vertex_count: nv,
-        });
+        return Err(Fail::FaceIndex { face, vertex: v as i64, vertex_count: nv });
     }
     check_finite(&positions)?;
     let colors = colors.filter(|c| !c.is_empty()).map(|c| {
         let max = c.iter().flatten().fold(0.0f64, |m, &v| m.max(v));
         let scale = if max > 1.0 { 1.0 } else { 255.0 };
-        c.iter()
-            .map(|rgb| rgb.map(|v| (v * scale).round().clamp(0.0, 255.0) as u8))
-            .collect()
+        c.iter().map(|rgb| rgb.map(|v| (v * scale).round().clamp(0.0, 255.0) as u8)).collect()
     });
-    Ok(Parsed {
-        positions,
-        colors,
-        faces,
-        statements_skipped,
-        first_skipped,
-    })
+    Ok(Parsed { positions, colors, faces, statements_skipped, first_skipped })
 }
 
 /// The values of a `v` statement (at most 6 kept) and how many there are, checked: x y z, x y z w or
@@ -113,12 +134,8 @@ fn vertex_values<'a>(toks: impl Iterator<Item = &'a [u8]>, line_no: usize) -> Re
     let mut n = 0usize;
     for tok in toks {
         if n < vals.len() {
-            vals[n] = lex::parse_f64(tok).ok_or_else(|| {
-                fail(format!(
-                    "line {line_no}: bad vertex coordinate {n}: {:?}",
-                    lex::show(tok)
-                ))
-            })?;
+            vals[n] = lex::parse_f64(tok)
+                .ok_or_else(|| fail(format!("line {line_no}: bad vertex coordinate {n}: {:?}", lex::show(tok))))?;
         }
         n += 1;
     }
@@ -126,9 +143,7 @@ fn vertex_values<'a>(toks: impl Iterator<Item = &'a [u8]>, line_no: usize) -> Re
         0..=2 => return Err(fail(format!("line {line_no}: vertex has fewer than 3 coordinates"))),
         3 | 4 | 6 => {}
         _ => {
-            return Err(fail(format!(
-                "line {line_no}: vertex has {n} values (expected x y z, x y z w or x y z r g b)"
-            )))
+            return Err(fail(format!("line {line_no}: vertex has {n} values (expected x y z, x y z w or x y z r g b)")))
         }
     }
     Ok((vals, n))
@@ -154,19 +169,11 @@ fn face_corners<'a>(
         };
         let v = parse_corner(corner).ok_or_else(bad)?;
         let index = match v {
-            0 => {
-                return Err(fail(format!(
-                    "line {line_no}: face {face} has vertex index 0 (OBJ counts from 1)"
-                )))
-            }
+            0 => return Err(fail(format!("line {line_no}: face {face} has vertex index 0 (OBJ counts from 1)"))),
             v if v > 0 => {
                 let i = v as u64 - 1;
                 if i >= MAX_VERTICES {
-                    return Err(Fail::FaceIndex {
-                        face,
-                        vertex: v,
-                        vertex_count: nv,
-                    });
+                    return Err(Fail::FaceIndex { face, vertex: v, vertex_count: nv });
                 }
                 if i >= nv as u64 {
                     max_forward = max_forward.max(v as u64);
@@ -175,13 +182,7 @@ fn face_corners<'a>(
             }
             v => match (nv as i64).checked_add(v) {
                 Some(i) if i >= 0 => i as u64,
-                _ => {
-                    return Err(Fail::FaceIndex {
-                        face,
-                        vertex: v,
-                        vertex_count: nv,
-                    })
-                }
+                _ => return Err(Fail::FaceIndex { face, vertex: v, vertex_count: nv }),
             },
         };
         poly.push(index as u32);
@@ -214,12 +215,7 @@ fn parse_corner(corner: &[u8]) -> Option<i64> {
 pub fn write_obj(mesh: &Mesh, out: &mut impl Write) -> io::Result<()> {
     check_mesh_for_writing(mesh)?;
     let mut w = io::BufWriter::new(out);
-    writeln!(
-        w,
-        "# written by cde-sw: {} vertices, {} triangles",
-        mesh.positions.len(),
-        mesh.triangles.len()
-    )?;
+    writeln!(w, "# written by cde-sw: {} vertices, {} triangles", mesh.positions.len(), mesh.triangles.len())?;
     match &mesh.colors {
         Some(colors) => {
             for (p, c) in mesh.positions.iter().zip(colors) {
@@ -234,13 +230,7 @@ pub fn write_obj(mesh: &Mesh, out: &mut impl Write) -> io::Result<()> {
         }
     }
     for t in &mesh.triangles {
-        writeln!(
-            w,
-            "f {} {} {}",
-            u64::from(t[0]) + 1,
-            u64::from(t[1]) + 1,
-            u64::from(t[2]) + 1
-        )?;
+        writeln!(w, "f {} {} {}", u64::from(t[0]) + 1, u64::from(t[1]) + 1, u64::from(t[2]) + 1)?;
     }
     w.flush()
 }

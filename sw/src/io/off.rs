@@ -25,12 +25,7 @@ pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
         Some(k) => (k.normals, k.colors, k.texture, None),
         // No keyword: the file starts with the counts.
         None if lex::parse_u64(first).is_some() => (false, false, false, Some(first)),
-        None => {
-            return Err(fail(format!(
-                "does not start with an OFF header (found {:?})",
-                lex::show(first)
-            )))
-        }
+        None => return Err(fail(format!("does not start with an OFF header (found {:?})", lex::show(first)))),
     };
 
     let (nv, nf) = read_counts(&mut cur, first_count)?;
@@ -54,9 +49,7 @@ fn read_counts(cur: &mut Cursor, first_count: Option<&[u8]>) -> Result<(u64, u64
     let count = |cur: &mut Cursor, tok: Option<&[u8]>, what: &str| -> Result<u64, Fail> {
         let tok = match tok {
             Some(t) => t,
-            None => cur
-                .next_token()
-                .ok_or_else(|| fail(format!("file ends before the {what} count")))?,
+            None => cur.next_token().ok_or_else(|| fail(format!("file ends before the {what} count")))?,
         };
         if tok.eq_ignore_ascii_case(b"BINARY") {
             return Err(Fail::Unsupported("binary OFF".into()));
@@ -69,19 +62,11 @@ fn read_counts(cur: &mut Cursor, first_count: Option<&[u8]>) -> Result<(u64, u64
     // The edge count is optional in practice; it is only taken from the face count's line.
     if let Some(tok) = cur.next_on_line() {
         if lex::parse_u64(tok).is_none() {
-            return Err(fail(format!(
-                "line {}: bad edge count {:?}",
-                cur.line_no(),
-                lex::show(tok)
-            )));
+            return Err(fail(format!("line {}: bad edge count {:?}", cur.line_no(), lex::show(tok))));
         }
     }
     if let Some(tok) = cur.next_on_line() {
-        return Err(fail(format!(
-            "line {}: unexpected {:?} after the counts",
-            cur.line_no(),
-            lex::show(tok)
-        )));
+        return Err(fail(format!("line {}: unexpected {:?} after the counts", cur.line_no(), lex::show(tok))));
     }
     if nv > MAX_VERTICES {
         return Err(Fail::Unsupported(format!("{nv} vertices (at most {MAX_VERTICES})")));
@@ -111,15 +96,9 @@ fn read_vertices(
     let mut rest: Vec<&[u8]> = Vec::with_capacity(8);
     for i in 0..nv {
         for (k, slot) in xyz[..coords].iter_mut().enumerate() {
-            let tok = cur
-                .next_token()
-                .ok_or_else(|| fail(format!("file ends in vertex {i} of {nv}")))?;
+            let tok = cur.next_token().ok_or_else(|| fail(format!("file ends in vertex {i} of {nv}")))?;
             *slot = lex::parse_f64(tok).ok_or_else(|| {
-                fail(format!(
-                    "line {}: vertex {i}: bad number {:?} (value {k})",
-                    cur.line_no(),
-                    lex::show(tok)
-                ))
+                fail(format!("line {}: vertex {i}: bad number {:?} (value {k})", cur.line_no(), lex::show(tok)))
             })?;
         }
         positions.push([xyz[0], xyz[1], xyz[2]]);
@@ -140,11 +119,7 @@ fn read_vertices(
             )));
         }
         if let Some(t) = rest.iter().find(|t| lex::parse_f64(t).is_none()) {
-            return Err(fail(format!(
-                "line {}: vertex {i}: bad number {:?}",
-                cur.line_no(),
-                lex::show(t)
-            )));
+            return Err(fail(format!("line {}: vertex {i}: bad number {:?}", cur.line_no(), lex::show(t))));
         }
         if let Some(c) = &mut colors {
             match colour_len {
@@ -163,34 +138,17 @@ fn read_faces(cur: &mut Cursor, nv: usize, nf: usize, data_len: usize) -> Result
     let mut poly: Vec<u32> = Vec::new();
     let mut rest: Vec<&[u8]> = Vec::with_capacity(8);
     for f in 0..nf {
-        let tok = cur
-            .next_token()
-            .ok_or_else(|| fail(format!("file ends before face {f} of {nf}")))?;
-        let corners = lex::parse_u64(tok).ok_or_else(|| {
-            fail(format!(
-                "line {}: face {f}: bad corner count {:?}",
-                cur.line_no(),
-                lex::show(tok)
-            ))
-        })?;
+        let tok = cur.next_token().ok_or_else(|| fail(format!("file ends before face {f} of {nf}")))?;
+        let corners = lex::parse_u64(tok)
+            .ok_or_else(|| fail(format!("line {}: face {f}: bad corner count {:?}", cur.line_no(), lex::show(tok))))?;
         poly.clear();
         for _ in 0..corners {
-            let tok = cur
-                .next_token()
-                .ok_or_else(|| fail(format!("file ends in face {f} of {nf}")))?;
+            let tok = cur.next_token().ok_or_else(|| fail(format!("file ends in face {f} of {nf}")))?;
             let v = lex::parse_i64(tok).ok_or_else(|| {
-                fail(format!(
-                    "line {}: face {f}: bad vertex index {:?}",
-                    cur.line_no(),
-                    lex::show(tok)
-                ))
+                fail(format!("line {}: face {f}: bad vertex index {:?}", cur.line_no(), lex::show(tok)))
             })?;
             if v < 0 || v as u64 >= nv as u64 {
-                return Err(Fail::FaceIndex {
-                    face: f,
-                    vertex: v,
-                    vertex_count: nv,
-                });
+                return Err(Fail::FaceIndex { face: f, vertex: v, vertex_count: nv });
             }
             poly.push(v as u32);
         }
@@ -272,21 +230,10 @@ mod tests {
     #[test]
     fn keywords() {
         assert_eq!(parse_keyword(b"OFF"), Some(Keyword::default()));
-        assert_eq!(
-            parse_keyword(b"COFF"),
-            Some(Keyword {
-                colors: true,
-                ..Default::default()
-            })
-        );
+        assert_eq!(parse_keyword(b"COFF"), Some(Keyword { colors: true, ..Default::default() }));
         assert_eq!(
             parse_keyword(b"STCNOFF"),
-            Some(Keyword {
-                texture: true,
-                colors: true,
-                normals: true,
-                ..Default::default()
-            })
+            Some(Keyword { texture: true, colors: true, normals: true, ..Default::default() })
         );
         assert_eq!(parse_keyword(b"NCOFF"), None);
         assert_eq!(parse_keyword(b"OF"), None);

@@ -10,7 +10,7 @@
 use std::io::{self, Read};
 
 use super::lex;
-use super::{first_binary, fail, malformed, off, ply, Fail, MeshFormat, MeshIoError, ReadLimits};
+use super::{fail, first_binary, malformed, off, ply, Fail, MeshFormat, MeshIoError, ReadLimits};
 
 /// Bytes asked of the reader at a time.
 pub(super) const CHUNK: usize = 64 << 10;
@@ -34,11 +34,7 @@ enum State {
     PlyMagic,
     /// PLY: in the header; `line` is where the current line starts, `scanned` how far it has been
     /// searched for its end.
-    PlyHeader {
-        parser: ply::HeaderParser,
-        line: usize,
-        scanned: usize,
-    },
+    PlyHeader { parser: ply::HeaderParser, line: usize, scanned: usize },
     /// OFF: looking for the first token; `pos` is the next byte to look at.
     OffFirst { scan: OffScan, pos: usize },
     /// Only the text check is left (OBJ, OFF after its first token, an ascii PLY body).
@@ -61,10 +57,7 @@ impl Sniffer {
         let state = match format {
             MeshFormat::Ply => State::PlyMagic,
             MeshFormat::Obj => State::Text,
-            MeshFormat::Off => State::OffFirst {
-                scan: OffScan::Blank,
-                pos: 0,
-            },
+            MeshFormat::Off => State::OffFirst { scan: OffScan::Blank, pos: 0 },
         };
         Sniffer { format, state, seen: 0 }
     }
@@ -76,11 +69,7 @@ impl Sniffer {
                 State::PlyMagic => match ply::magic_len(buf)? {
                     Some(n) => {
                         self.seen = n;
-                        self.state = State::PlyHeader {
-                            parser: ply::HeaderParser::new(),
-                            line: n,
-                            scanned: n,
-                        }
+                        self.state = State::PlyHeader { parser: ply::HeaderParser::new(), line: n, scanned: n }
                     }
                     // Too short to tell yet (the parser reports a short file).
                     None => return Ok(()),
@@ -147,10 +136,7 @@ impl Sniffer {
                     }
                     match token {
                         Some(t) if !off::is_header_token(t) => {
-                            return Err(fail(format!(
-                                "does not start with an OFF header (found {:?})",
-                                lex::show(t)
-                            )))
+                            return Err(fail(format!("does not start with an OFF header (found {:?})", lex::show(t))))
                         }
                         Some(_) => self.state = State::Text,
                         // Still in a comment or the first token: the text check so far.
@@ -176,10 +162,7 @@ impl Sniffer {
                     MeshFormat::Ply => "an ascii PLY body",
                 };
                 let at = from + i;
-                Err(fail(format!(
-                    "binary data (byte 0x{:02x}) at byte {at}, not {what}",
-                    buf[at]
-                )))
+                Err(fail(format!("binary data (byte 0x{:02x}) at byte {at}, not {what}", buf[at])))
             }
         }
     }
@@ -230,22 +213,9 @@ pub(super) fn collect(
     limits: &ReadLimits,
 ) -> Result<(Vec<u8>, bool), MeshIoError> {
     let max = limits.max_bytes;
-    let mut src = Tracked {
-        inner: reader,
-        consumed: 0,
-        limit: max,
-        over: false,
-        error: None,
-    };
-    let too_large = |decompressed: bool| MeshIoError::TooLarge {
-        file: name.to_owned(),
-        max_bytes: max,
-        decompressed,
-    };
-    let io_error = |source: io::Error| MeshIoError::Io {
-        file: name.to_owned(),
-        source,
-    };
+    let mut src = Tracked { inner: reader, consumed: 0, limit: max, over: false, error: None };
+    let too_large = |decompressed: bool| MeshIoError::TooLarge { file: name.to_owned(), max_bytes: max, decompressed };
+    let io_error = |source: io::Error| MeshIoError::Io { file: name.to_owned(), source };
 
     // Enough of the start to tell gzip from the rest.
     let mut head = [0u8; 2];
@@ -260,10 +230,7 @@ pub(super) fn collect(
     let head = &head[..got];
     let gzipped = head == GZIP_MAGIC;
     if named_gz && !gzipped {
-        return Err(malformed(
-            name,
-            "named .gz but does not start with the gzip magic bytes 1f 8b",
-        ));
+        return Err(malformed(name, "named .gz but does not start with the gzip magic bytes 1f 8b"));
     }
     if src.over {
         return Err(too_large(false));
@@ -315,7 +282,13 @@ enum Stop {
 
 /// Reads `r` into `buf` until it ends or `buf` holds `max` bytes, feeding the sniffer each chunk.
 /// `buf`'s capacity never exceeds `max`.
-fn fill(r: &mut impl Read, buf: &mut Vec<u8>, chunk: &mut [u8], max: u64, sniffer: &mut Sniffer) -> Result<Filled, Stop> {
+fn fill(
+    r: &mut impl Read,
+    buf: &mut Vec<u8>,
+    chunk: &mut [u8],
+    max: u64,
+    sniffer: &mut Sniffer,
+) -> Result<Filled, Stop> {
     loop {
         let room = max - buf.len() as u64;
         if room == 0 {

@@ -10,10 +10,7 @@ pub fn round_trip_ply(m: &Mesh) -> Mesh {
     let mut buf = Vec::new();
     write_ply(m, &mut buf).unwrap();
     let r = read_mesh_bytes("rt.ply", &buf).unwrap_or_else(|e| panic!("{e}"));
-    assert_eq!(
-        (r.faces_read, r.polygons_fanned, r.faces_skipped),
-        (m.triangle_count(), 0, 0)
-    );
+    assert_eq!((r.faces_read, r.polygons_fanned, r.faces_skipped), (m.triangle_count(), 0, 0));
     r.mesh
 }
 
@@ -44,26 +41,16 @@ pub fn sample_meshes() -> Vec<Mesh> {
         colors: None,
         triangles: vec![[0, 1, 2], [2, 1, 0], [0, 0, 2], [4, 2, 0]],
     };
-    let colored = Mesh {
-        colors: Some(vec![[0, 0, 0], [255, 128, 1], [7, 254, 255], [10, 20, 30]]),
-        ..tetra.clone()
-    };
+    let colored = Mesh { colors: Some(vec![[0, 0, 0], [255, 128, 1], [7, 254, 255], [10, 20, 30]]), ..tetra.clone() };
     // An f32-exact mesh with a grid of colours over all byte values.
     let n = 300;
     let grid = Mesh {
-        positions: (0..n)
-            .map(|i| [i as f64 * 0.25, (i % 17) as f64, -(i as f64) * 0.5])
-            .collect(),
-        colors: Some(
-            (0..n)
-                .map(|i| [(i % 256) as u8, (255 - i % 256) as u8, (i * 7 % 256) as u8])
-                .collect(),
-        ),
+        positions: (0..n).map(|i| [i as f64 * 0.25, (i % 17) as f64, -(i as f64) * 0.5]).collect(),
+        colors: Some((0..n).map(|i| [(i % 256) as u8, (255 - i % 256) as u8, (i * 7 % 256) as u8]).collect()),
         triangles: (0..n as u32 - 2).map(|i| [i, i + 1, i + 2]).collect(),
     };
     vec![Mesh::default(), tetra, awkward, colored, grid]
 }
-
 
 pub fn read(name: &str, text: &str) -> Result<LoadedMesh, MeshIoError> {
     read_mesh_bytes(name, text.as_bytes())
@@ -75,11 +62,7 @@ pub fn ok(name: &str, text: &str) -> LoadedMesh {
 
 pub fn err(name: &str, bytes: &[u8]) -> String {
     match read_mesh_bytes(name, bytes) {
-        Ok(m) => panic!(
-            "{name}: expected an error, got {} v {} t",
-            m.mesh.vertex_count(),
-            m.mesh.triangle_count()
-        ),
+        Ok(m) => panic!("{name}: expected an error, got {} v {} t", m.mesh.vertex_count(), m.mesh.triangle_count()),
         Err(e) => {
             let s = e.to_string();
             assert!(s.starts_with(&format!("{name}: ")), "{s}");

@@ -8,10 +8,7 @@ use sw::io::{read_mesh_bytes, LoadedMesh, MeshIoError, ReadLimits};
 pub const MIB: u64 = 1 << 20;
 
 pub fn limits(max_bytes: u64) -> ReadLimits {
-    ReadLimits {
-        max_bytes,
-        allow_empty: false,
-    }
+    ReadLimits { max_bytes, allow_empty: false }
 }
 
 /// A reader that counts the bytes it gave.
@@ -53,11 +50,7 @@ pub struct Cycle {
 
 impl Cycle {
     pub fn new(prefix: &[u8], data: &[u8]) -> Cycle {
-        Cycle {
-            prefix: prefix.to_vec(),
-            data: data.to_vec(),
-            at: 0,
-        }
+        Cycle { prefix: prefix.to_vec(), data: data.to_vec(), at: 0 }
     }
 }
 
@@ -74,7 +67,6 @@ impl Read for Cycle {
         Ok(buf.len())
     }
 }
-
 
 /// The error's message, checked against the project's standard: one line, under 200 characters,
 /// starting with the name, no Debug text.
@@ -115,7 +107,8 @@ pub const TETRA_BODY: &str = "0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n";
 /// A small binary PLY: 3 vertices, 1 face.
 pub fn binary_ply(big_endian: bool) -> Vec<u8> {
     let fmt = if big_endian { "binary_big_endian" } else { "binary_little_endian" };
-    let mut b = format!("ply\nformat {fmt} 1.0\nelement vertex 3\n{XYZ}element face 1\n{FACE_LIST}end_header\n").into_bytes();
+    let mut b =
+        format!("ply\nformat {fmt} 1.0\nelement vertex 3\n{XYZ}element face 1\n{FACE_LIST}end_header\n").into_bytes();
     for p in [[0f32, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]] {
         for c in p {
             b.extend_from_slice(&if big_endian { c.to_be_bytes() } else { c.to_le_bytes() });
@@ -127,4 +120,3 @@ pub fn binary_ply(big_endian: bool) -> Vec<u8> {
     }
     b
 }
-

@@ -182,4 +182,3 @@ pub fn print_histogram(title: &str, h: &BTreeMap<String, u64>) {
         eprintln!("  {k:<32} {n}");
     }
 }
-

@@ -54,19 +54,27 @@ pub fn run(a: Args) -> Result<ExitCode> {
         Some(n) => usize::try_from(n).unwrap_or(usize::MAX),
         None => EncodeOptions::default().max_frontier,
     };
-    let opts = EncodeOptions { quant_bits: a.quant_bits, max_frontier, status_bits: a.status_bits, ..Default::default() };
+    let opts =
+        EncodeOptions { quant_bits: a.quant_bits, max_frontier, status_bits: a.status_bits, ..Default::default() };
     let (input, output, index_map) = (a.input.as_path(), a.output.as_path(), a.index_map.as_deref());
-    check_paths(&[(Some(input), "the input")], &[(Some(output), "the output"), (index_map, "the --index-map output")], &[])?;
+    check_paths(
+        &[(Some(input), "the input")],
+        &[(Some(output), "the output"), (index_map, "the --index-map output")],
+        &[],
+    )?;
     let loaded = load_mesh(input, a.allow_empty)?;
     let mesh = &loaded.mesh;
     let t = Instant::now();
-    let enc = with_spinner(format!("compressing {}", input.display()), || sw::compress(mesh, &opts)).map_err(|e| cannot("compress", input, e))?;
+    let enc = with_spinner(format!("compressing {}", input.display()), || sw::compress(mesh, &opts))
+        .map_err(|e| cannot("compress", input, e))?;
     let encode_time = t.elapsed();
 
     // A limited frontier can split the traversal: count the components it would have had without.
     let unlimited_components = if enc.stats.forced_nulls > 0 {
         let free = EncodeOptions { max_frontier: usize::MAX, ..opts.clone() };
-        with_spinner("compressing again without the frontier limit", || sw::compress(mesh, &free)).ok().map(|e| e.stats.components)
+        with_spinner("compressing again without the frontier limit", || sw::compress(mesh, &free))
+            .ok()
+            .map(|e| e.stats.components)
     } else {
         None
     };
@@ -97,15 +105,27 @@ fn print_input(loaded: &LoadedMesh, enc: &Encoded) {
         );
     }
     if let Some((line, keyword)) = &loaded.first_skipped {
-        say!("  reader         {} unknown statements skipped (the first: `{keyword}` on line {line})", loaded.statements_skipped);
+        say!(
+            "  reader         {} unknown statements skipped (the first: `{keyword}` on line {line})",
+            loaded.statements_skipped
+        );
     }
-    say!("  dropped        {} degenerate faces, {} unreferenced vertices", s.degenerate_dropped, s.unreferenced_dropped);
+    say!(
+        "  dropped        {} degenerate faces, {} unreferenced vertices",
+        s.degenerate_dropped,
+        s.unreferenced_dropped
+    );
 }
 
 /// The stream's size, connectivity and frontier.
 fn print_stream(enc: &Encoded, header: &Header, opts: &EncodeOptions, unlimited_components: Option<usize>) {
     let s = &enc.stats;
-    say!("  stream         {} vertices, {} triangles, {}", s.vertices, s.triangles, plural(s.components as u64, "component"));
+    say!(
+        "  stream         {} vertices, {} triangles, {}",
+        s.vertices,
+        s.triangles,
+        plural(s.components as u64, "component")
+    );
     say!(
         "  size           {} bytes (vertex array {}, commands {}), {} commands",
         enc.bytes.len(),
@@ -117,7 +137,9 @@ fn print_stream(enc: &Encoded, header: &Header, opts: &EncodeOptions, unlimited_
     say!("  max frontier   {} (limit {})", s.max_frontier, opts.max_frontier);
     if s.forced_nulls > 0 {
         let extra = match unlimited_components {
-            Some(free) if s.components > free => format!("forced {} new components ({} instead of {})", s.components - free, s.components, free),
+            Some(free) if s.components > free => {
+                format!("forced {} new components ({} instead of {})", s.components - free, s.components, free)
+            }
             Some(_) => "forced no new components".to_string(),
             None => "may have forced new components".to_string(),
         };

@@ -27,7 +27,11 @@ pub struct Args {
 pub fn run(a: Args) -> Result<ExitCode> {
     let (input, script_path, output) = (a.input.as_path(), a.script.as_path(), a.output.as_path());
     // Editing in place (`-o` the input) is meant: the output replaces the input by a rename.
-    check_paths(&[(Some(input), "the input"), (Some(script_path), "the --script file")], &[(Some(output), "the output")], &[(input, output)])?;
+    check_paths(
+        &[(Some(input), "the input"), (Some(script_path), "the --script file")],
+        &[(Some(output), "the output")],
+        &[(input, output)],
+    )?;
     let text = read_text(script_path, MAX_SCRIPT_BYTES)?;
     let ops = script::parse_script(&text).map_err(|e| cannot("parse", script_path, e))?;
     let mut s = open_session(input)?;

@@ -24,11 +24,21 @@ pub struct Args {
 /// Recompresses an edited stream without status bits; the map gives each old vertex id its new one.
 pub fn run(a: Args) -> Result<ExitCode> {
     let (input, output, index_map) = (a.input.as_path(), a.output.as_path(), a.index_map.as_deref());
-    check_paths(&[(Some(input), "the input")], &[(Some(output), "the output"), (index_map, "the --index-map output")], &[(input, output)])?;
+    check_paths(
+        &[(Some(input), "the input")],
+        &[(Some(output), "the output"), (index_map, "the --index-map output")],
+        &[(input, output)],
+    )?;
     let s = open_session(input)?;
     let (bytes, map) = s.finalize().map_err(|e| cannot("finalize", input, e))?;
     // The stream and its map appear together, or neither does.
     write_stream_and_map(output, &bytes, index_map, || index_map_text(&map))?;
-    say!("{}: {} bytes, {} vertices kept of {}", output.display(), bytes.len(), map.iter().filter(|&&x| x >= 0).count(), map.len());
+    say!(
+        "{}: {} bytes, {} vertices kept of {}",
+        output.display(),
+        bytes.len(),
+        map.iter().filter(|&&x| x >= 0).count(),
+        map.len()
+    );
     Ok(ExitCode::SUCCESS)
 }

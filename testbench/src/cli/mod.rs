@@ -52,12 +52,14 @@ pub fn ms(d: Duration) -> String {
 pub fn load_stream(path: &Path) -> Result<(Vec<u8>, sw::Decoded, Duration)> {
     let bytes = read_stream(path)?;
     let t = Instant::now();
-    let dec = with_spinner(format!("decoding {}", path.display()), || sw::decode_all(&bytes)).map_err(|e| cannot("read", path, e))?;
+    let dec = with_spinner(format!("decoding {}", path.display()), || sw::decode_all(&bytes))
+        .map_err(|e| cannot("read", path, e))?;
     Ok((bytes, dec, t.elapsed()))
 }
 
 /// Opens a stream file for editing.
 pub fn open_session(input: &Path) -> Result<Session> {
     let bytes = read_stream(input)?;
-    with_spinner(format!("opening {} for editing", input.display()), || Session::open(&bytes, EditOptions::default())).map_err(|e| cannot("read", input, e))
+    with_spinner(format!("opening {} for editing", input.display()), || Session::open(&bytes, EditOptions::default()))
+        .map_err(|e| cannot("read", input, e))
 }

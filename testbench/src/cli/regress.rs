@@ -66,7 +66,13 @@ pub fn run(a: Args) -> Result<ExitCode> {
             Some(want) => diff(want, &out.got),
         };
         if problems.is_empty() {
-            say!("ok    {name}: {} {}, {} triangles, {} cycles", out.got.scoreboard, out.got.outcome, out.got.triangles, out.got.cycles);
+            say!(
+                "ok    {name}: {} {}, {} triangles, {} cycles",
+                out.got.scoreboard,
+                out.got.outcome,
+                out.got.triangles,
+                out.got.cycles
+            );
         } else {
             failed += 1;
             say!("FAIL  {name}");

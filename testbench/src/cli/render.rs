@@ -65,16 +65,22 @@ pub fn run(a: Args) -> Result<ExitCode> {
         Source::Golden => render::golden_scene(&bytes).map_err(|e| cannot("decode", input, e))?,
         Source::Model => {
             let cfg = load_config(config)?;
-            with_spinner(format!("simulating {}", input.display()), || render::model_scene(&cfg, &bytes)).map_err(|e| match e {
-                render::SceneError::Config(_) => cannot("read", config.unwrap_or(input), e),
-                _ => cannot("decode", input, e),
-            })?
+            with_spinner(format!("simulating {}", input.display()), || render::model_scene(&cfg, &bytes)).map_err(
+                |e| match e {
+                    render::SceneError::Config(_) => cannot("read", config.unwrap_or(input), e),
+                    _ => cannot("decode", input, e),
+                },
+            )?
         }
     };
     let (img, stats) = render::render_with_stats(&scene.positions, &scene.triangles, &view);
     let png = render::encode_png(&img);
     write_file(output, &png)?;
-    let skipped = if stats.skipped() > 0 { format!(", {} skipped (bad vertex id or position)", stats.skipped()) } else { String::new() };
+    let skipped = if stats.skipped() > 0 {
+        format!(", {} skipped (bad vertex id or position)", stats.skipped())
+    } else {
+        String::new()
+    };
     say!(
         "{}: {}x{} from the {}, {} triangles ({} front, {} back{skipped}), {} deleted faces left out, {:.1}% of pixels covered; {} bytes",
         output.display(),

@@ -38,7 +38,8 @@ pub struct Args {
 pub fn run(a: Args) -> Result<ExitCode> {
     let meshes = match &a.meshes {
         Some(d) => d.clone(),
-        None => sw::corpus::meshes_dir().map_err(|e| anyhow!("no mesh directory ({e}): pass --meshes DIR or set CDE_MESHES"))?,
+        None => sw::corpus::meshes_dir()
+            .map_err(|e| anyhow!("no mesh directory ({e}): pass --meshes DIR or set CDE_MESHES"))?,
     };
     let canonical = meshes.canonicalize().map_err(|e| cannot("read", &meshes, e))?;
     let o = ReportOptions {

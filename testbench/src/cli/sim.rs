@@ -96,7 +96,13 @@ impl SimReport {
             max_frontier: p.max_frontier,
             done: run.done,
             stopped_at_max_cycles: unfinished,
-            error: run.error.map(|e| SimError { code: e.code.name(), cycle: e.cycle.0, command: e.command, bit: e.bit, detail: e.detail }),
+            error: run.error.map(|e| SimError {
+                code: e.code.name(),
+                cycle: e.cycle.0,
+                command: e.command,
+                bit: e.bit,
+                detail: e.detail,
+            }),
         }
     }
 }
@@ -116,7 +122,13 @@ fn window(a: &Args) -> Result<Option<(u64, u64)>> {
 }
 
 /// Runs the model untraced in slices of 2^20 cycles (progress between them) up to `limit` cycles.
-fn run_untraced(cfg: &rtl_model::Config, bytes: &[u8], input: &Path, config: Option<&Path>, limit: u64) -> Result<rtl_model::RunResult> {
+fn run_untraced(
+    cfg: &rtl_model::Config,
+    bytes: &[u8],
+    input: &Path,
+    config: Option<&Path>,
+    limit: u64,
+) -> Result<rtl_model::RunResult> {
     let mut m = rtl_model::Model::new(cfg, bytes).map_err(|e| cannot("read", config.unwrap_or(input), e))?;
     let mut prog = SimProgress::new(format!("simulating {}", input.display()));
     let mut run;
@@ -167,7 +179,12 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let p = &run.perf;
     match run.error {
         None if unfinished => {
-            eprintln!("cde: sim {}: stopped at --max-cycles {} before the stream ended ({} commands decoded)", input.display(), limit, p.commands);
+            eprintln!(
+                "cde: sim {}: stopped at --max-cycles {} before the stream ended ({} commands decoded)",
+                input.display(),
+                limit,
+                p.commands
+            );
             Ok(ExitCode::FAILURE)
         }
         None => Ok(ExitCode::SUCCESS),

@@ -55,10 +55,17 @@ pub fn run(a: Args) -> Result<ExitCode> {
         cov.merge(&v.coverage);
         if let Some(m) = &v.mismatch {
             failures += 1;
-            say!("FAIL run seed {s}: {} size {}, {} edits, status bits {}: {m}", run.generator, run.size, run.edits.len(), run.status_bits);
+            say!(
+                "FAIL run seed {s}: {} size {}, {} edits, status bits {}: {m}",
+                run.generator,
+                run.size,
+                run.edits.len(),
+                run.status_bits
+            );
             say!("  replay: cde soak --seconds 60 --runs 1 --seed {s}");
             if let Some(dir) = &a.vcd_on_fail {
-                let p = write_failure_vcd(dir, &format!("soak-{s}"), &run.config, &run.stream, &run.stimulus, m).context("writing the failure's waveform")?;
+                let p = write_failure_vcd(dir, &format!("soak-{s}"), &run.config, &run.stream, &run.stimulus, m)
+                    .context("writing the failure's waveform")?;
                 say!("  waveform: {}", p.display());
             }
         }

@@ -79,7 +79,8 @@ fn outcome<'a>(a: &Args, v: &Verdict, g: &'a Golden, stim: &Stimulus, max_cycles
         (None, Some(e), Some(reason)) => Some((e, reason)),
         _ => None,
     };
-    let expected_rejection = matches!((&rejection, &a.expect_error), (Some((e, _)), Some(code)) if e.code.name() == code);
+    let expected_rejection =
+        matches!((&rejection, &a.expect_error), (Some((e, _)), Some(code)) if e.code.name() == code);
     let failure: Option<String> = if let Some(m) = &v.mismatch {
         Some(format!("FAIL (seed {}): {m}", stim.seed))
     } else if unfinished {
@@ -113,20 +114,26 @@ pub fn run(a: Args) -> Result<ExitCode> {
     };
     let stem = input.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "stream".into());
     let fail_name = format!("{stem}-seed{}", stim.seed);
-    let fail_files: Vec<PathBuf> = a.vcd_on_fail.as_deref().map(|dir| failure_paths(dir, &fail_name)).unwrap_or_default();
-    let outs: Vec<(Option<&Path>, &str)> = fail_files.iter().map(|p| (Some(p.as_path()), "a --vcd-on-fail output")).collect();
+    let fail_files: Vec<PathBuf> =
+        a.vcd_on_fail.as_deref().map(|dir| failure_paths(dir, &fail_name)).unwrap_or_default();
+    let outs: Vec<(Option<&Path>, &str)> =
+        fail_files.iter().map(|p| (Some(p.as_path()), "a --vcd-on-fail output")).collect();
     check_paths(&[(Some(input), "the input"), (config, "the --config file")], &outs, &[])?;
     let cfg = load_config(config)?;
     let bytes = read_stream_lenient(input)?;
     let mut g = Golden::decode(&bytes);
     if let Some(n) = a.inject_golden_fault {
         let count = g.live.len();
-        let t = g.live.get_mut(n).ok_or_else(|| anyhow::anyhow!("--inject-golden-fault {n}: the stream has {count} live triangles"))?;
+        let t = g
+            .live
+            .get_mut(n)
+            .ok_or_else(|| anyhow::anyhow!("--inject-golden-fault {n}: the stream has {count} live triangles"))?;
         t.v.swap(0, 1);
     }
     let max_cycles = a.max_cycles.unwrap_or(u64::MAX);
     let mut prog = SimProgress::new(format!("verifying {}", input.display()));
-    let v = verify_bounded(&cfg, &bytes, &g, &stim, false, max_cycles, &mut |c| prog.tick(c, 0)).map_err(|e| cannot("read", config.unwrap_or(input), e))?;
+    let v = verify_bounded(&cfg, &bytes, &g, &stim, false, max_cycles, &mut |c| prog.tick(c, 0))
+        .map_err(|e| cannot("read", config.unwrap_or(input), e))?;
     prog.finish();
     let replay = format!(
         "cde verify {}{}{}",
@@ -180,7 +187,12 @@ fn print_text(a: &Args, v: &Verdict, o: &Outcome, stim: &Stimulus, vcd: Option<&
     let input = a.input.display();
     match (&o.failure, &o.rejection) {
         (None, Some((e, _))) if o.expected_rejection => {
-            say!("verify {input}: PASS: both reject as expected: {} at cycle {}, seed {}", e.code.name(), e.cycle.0, stim.seed)
+            say!(
+                "verify {input}: PASS: both reject as expected: {} at cycle {}, seed {}",
+                e.code.name(),
+                e.cycle.0,
+                stim.seed
+            )
         }
         (None, _) => say!(
             "verify {input}: PASS: {} triangles, {} suppressed, {} cycles, checksum {:#010x}, seed {}",

@@ -21,8 +21,8 @@ use crate::files::{cannot, write_file};
 use crate::golden::Golden;
 use crate::progress::{bar, with_spinner};
 use crate::render::{stream_png, Source};
-use crate::stats::StreamReport;
 use crate::scoreboard::verify;
+use crate::stats::StreamReport;
 use crate::stimulus::Stimulus;
 
 /// Seed of the demo's back-pressure (printed; the same seed replays the run with `cde verify`).
@@ -32,7 +32,8 @@ const VCD_LEAD: u64 = 1000;
 const VCD_CYCLES: u64 = 4000;
 
 /// The files the demo writes into its directory (the GTKWave filters beside them too).
-pub const OUTPUTS: [&str; 7] = ["plain.bft", "edited.bft", "edited.vcd", "edited.gtkw", "before.png", "after.png", "summary.txt"];
+pub const OUTPUTS: [&str; 7] =
+    ["plain.bft", "edited.bft", "edited.vcd", "edited.gtkw", "before.png", "after.png", "summary.txt"];
 
 /// The built-in demo mesh: a genus-1 torus with square holes (boundary loops), about 245k triangles.
 pub fn demo_mesh() -> (String, Mesh) {
@@ -99,11 +100,18 @@ pub fn run(name: &str, mesh: &Mesh, out: &Path, print: &mut dyn FnMut(&str)) -> 
     let (before, after) = (out.join("before.png"), out.join("after.png"));
     with_spinner("6/6 rendering", || -> Result<()> {
         for (bytes, source, p) in [(&enc.bytes, Source::Golden, &before), (&edited, Source::Model, &after)] {
-            write_file(p, &stream_png(bytes, source, None).map_err(|e| anyhow!("cannot render {}: {e}", p.display()))?)?;
+            write_file(
+                p,
+                &stream_png(bytes, source, None).map_err(|e| anyhow!("cannot render {}: {e}", p.display()))?,
+            )?;
         }
         Ok(())
     })?;
-    n.note(format!("  renders        {} (golden decoder, before), {} (cycle model, after)", before.display(), after.display()));
+    n.note(format!(
+        "  renders        {} (golden decoder, before), {} (cycle model, after)",
+        before.display(),
+        after.display()
+    ));
     n.note(format!("demo: {} in {:.1} s", if pass { "PASS" } else { "FAIL" }, total.elapsed().as_secs_f64()));
     let summary = out.join("summary.txt");
     write_file(&summary, (n.lines.join("\n") + "\n").as_bytes())?;
@@ -114,12 +122,15 @@ pub fn run(name: &str, mesh: &Mesh, out: &Path, print: &mut dyn FnMut(&str)) -> 
 fn compress_step(name: &str, mesh: &Mesh, n: &mut Notes) -> Result<(Encoded, sw::Decoded, bool)> {
     let opts = EncodeOptions::default();
     let t = Instant::now();
-    let enc: Encoded = with_spinner("1/6 compressing", || sw::compress(mesh, &opts)).map_err(|e| anyhow!("cannot compress {name}: {e}"))?;
+    let enc: Encoded = with_spinner("1/6 compressing", || sw::compress(mesh, &opts))
+        .map_err(|e| anyhow!("cannot compress {name}: {e}"))?;
     let encode_time = t.elapsed();
     let t = Instant::now();
-    let dec = with_spinner("1/6 decoding", || sw::decode_all(&enc.bytes)).map_err(|e| anyhow!("cannot decode the stream of {name}: {e}"))?;
+    let dec = with_spinner("1/6 decoding", || sw::decode_all(&enc.bytes))
+        .map_err(|e| anyhow!("cannot decode the stream of {name}: {e}"))?;
     let decode_time = t.elapsed();
-    let round_trip = with_spinner("1/6 checking the round trip", || sw::verify::check_round_trip(mesh, &enc, &dec, opts.quant_bits));
+    let round_trip =
+        with_spinner("1/6 checking the round trip", || sw::verify::check_round_trip(mesh, &enc, &dec, opts.quant_bits));
     let header = Header::parse(&enc.bytes).map_err(|e| anyhow!("cannot read the stream of {name}: {e}"))?;
     let r = StreamReport::new(enc.bytes.len() as u64, &header, &dec.stats);
     let s = &enc.stats;
@@ -127,7 +138,10 @@ fn compress_step(name: &str, mesh: &Mesh, n: &mut Notes) -> Result<(Encoded, sw:
     let mtri = |d: Duration| s.triangles as f64 / d.as_secs_f64().max(1e-9) / 1e6;
     n.note(format!("demo: {name}"));
     n.note(format!("  input          {} vertices, {} triangles", s.input_vertices, s.input_triangles));
-    n.note(format!("  dropped        {} degenerate faces, {} unreferenced vertices", s.degenerate_dropped, s.unreferenced_dropped));
+    n.note(format!(
+        "  dropped        {} degenerate faces, {} unreferenced vertices",
+        s.degenerate_dropped, s.unreferenced_dropped
+    ));
     n.note(format!("  stream         {} vertices, {} triangles, {} components", r.vertices, r.triangles, r.components));
     n.note(format!(
         "  size           {} bytes (vertex array {}, commands {}); raw indexed mesh {} bytes ({:.1}x)",
@@ -137,7 +151,10 @@ fn compress_step(name: &str, mesh: &Mesh, n: &mut Notes) -> Result<(Encoded, sw:
         raw,
         raw as f64 / r.bytes.max(1) as f64
     ));
-    n.note(format!("  connectivity   {} bits = {:.3} bits/triangle; max frontier {}", r.connectivity_bits, r.bits_per_triangle, r.max_frontier));
+    n.note(format!(
+        "  connectivity   {} bits = {:.3} bits/triangle; max frontier {}",
+        r.connectivity_bits, r.bits_per_triangle, r.max_frontier
+    ));
     n.note(format!(
         "  encode / decode {:.1} ms ({:.1} Mtri/s) / {:.1} ms ({:.1} Mtri/s)",
         encode_time.as_secs_f64() * 1e3,
@@ -165,7 +182,8 @@ fn edit_step(name: &str, enc: &Encoded, dec: &sw::Decoded, n: &mut Notes) -> Res
     let bounds = (header.bbox_min, header.bbox_max);
     let toward = crate::render::Camera::new(&crate::render::View::default(), &dec.mesh.positions).toward;
     let plan = with_spinner("2/6 planning the edit", || builtin_script(&dec.mesh, bounds, Some(toward)));
-    let mut session = Session::open(&enc.bytes, EditOptions::default()).map_err(|e| anyhow!("cannot open the stream of {name} for editing: {e}"))?;
+    let mut session = Session::open(&enc.bytes, EditOptions::default())
+        .map_err(|e| anyhow!("cannot open the stream of {name} for editing: {e}"))?;
     let mut lat: Vec<f64> = Vec::with_capacity(plan.ops.len());
     let pb = bar(plan.ops.len() as u64, "2/6 editing");
     for (i, op) in plan.ops.iter().enumerate() {
@@ -206,7 +224,10 @@ fn edit_step(name: &str, enc: &Encoded, dec: &sw::Decoded, n: &mut Notes) -> Res
         let got = sw::decode_all(&edited).map_err(|e| anyhow!("the edited stream does not decode: {e}"))?;
         Ok(multiset(got.mesh.triangles.iter().copied()) == multiset(g.live_triangles()))
     })?;
-    n.note(format!("  editor check   {}", if check { "PASS (same triangles as the indexed-mesh editor)" } else { "FAIL" }));
+    n.note(format!(
+        "  editor check   {}",
+        if check { "PASS (same triangles as the indexed-mesh editor)" } else { "FAIL" }
+    ));
     Ok((edited, check))
 }
 
@@ -216,8 +237,10 @@ fn model_step(edited: &[u8], out: &Path, n: &mut Notes) -> Result<bool> {
     let cfg = rtl_model::Config::default();
     let stim = Stimulus::random(DEMO_SEED);
     let golden = Golden::decode(edited);
-    let v = with_spinner("4/6 running the cycle model against the golden decoder", || verify(&cfg, edited, &golden, &stim, false))
-        .map_err(|e| anyhow!("hardware config: {e}"))?;
+    let v = with_spinner("4/6 running the cycle model against the golden decoder", || {
+        verify(&cfg, edited, &golden, &stim, false)
+    })
+    .map_err(|e| anyhow!("hardware config: {e}"))?;
     n.note(format!(
         "  cycle model    {} cycles, {:.3} commands/cycle, {} triangles, {} suppressed, back-pressure seed {}: {}",
         v.perf.cycles,
@@ -234,7 +257,15 @@ fn model_step(edited: &[u8], out: &Path, n: &mut Notes) -> Result<bool> {
     let (vcd, gtkw) = (out.join("edited.vcd"), out.join("edited.gtkw"));
     let from = first_cut.saturating_sub(VCD_LEAD);
     let window = Some((from, from + VCD_CYCLES));
-    with_spinner("5/6 writing the waveform", || crate::wave::write_vcd_files(&cfg, edited, &stim, window, None, &vcd, Some(&gtkw)))?;
-    n.note(format!("  waveform       {} (cycles {}..{}), save file {}", vcd.display(), from, from + VCD_CYCLES, gtkw.display()));
+    with_spinner("5/6 writing the waveform", || {
+        crate::wave::write_vcd_files(&cfg, edited, &stim, window, None, &vcd, Some(&gtkw))
+    })?;
+    n.note(format!(
+        "  waveform       {} (cycles {}..{}), save file {}",
+        vcd.display(),
+        from,
+        from + VCD_CYCLES,
+        gtkw.display()
+    ));
     Ok(v.passed())
 }

@@ -49,7 +49,12 @@ impl Run {
 
 /// Times each op on editor `e` (`apply` says whether it succeeded and the CDE commands it decoded),
 /// undoing each success before the next, untimed; failures are counted, not timed.
-fn time_ops<E>(e: &mut E, ops: &[EditOp], apply: impl Fn(&mut E, &EditOp) -> Option<u64>, undo: impl Fn(&mut E)) -> Run {
+fn time_ops<E>(
+    e: &mut E,
+    ops: &[EditOp],
+    apply: impl Fn(&mut E, &EditOp) -> Option<u64>,
+    undo: impl Fn(&mut E),
+) -> Run {
     let mut r = Run::default();
     for op in ops {
         let t = Instant::now();
@@ -178,7 +183,8 @@ pub fn measure(name: &str, path: &Path, stride: usize, regions: usize, locate: L
     edges.dedup();
     let face_ops: Vec<EditOp> =
         mesh.triangles.iter().step_by(stride).map(|t| EditOp::DeleteFace { v0: t[0], v1: t[1], v2: t[2] }).collect();
-    let vertex_ops: Vec<EditOp> = (0..mesh.positions.len() as u32).step_by(stride).map(|v| EditOp::DeleteVertex { v }).collect();
+    let vertex_ops: Vec<EditOp> =
+        (0..mesh.positions.len() as u32).step_by(stride).map(|v| EditOp::DeleteVertex { v }).collect();
     let edge_ops: Vec<EditOp> = edges.iter().step_by(stride).map(|&(v0, v1)| EditOp::DeleteEdge { v0, v1 }).collect();
     let sets = [&face_ops, &vertex_ops, &edge_ops];
 
@@ -281,7 +287,9 @@ pub fn addface_scale(name: &str, path: &Path, ops: usize, batch: usize, reps: us
     let (mut first_us, mut last_us, mut first_commands, mut last_commands) = (f64::INFINITY, f64::INFINITY, 0.0, 0.0);
     let timed = &tail[1.min(tail.len())..];
     for _ in 0..reps.max(1) {
-        for (base, us, commands) in [(&opened, &mut first_us, &mut first_commands), (&grown, &mut last_us, &mut last_commands)] {
+        for (base, us, commands) in
+            [(&opened, &mut first_us, &mut first_commands), (&grown, &mut last_us, &mut last_commands)]
+        {
             let mut s = base.clone();
             apply(&mut s, &tail[..1.min(tail.len())]);
             let c0 = s.stats.commands_decoded;
@@ -289,7 +297,18 @@ pub fn addface_scale(name: &str, path: &Path, ops: usize, batch: usize, reps: us
             *commands = (s.stats.commands_decoded - c0) as f64 / timed.len().max(1) as f64;
         }
     }
-    AddFaceScale { name: name.to_string(), ops, batch, reps, total_s, first_us, last_us, first_commands, last_commands, recompressions }
+    AddFaceScale {
+        name: name.to_string(),
+        ops,
+        batch,
+        reps,
+        total_s,
+        first_us,
+        last_us,
+        first_commands,
+        last_commands,
+        recompressions,
+    }
 }
 
 /// Tables 2 and 3 and Figures 5 and 6 measured on a set of meshes, with the conditions of the run.

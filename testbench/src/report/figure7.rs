@@ -40,7 +40,10 @@ fn run_capped(cde: &Path, args: &[String], cap_gib: u64) -> (Option<serde_json::
         }
         Ok(o) => {
             let err = String::from_utf8_lossy(&o.stderr);
-            let why = if err.contains("memory allocation") || err.contains("allocation failed") || err.contains("Cannot allocate") {
+            let why = if err.contains("memory allocation")
+                || err.contains("allocation failed")
+                || err.contains("Cannot allocate")
+            {
                 format!("out of memory under the {cap_gib} GiB cap")
             } else {
                 format!("{} ({})", o.status, err.lines().last().unwrap_or("").trim())
@@ -71,11 +74,24 @@ pub fn measure(cde: &Path, dragon: &Path, levels: u32, cap_gib: u64, tmp: &Path)
         }
         for editor in ["cde", "adjacency", "halfedge"] {
             let input = if editor == "cde" { bft.display().to_string() } else { dragon.display().to_string() };
-            let args: Vec<String> = ["bench-editor", "--editor", editor, "--input", &input, "--subdivide", &level.to_string(), "--ops", "2000"]
-                .iter()
-                .map(|s| s.to_string())
-                .collect();
-            let (v, why) = with_spinner(format!("figure 7: {editor} on dragon_vrip x{} under {cap_gib} GiB", 1u64 << (2 * level)), || run_capped(cde, &args, cap_gib));
+            let args: Vec<String> = [
+                "bench-editor",
+                "--editor",
+                editor,
+                "--input",
+                &input,
+                "--subdivide",
+                &level.to_string(),
+                "--ops",
+                "2000",
+            ]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+            let (v, why) = with_spinner(
+                format!("figure 7: {editor} on dragon_vrip x{} under {cap_gib} GiB", 1u64 << (2 * level)),
+                || run_capped(cde, &args, cap_gib),
+            );
             let g = |k: &str| v.as_ref().and_then(|v| v[k].as_f64());
             rows.push(Fig7 {
                 level,

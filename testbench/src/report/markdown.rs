@@ -53,16 +53,32 @@ fn header(s: &mut String, o: &ReportOptions, r: &Report) {
         c.started_utc
     );
     pl!(s, "- machine: {}, {} logical CPUs, {} RAM", c.cpu, c.cpus, c.memory);
-    pl!(s, "- load at start: `{}` (a shared machine: other jobs' time slices show in the latency tails)\n", c.load_start);
+    pl!(
+        s,
+        "- load at start: `{}` (a shared machine: other jobs' time slices show in the latency tails)\n",
+        c.load_start
+    );
 }
 
 fn meshes_and_compression(s: &mut String, r: &Report) {
     pl!(s, "## 1. The meshes (the paper's Table 1)\n");
-    pl!(s, "Counted on the stream's mesh (degenerate faces and unreferenced vertices dropped, as the compressor does).\n");
+    pl!(
+        s,
+        "Counted on the stream's mesh (degenerate faces and unreferenced vertices dropped, as the compressor does).\n"
+    );
     pl!(s, "| mesh | vertices | triangles | edges | components | boundary loops |\n|---|---:|---:|---:|---:|---:|");
     for c in &r.compressed {
         let k = &c.characteristics;
-        pl!(s, "| {} | {} | {} | {} | {} | {} |", c.name, k.vertices, k.triangles, k.edges, k.components, k.boundary_loops);
+        pl!(
+            s,
+            "| {} | {} | {} | {} | {} | {} |",
+            c.name,
+            k.vertices,
+            k.triangles,
+            k.edges,
+            k.components,
+            k.boundary_loops
+        );
     }
     pl!(s, "\n## 2. Compression\n");
     pl!(s, "Default settings (16-bit coordinates, no status bits). Encode: `sw::compress`; decode: `sw::decode_all` (connectivity and positions); best of 3 in one process. Peer: the `meshopt` crate's index codec (meshoptimizer) on the same triangles after `optimize_vertex_cache` and `optimize_vertex_fetch`, best of 5. The criterion benches (`cargo bench -p cde-sw --bench codec`) measure the same with statistics.\n");
@@ -88,7 +104,11 @@ fn meshes_and_compression(s: &mut String, r: &Report) {
 fn editing_tables(s: &mut String, t: &Tables) {
     let (stride, regions, locate) = (t.stride, t.regions, t.locate);
     pl!(s, "- load at start: `{}`", t.load_start);
-    pl!(s, "- CDE: location map every {} commands, locate = {locate:?}, no recompression", EditOptions::default().map_interval);
+    pl!(
+        s,
+        "- CDE: location map every {} commands, locate = {locate:?}, no recompression",
+        EditOptions::default().map_interval
+    );
     pl!(s, "- stride {stride} (every {stride}-th face, vertex and edge), {regions} regions per batch size\n");
     editing_meshes(s, t);
     editing_table2(s, t);
@@ -116,7 +136,8 @@ fn editing(s: &mut String, r: &Report) {
 
 /// The targets of issue 3 for delete-vertex with jumps.
 fn delete_vertex_targets(s: &mut String, t: &Tables) {
-    let dv: Vec<(String, f64, f64)> = t.rows.iter().map(|r| (r.name.clone(), r.cde[1].avg(), r.cde[1].q(0.999))).collect();
+    let dv: Vec<(String, f64, f64)> =
+        t.rows.iter().map(|r| (r.name.clone(), r.cde[1].avg(), r.cde[1].q(0.999))).collect();
     let small = dv.first().map_or(1.0, |x| x.1);
     let large = dv.iter().find(|x| x.0 == "dragon_vrip").map_or(1.0, |x| x.1);
     let met = |ok: bool| if ok { "(met)" } else { "(NOT met)" };
@@ -205,9 +226,17 @@ fn editing_meshes(s: &mut String, t: &Tables) {
     pl!(s, "| Dataset | Vertices | Triangles | Edges | multi-fan vertices (half-edge) | stream bytes (with status bits) | location-map entries | run time (s) |");
     pl!(s, "|---|---:|---:|---:|---:|---:|---:|---:|");
     for r in rows {
-        pl!(s, 
+        pl!(
+            s,
             "| {} | {} | {} | {} | {} | {} | {} | {:.1} |",
-            r.name, r.vertices, r.triangles, r.edges, r.mem.multi_fan, r.mem.stream, r.mem.map_entries, r.seconds
+            r.name,
+            r.vertices,
+            r.triangles,
+            r.edges,
+            r.mem.multi_fan,
+            r.mem.stream,
+            r.mem.map_entries,
+            r.seconds
         );
     }
 }
@@ -219,7 +248,8 @@ fn editing_table2(s: &mut String, t: &Tables) {
     pl!(s, "|---|---:|---:|---:|---:|---:|---:|");
     for r in rows {
         let m = &r.mem;
-        pl!(s, 
+        pl!(
+            s,
             "| {} | {} | {} | {} ({:.1}%) | {} | {} | {} ({:.1}%) |",
             r.name,
             kib(m.he_aux),
@@ -248,7 +278,8 @@ fn editing_table3(s: &mut String, t: &Tables) {
     pl!(s, "| Dataset | stride | Delete-face CDE | Delete-face GEN | Delete-vertex CDE | Delete-vertex GEN | Delete-edge CDE | Delete-edge GEN | CDE commands decoded per op (face / vertex / edge) |");
     pl!(s, "|---|---:|---:|---:|---:|---:|---:|---:|---|");
     for r in rows {
-        pl!(s, 
+        pl!(
+            s,
             "| {} | {stride} | {:.1} | {:.2} | {:.1} | {:.2} | {:.1} | {:.2} | {:.0} / {:.0} / {:.0} |",
             r.name,
             r.cde[0].avg(),
@@ -267,7 +298,8 @@ fn editing_table3(s: &mut String, t: &Tables) {
     pl!(s, "| Dataset | ops face / vertex / edge | failed face / vertex / edge | Half-edge µs face / vertex / edge |");
     pl!(s, "|---|---|---|---|");
     for r in rows {
-        pl!(s, 
+        pl!(
+            s,
             "| {} | {} / {} / {} | {} / {} / {} | {:.2} / {:.2} / {:.2} |",
             r.name,
             r.cde[0].lat.len(),
@@ -291,7 +323,8 @@ fn editing_figure5(s: &mut String, t: &Tables) {
     for r in rows {
         for (i, p) in ["delete-face", "delete-vertex", "delete-edge"].iter().enumerate() {
             let x = &r.cde[i];
-            pl!(s, 
+            pl!(
+                s,
                 "| {} | {p} | {:.1} | {:.1} | {:.1} | {:.1} | {:.3}% |",
                 r.name,
                 x.q(0.5),
@@ -392,4 +425,3 @@ fn kib(b: usize) -> String {
     }
     out
 }
-

@@ -101,7 +101,10 @@ pub struct Report {
 pub fn find_meshes(dir: &Path) -> Result<Vec<(String, PathBuf)>> {
     let mut paths = Vec::new();
     for n in EDIT_MESHES {
-        let found = ["", ".ply.gz", ".ply", ".obj.gz", ".obj", ".off.gz", ".off"].iter().map(|ext| dir.join(format!("{n}{ext}"))).find(|p| p.is_file());
+        let found = ["", ".ply.gz", ".ply", ".obj.gz", ".obj", ".off.gz", ".off"]
+            .iter()
+            .map(|ext| dir.join(format!("{n}{ext}")))
+            .find(|p| p.is_file());
         let p = found.ok_or_else(|| anyhow!("mesh {n} not found under {}", dir.display()))?;
         paths.push((n.rsplit('/').next().unwrap_or(n).to_string(), p));
     }
@@ -112,7 +115,12 @@ pub fn find_meshes(dir: &Path) -> Result<Vec<(String, PathBuf)>> {
 fn editing_tables(paths: &[(String, PathBuf)], stride: usize, regions: usize, locate: Locate) -> editing::Tables {
     let load_start = machine::uptime();
     let tag = if locate == Locate::Jump { "jumps" } else { "paper's method" };
-    let rows = paths.iter().map(|(name, p)| with_spinner(format!("editing {name} ({tag})"), || editing::measure(name, p, stride, regions, locate))).collect();
+    let rows = paths
+        .iter()
+        .map(|(name, p)| {
+            with_spinner(format!("editing {name} ({tag})"), || editing::measure(name, p, stride, regions, locate))
+        })
+        .collect();
     editing::Tables { rows, stride, regions, locate, load_start, load_end: machine::uptime() }
 }
 
@@ -123,7 +131,8 @@ fn renders(compressed: &[compression::Compressed]) -> Result<Option<Renders>> {
     let h = sw::Header::parse(&c.stream).map_err(|e| anyhow!("{name}: {e}"))?;
     let toward = crate::render::Camera::new(&crate::render::View::default(), &mesh.positions).toward;
     let plan = crate::demo::builtin_script(mesh, (h.bbox_min, h.bbox_max), Some(toward));
-    let sb = sw::compress(mesh, &sw::EncodeOptions { status_bits: true, ..Default::default() }).map_err(|e| anyhow!("{e}"))?;
+    let sb = sw::compress(mesh, &sw::EncodeOptions { status_bits: true, ..Default::default() })
+        .map_err(|e| anyhow!("{e}"))?;
     let mut s = sw::edit::Session::open(&sb.bytes, EditOptions::default()).map_err(|e| anyhow!("{e}"))?;
     s.apply_script(&plan.ops).map_err(|e| anyhow!("{e}"))?;
     Ok(Some(Renders {
@@ -147,14 +156,17 @@ pub fn measure(o: &ReportOptions) -> Result<Report> {
         compressed.push(compression::measure(name, &mesh)?);
     }
     let jumps = editing_tables(&paths, o.stride, o.regions, Locate::Jump);
-    let addface = paths
-        .iter()
-        .find(|p| p.0 == "dragon_vrip")
-        .map(|(name, p)| with_spinner(format!("add-face at scale on {name}"), || editing::addface_scale(name, p, 100_000, 1_000, 9)));
+    let addface = paths.iter().find(|p| p.0 == "dragon_vrip").map(|(name, p)| {
+        with_spinner(format!("add-face at scale on {name}"), || editing::addface_scale(name, p, 100_000, 1_000, 9))
+    });
     let paper = editing_tables(&paths, o.paper_stride, o.regions, Locate::Paper);
     let mut fig7 = Vec::new();
     if o.levels > 0 {
-        let dragon = paths.iter().find(|p| p.0 == "dragon_vrip").map(|p| p.1.clone()).ok_or_else(|| anyhow!("dragon_vrip not found"))?;
+        let dragon = paths
+            .iter()
+            .find(|p| p.0 == "dragon_vrip")
+            .map(|p| p.1.clone())
+            .ok_or_else(|| anyhow!("dragon_vrip not found"))?;
         let tmp = std::env::temp_dir().join(format!("cde-report-{}", std::process::id()));
         std::fs::create_dir_all(&tmp).map_err(|e| cannot("create", &tmp, e))?;
         fig7 = figure7::measure(&o.cde, &dragon, o.levels, o.cap_gib, &tmp)?;
@@ -181,19 +193,42 @@ pub fn write(o: &ReportOptions, r: &Report) -> Result<()> {
     let img = o.docs().join("img");
     std::fs::create_dir_all(&img).map_err(|e| cannot("create", &img, e))?;
     use plots::{plot_lines, Plot};
-    let fig5 = Plot { title: "Figure 5: CDE delete-vertex latency (jumps)", xlabel: "latency (µs, log)", ylabel: "ops within (%)", logx: true, logy: false };
+    let fig5 = Plot {
+        title: "Figure 5: CDE delete-vertex latency (jumps)",
+        xlabel: "latency (µs, log)",
+        ylabel: "ops within (%)",
+        logx: true,
+        logy: false,
+    };
     plot_lines(&img.join("fig5_delete_vertex_cdf.svg"), &fig5, &plots::fig5_series(&r.jumps.rows))?;
-    let fig6 = Plot { title: "Figure 6: delete-vertex in batches of k vertices of one region", xlabel: "batch size k (log)", ylabel: "µs per delete-vertex", logx: true, logy: false };
+    let fig6 = Plot {
+        title: "Figure 6: delete-vertex in batches of k vertices of one region",
+        xlabel: "batch size k (log)",
+        ylabel: "µs per delete-vertex",
+        logx: true,
+        logy: false,
+    };
     plot_lines(&img.join("fig6_batching.svg"), &fig6, &plots::fig6_series(&r.jumps.rows, &r.paper.rows))?;
     if !r.figure7.is_empty() {
         let title = format!("Figure 7: peak resident memory per editor process ({} GiB cap)", o.cap_gib);
-        let fig7 = Plot { title: &title, xlabel: "triangles (log)", ylabel: "peak resident MiB (log)", logx: true, logy: true };
+        let fig7 = Plot {
+            title: &title,
+            xlabel: "triangles (log)",
+            ylabel: "peak resident MiB (log)",
+            logx: true,
+            logy: true,
+        };
         plot_lines(&img.join("fig7_memory.svg"), &fig7, &plots::fig7_series(&r.figure7))?;
     }
     if let Some(rd) = &r.renders {
-        for (bytes, source, name) in [(&rd.before, Source::Golden, "bunny_before.png"), (&rd.after, Source::Model, "bunny_after_model.png")] {
+        for (bytes, source, name) in
+            [(&rd.before, Source::Golden, "bunny_before.png"), (&rd.after, Source::Model, "bunny_after_model.png")]
+        {
             let p = img.join(name);
-            write_file(&p, &stream_png(bytes, source, None).map_err(|e| anyhow!("cannot render {}: {e}", p.display()))?)?;
+            write_file(
+                &p,
+                &stream_png(bytes, source, None).map_err(|e| anyhow!("cannot render {}: {e}", p.display()))?,
+            )?;
         }
     }
     write_file(&o.out, markdown::report(o, r).as_bytes())

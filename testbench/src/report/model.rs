@@ -37,7 +37,9 @@ pub fn measure<'a>(streams: impl IntoIterator<Item = (&'a str, &'a [u8])>, cfg_d
             let text = read_text(&p, MAX_CONFIG_BYTES)?;
             let cfg = rtl_model::Config::from_ron(&text).map_err(|e| cannot("read", &p, e))?;
             let reps = if c == "default" { 5 } else { 1 };
-            let (t, r) = with_spinner(format!("simulating {name} on {c}"), || best_of(reps, || rtl_model::simulate(&cfg, bytes, false)));
+            let (t, r) = with_spinner(format!("simulating {name} on {c}"), || {
+                best_of(reps, || rtl_model::simulate(&cfg, bytes, false))
+            });
             let r = r.map_err(|e| anyhow!("{c}: {e}"))?;
             if c == "default" && name == "dragon_vrip" {
                 speed = Some((r.perf.cycles, t));
@@ -45,7 +47,11 @@ pub fn measure<'a>(streams: impl IntoIterator<Item = (&'a str, &'a [u8])>, cfg_d
             let outcome = match r.error {
                 None => "done".to_string(),
                 Some(e) => {
-                    let why = if e.code == rtl_model::ErrorCode::FrontierOverflow { "frontier deeper than the RAM" } else { "error" };
+                    let why = if e.code == rtl_model::ErrorCode::FrontierOverflow {
+                        "frontier deeper than the RAM"
+                    } else {
+                        "error"
+                    };
                     format!("{} ({why})", e.code.name())
                 }
             };

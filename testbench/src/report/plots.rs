@@ -42,7 +42,11 @@ pub fn fig7_series(rows: &[Fig7]) -> Vec<(String, Vec<(f64, f64)>)> {
     ["cde", "adjacency", "halfedge"]
         .iter()
         .map(|e| {
-            let pts = rows.iter().filter(|r| r.editor == *e && r.failure.is_none()).filter_map(|r| Some((r.triangles? as f64, r.peak? as f64 / 1048576.0))).collect();
+            let pts = rows
+                .iter()
+                .filter(|r| r.editor == *e && r.failure.is_none())
+                .filter_map(|r| Some((r.triangles? as f64, r.peak? as f64 / 1048576.0)))
+                .collect();
             (e.to_string(), pts)
         })
         .collect()
@@ -75,7 +79,8 @@ pub struct Plot<'a> {
 pub fn plot_lines(path: &Path, plot: &Plot, series: &[(String, Vec<(f64, f64)>)]) -> Result<()> {
     let Plot { title, xlabel, ylabel, logx, logy } = *plot;
     use plotters::prelude::*;
-    let pts: Vec<(f64, f64)> = series.iter().flat_map(|s| s.1.iter().copied()).filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
+    let pts: Vec<(f64, f64)> =
+        series.iter().flat_map(|s| s.1.iter().copied()).filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
     if pts.is_empty() {
         return Ok(());
     }
@@ -100,7 +105,14 @@ pub fn plot_lines(path: &Path, plot: &Plot, series: &[(String, Vec<(f64, f64)>)]
         root.fill(&WHITE).map_err(|e| anyhow!("plot: {e}"))?;
         let mut b = ChartBuilder::on(&root);
         b.caption(title, ("sans-serif", 18)).margin(12).x_label_area_size(42).y_label_area_size(64);
-        let colours = [RGBColor(31, 119, 180), RGBColor(214, 39, 40), RGBColor(44, 160, 44), RGBColor(148, 103, 189), RGBColor(255, 127, 14), RGBColor(140, 86, 75)];
+        let colours = [
+            RGBColor(31, 119, 180),
+            RGBColor(214, 39, 40),
+            RGBColor(44, 160, 44),
+            RGBColor(148, 103, 189),
+            RGBColor(255, 127, 14),
+            RGBColor(140, 86, 75),
+        ];
         macro_rules! draw {
             ($chart:expr) => {{
                 let mut chart = $chart;
@@ -120,7 +132,9 @@ pub fn plot_lines(path: &Path, plot: &Plot, series: &[(String, Vec<(f64, f64)>)]
                         .map_err(|e| anyhow!("plot: {e}"))?
                         .label(name.clone())
                         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
-                    chart.draw_series(s.iter().map(|&p| Circle::new(p, 3, c.filled()))).map_err(|e| anyhow!("plot: {e}"))?;
+                    chart
+                        .draw_series(s.iter().map(|&p| Circle::new(p, 3, c.filled())))
+                        .map_err(|e| anyhow!("plot: {e}"))?;
                 }
                 chart
                     .configure_series_labels()
@@ -132,9 +146,15 @@ pub fn plot_lines(path: &Path, plot: &Plot, series: &[(String, Vec<(f64, f64)>)]
             }};
         }
         match (logx, logy) {
-            (true, true) => draw!(b.build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale()).map_err(|e| anyhow!("plot: {e}"))?),
-            (true, false) => draw!(b.build_cartesian_2d((x0..x1).log_scale(), y0..y1).map_err(|e| anyhow!("plot: {e}"))?),
-            (false, true) => draw!(b.build_cartesian_2d(x0..x1, (y0..y1).log_scale()).map_err(|e| anyhow!("plot: {e}"))?),
+            (true, true) => draw!(b
+                .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+                .map_err(|e| anyhow!("plot: {e}"))?),
+            (true, false) => {
+                draw!(b.build_cartesian_2d((x0..x1).log_scale(), y0..y1).map_err(|e| anyhow!("plot: {e}"))?)
+            }
+            (false, true) => {
+                draw!(b.build_cartesian_2d(x0..x1, (y0..y1).log_scale()).map_err(|e| anyhow!("plot: {e}"))?)
+            }
             (false, false) => draw!(b.build_cartesian_2d(x0..x1, y0..y1).map_err(|e| anyhow!("plot: {e}"))?),
         }
         root.present().map_err(|e| anyhow!("plot: {e}"))?;

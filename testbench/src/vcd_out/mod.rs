@@ -112,7 +112,12 @@ impl VcdOptions {
         // With a window, the latest time the file can need (the end of its last cycle) must fit; without
         // one, a sample whose time overflows is an error when it comes.
         let last = self.window.map_or(0, |(_, b)| b);
-        if last.checked_add(self.reset_cycles).and_then(|c| c.checked_add(2)).and_then(|c| c.checked_mul(self.period)).is_none() {
+        if last
+            .checked_add(self.reset_cycles)
+            .and_then(|c| c.checked_add(2))
+            .and_then(|c| c.checked_mul(self.period))
+            .is_none()
+        {
             return bad("window end, reset cycles and period overflow the 64-bit time".to_string());
         }
         Ok(())
@@ -239,7 +244,16 @@ const OPS: [Op; 10] =
 #[allow(dead_code)]
 fn ops_listed(o: Op) {
     match o {
-        Op::New | Op::CloseRight | Op::CloseLeft | Op::Ref | Op::Null | Op::Old | Op::CloseBoth | Op::Start | Op::End | Op::Fault => {}
+        Op::New
+        | Op::CloseRight
+        | Op::CloseLeft
+        | Op::Ref
+        | Op::Null
+        | Op::Old
+        | Op::CloseBoth
+        | Op::Start
+        | Op::End
+        | Op::Fault => {}
     }
 }
 

@@ -118,7 +118,12 @@ impl<W: Write> VcdWriter<W> {
             if !(1..=64).contains(&s.width) {
                 return Err(VcdError::BadWidth { name: s.name.to_string(), width: s.width });
             }
-            cols.push(Column { name: s.name.to_string(), width: s.width, kind: ColKind::Wire { src: i }, id: IdCode::FIRST });
+            cols.push(Column {
+                name: s.name.to_string(),
+                width: s.width,
+                kind: ColKind::Wire { src: i },
+                id: IdCode::FIRST,
+            });
             if opts.names {
                 for d in DERIVED.iter().filter(|d| d.source == s.name) {
                     let gate = match d.gate {
@@ -205,8 +210,20 @@ impl<W: Write> VcdWriter<W> {
     pub fn variables(&self) -> Vec<VarInfo> {
         let top = &self.opts.top;
         let mut v = vec![
-            VarInfo { path: format!("{top}.{CLK}"), id: self.clk.to_string(), width: 1, is_string: false, signal: None },
-            VarInfo { path: format!("{top}.{RST}"), id: self.rst.to_string(), width: 1, is_string: false, signal: None },
+            VarInfo {
+                path: format!("{top}.{CLK}"),
+                id: self.clk.to_string(),
+                width: 1,
+                is_string: false,
+                signal: None,
+            },
+            VarInfo {
+                path: format!("{top}.{RST}"),
+                id: self.rst.to_string(),
+                width: 1,
+                is_string: false,
+                signal: None,
+            },
         ];
         for c in &self.cols {
             let (signal, is_string) = match c.kind {

@@ -38,7 +38,13 @@ pub fn torus() -> Vec<u8> {
 }
 
 pub fn streams() -> Vec<(&'static str, Vec<u8>)> {
-    vec![("tetra", tetra()), ("close_right", close_right()), ("ref_ram", ref_ram()), ("deleted", deleted()), ("torus", torus())]
+    vec![
+        ("tetra", tetra()),
+        ("close_right", close_right()),
+        ("ref_ram", ref_ram()),
+        ("deleted", deleted()),
+        ("torus", torus()),
+    ]
 }
 
 /// A fixed back-pressure pattern on both output ports.
@@ -58,7 +64,12 @@ pub fn run(stream: &[u8], ready: fn(u64) -> (bool, bool), opts: &RunOptions) -> 
 }
 
 pub fn windowed(from: u64, to: u64, record: Record) -> RunOptions {
-    RunOptions { vcd: VcdOptions { window: Some((from, to)), ..VcdOptions::default() }, record, collect: false, max_cycles: None }
+    RunOptions {
+        vcd: VcdOptions { window: Some((from, to)), ..VcdOptions::default() },
+        record,
+        collect: false,
+        max_cycles: None,
+    }
 }
 
 /// Number of `string` variables the default layout adds (every source and gate exists in the model).

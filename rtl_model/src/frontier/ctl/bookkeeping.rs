@@ -5,14 +5,21 @@
 use super::exec::ref_k;
 use super::view::Effect;
 use super::FcRegs;
+use crate::config::FrontierConfig;
 use crate::frontier::ram::{RamPorts, RamQ};
 use crate::frontier::RMASK;
-use crate::config::FrontierConfig;
 use crate::types::{cmdflag, Cmd, Op};
 
 /// Window, tail buffer and RAM bookkeeping for one cycle's effect.
 #[inline(always)]
-pub(super) fn apply(r: &FcRegs, q: &[RamQ; 2], ex: &Effect, cfg: &FrontierConfig, n: &mut FcRegs, ports: &mut RamPorts) {
+pub(super) fn apply(
+    r: &FcRegs,
+    q: &[RamQ; 2],
+    ex: &Effect,
+    cfg: &FrontierConfig,
+    n: &mut FcRegs,
+    ports: &mut RamPorts,
+) {
     let wcap = cfg.head_window;
     if ex.clear {
         n.h = r.t;

@@ -19,7 +19,6 @@ pub(super) enum Halt {
 /// A stall for an entry that is not in registers yet (or for room in the tail buffer).
 const HAZARD: Halt = Halt::Stall(Stall::FrontierHazard);
 
-
 /// k for a REF's signed distance d on a frontier of n entries, if canonical and in range.
 pub fn ref_k(d: i64, n: u64) -> Option<u64> {
     let n = n as i64;

@@ -36,10 +36,7 @@ pub(in crate::io) struct HeaderParser {
 impl HeaderParser {
     /// Starts after the magic line.
     pub(in crate::io) fn new() -> Self {
-        HeaderParser {
-            lines: 1,
-            ..Default::default()
-        }
+        HeaderParser { lines: 1, ..Default::default() }
     }
 
     /// Whether `end_header` has been seen.
@@ -60,9 +57,7 @@ impl HeaderParser {
             return Err(fail(format!("line {n}: header line after end_header")));
         }
         if let Some(i) = super::super::first_binary(line) {
-            return Err(fail(format!(
-                "binary data in line {n} of the PLY header (byte {i} of the line)"
-            )));
+            return Err(fail(format!("binary data in line {n} of the PLY header (byte {i} of the line)")));
         }
         // Small: the keyword and at most 5 tokens are looked at.
         let mut toks = lex::tokens(line);
@@ -99,10 +94,7 @@ impl HeaderParser {
                 };
                 let version = rest[1].unwrap_or_default();
                 if version != b"1.0" {
-                    return Err(Fail::Unsupported(format!(
-                        "PLY version {:?} (only 1.0)",
-                        lex::show(version)
-                    )));
+                    return Err(Fail::Unsupported(format!("PLY version {:?} (only 1.0)", lex::show(version))));
                 }
                 self.encoding = Some(encoding);
             }
@@ -121,17 +113,10 @@ impl HeaderParser {
                 if self.elements.iter().any(|e| e.name == name) {
                     return Err(bad(&format!("a second element {name:?}")));
                 }
-                self.elements.push(ElementDef {
-                    name,
-                    count,
-                    properties: Vec::new(),
-                });
+                self.elements.push(ElementDef { name, count, properties: Vec::new() });
             }
             Some(b"property") => {
-                let element = self
-                    .elements
-                    .last_mut()
-                    .ok_or_else(|| bad("property before any element"))?;
+                let element = self.elements.last_mut().ok_or_else(|| bad("property before any element"))?;
                 let scalar = |t: Option<&[u8]>| {
                     let t = t.unwrap_or_default();
                     Scalar::from_name(t).ok_or_else(|| bad(&format!("unknown type {:?}", lex::show(t))))
@@ -142,13 +127,7 @@ impl HeaderParser {
                     if count.is_float() {
                         return Err(bad("a list count must have an integer type"));
                     }
-                    (
-                        Kind::List {
-                            count,
-                            item: scalar(rest[2])?,
-                        },
-                        rest[3],
-                    )
+                    (Kind::List { count, item: scalar(rest[2])? }, rest[3])
                 } else {
                     exactly(2, "property <type> <name>")?;
                     (Kind::Scalar(scalar(rest[0])?), rest[1])
@@ -174,10 +153,7 @@ impl HeaderParser {
 
     fn finish(self) -> Result<Header, Fail> {
         match (self.done, self.encoding) {
-            (true, Some(encoding)) => Ok(Header {
-                encoding,
-                elements: self.elements,
-            }),
+            (true, Some(encoding)) => Ok(Header { encoding, elements: self.elements }),
             _ => Err(fail("PLY header has no end_header line")),
         }
     }

@@ -7,11 +7,7 @@ use super::header::{check_counts, parse_header};
 use super::{ElementDef, Encoding, Header, Kind, Scalar};
 
 const FACE_LISTS: [&str; 2] = ["vertex_indices", "vertex_index"];
-const COLORS: [[&str; 2]; 3] = [
-    ["red", "diffuse_red"],
-    ["green", "diffuse_green"],
-    ["blue", "diffuse_blue"],
-];
+const COLORS: [[&str; 2]; 3] = [["red", "diffuse_red"], ["green", "diffuse_green"], ["blue", "diffuse_blue"]];
 
 /// What a property's values are used for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -52,10 +48,7 @@ impl<'a> Body<'a> {
     /// Ends a record: an ascii line must hold nothing more.
     fn end(&mut self, element: &str, i: u64) -> Result<(), Fail> {
         if self.encoding == Encoding::Ascii && self.line.iter().any(|b| !b.is_ascii_whitespace()) {
-            return Err(fail(format!(
-                "line {}: {element} {i} has more values than the header declares",
-                self.line_no
-            )));
+            return Err(fail(format!("line {}: {element} {i} has more values than the header declares", self.line_no)));
         }
         Ok(())
     }
@@ -64,30 +57,20 @@ impl<'a> Body<'a> {
         match self.encoding {
             Encoding::Ascii => {
                 let start = self.line.iter().position(|b| !b.is_ascii_whitespace()).ok_or_else(|| {
-                    fail(format!(
-                        "line {}: {element} {i} has fewer values than the header declares",
-                        self.line_no
-                    ))
+                    fail(format!("line {}: {element} {i} has fewer values than the header declares", self.line_no))
                 })?;
                 let line = &self.line[start..];
                 let end = line.iter().position(|b| b.is_ascii_whitespace()).unwrap_or(line.len());
                 let tok = &line[..end];
                 self.line = &line[end..];
                 s.parse_ascii(tok).ok_or_else(|| {
-                    fail(format!(
-                        "line {}: {element} {i}: bad {} value {:?}",
-                        self.line_no,
-                        s.name(),
-                        lex::show(tok)
-                    ))
+                    fail(format!("line {}: {element} {i}: bad {} value {:?}", self.line_no, s.name(), lex::show(tok)))
                 })
             }
             Encoding::BinaryLittleEndian | Encoding::BinaryBigEndian => {
                 let n = s.size();
-                let b = self
-                    .data
-                    .get(self.at..self.at + n)
-                    .ok_or_else(|| fail(format!("file ends in {element} {i}")))?;
+                let b =
+                    self.data.get(self.at..self.at + n).ok_or_else(|| fail(format!("file ends in {element} {i}")))?;
                 self.at += n;
                 Ok(s.decode(b, self.encoding == Encoding::BinaryBigEndian))
             }
@@ -107,9 +90,7 @@ impl<'a> Body<'a> {
             _ => (self.data.len() - self.at) as u64 / item.size() as u64,
         };
         if n > left {
-            return Err(fail(format!(
-                "{element} {i}: list of {n} values but the file ends sooner"
-            )));
+            return Err(fail(format!("{element} {i}: list of {n} values but the file ends sooner")));
         }
         Ok(n)
     }
@@ -122,16 +103,11 @@ impl<'a> Body<'a> {
                 None => Ok(()),
                 Some(p) => {
                     let line = self.line_no + 1 + rest[..p].iter().filter(|&&b| b == b'\n').count();
-                    Err(fail(format!(
-                        "line {line}: data after the last element the header declares"
-                    )))
+                    Err(fail(format!("line {line}: data after the last element the header declares")))
                 }
             },
             _ if rest.is_empty() || rest == b"\n" || rest == b"\r\n" => Ok(()),
-            _ => Err(fail(format!(
-                "{} bytes after the last element the header declares",
-                rest.len()
-            ))),
+            _ => Err(fail(format!("{} bytes after the last element the header declares", rest.len()))),
         }
     }
 }
@@ -142,11 +118,8 @@ pub(in crate::io) fn read(data: &[u8]) -> Result<Parsed, Fail> {
     let body_len = data.len() - body_at;
     check_counts(&header, body_len)?;
 
-    let vertex_def = header
-        .elements
-        .iter()
-        .find(|e| e.name == "vertex")
-        .ok_or_else(|| fail("PLY header has no vertex element"))?;
+    let vertex_def =
+        header.elements.iter().find(|e| e.name == "vertex").ok_or_else(|| fail("PLY header has no vertex element"))?;
     for axis in ["x", "y", "z"] {
         match vertex_def.property(axis).map(|(_, p)| p.kind) {
             Some(Kind::Scalar(_)) => {}

@@ -11,10 +11,7 @@ use crate::mesh::Mesh;
 pub fn write_ply(mesh: &Mesh, out: &mut impl Write) -> io::Result<()> {
     check_mesh_for_writing(mesh)?;
     if mesh.positions.len() as u64 > i32::MAX as u64 + 1 {
-        return Err(io::Error::new(
-            io::ErrorKind::InvalidInput,
-            "too many vertices for int PLY indices",
-        ));
+        return Err(io::Error::new(io::ErrorKind::InvalidInput, "too many vertices for int PLY indices"));
     }
     let double = !mesh.positions.iter().flatten().all(|&c| f64::from(c as f32) == c);
     let coord = if double { "double" } else { "float" };
@@ -28,11 +25,7 @@ pub fn write_ply(mesh: &Mesh, out: &mut impl Write) -> io::Result<()> {
     if mesh.colors.is_some() {
         w.write_all(b"property uchar red\nproperty uchar green\nproperty uchar blue\n")?;
     }
-    write!(
-        w,
-        "element face {}\nproperty list uchar int vertex_indices\nend_header\n",
-        mesh.triangles.len()
-    )?;
+    write!(w, "element face {}\nproperty list uchar int vertex_indices\nend_header\n", mesh.triangles.len())?;
     for (i, p) in mesh.positions.iter().enumerate() {
         for &c in p {
             if double {
