@@ -1,4 +1,6 @@
 //! Helpers shared by rtl_model's integration tests.
+// Each test binary uses part of these helpers.
+#![allow(dead_code)]
 
 /// A seeded xorshift stall pattern: `bit(p)` is true with probability p / 256.
 pub struct Pattern(pub u64);
