@@ -5,7 +5,7 @@
 //! component, so any choice the traversal makes (a forced NULL under a frontier limit, a twin kill) costs
 //! bits, never triangles.
 
-pub mod occurrences;
+mod nearest;
 
 use crate::bits::BitWriter;
 use crate::command::{write_command, CodeContext, Command, Corner, Opcode};
@@ -457,7 +457,7 @@ fn traverse(nv: usize, tris: &[[u32; 3]], max_frontier: usize, stats: &mut Encod
                 continue;
             }
             visited[f as usize] = true;
-            if let Some(d) = occurrences::nearest_offset(&fr, w) {
+            if let Some(d) = nearest::nearest_offset(&fr, w) {
                 let k = crate::frontier::offset_from_signed(d, len).expect("nearest offset is a valid REF");
                 // Twin kills: the new edge a -> w against w -> F[k+1] == a, and the new w -> b against
                 // F[k-1] == b -> w, when neither side still has an unvisited triangle.

@@ -13,10 +13,11 @@ const NO_VERTEX: u32 = u32::MAX;
 mod dummy;
 mod watch;
 
-/// The encoder's occurrence table (defined with the encoder; re-exported here, where it always was).
-pub use crate::encode::occurrences::Occurrences;
+mod occurrences;
+
 pub use dummy::DummyBuffer;
 use dummy::Written;
+pub use occurrences::Occurrences;
 pub use watch::Watch;
 
 /// Entries live at `buf[push_number & mask]`: the head is push number `pops`, the tail `pushes - 1`, so an
