@@ -1,7 +1,8 @@
 //! Whole streams and commands at their limits (docs/results-recorded.md, "Mutation testing of the cycle
 //! model"): isolated vertices, `max_frontier` exactly reached and one short (also at the RAM depth),
 //! CLOSE and OLD on the smallest frontiers, REF at the edges of its canonical range and of the gamma
-//! code; and the small pure functions of the public types.
+//! code, OLD ids and START corners at the edges of the vertex array, the integrity error's detail; and
+//! the small pure functions of the public types.
 
 use rtl_model::stream::{build, RefForm, Spec, C};
 use rtl_model::types::HeaderCheck;
@@ -185,4 +186,55 @@ fn small_pure_functions() {
         let i = Inputs::from((t, v, mm));
         assert_eq!((i.rst, i.tri_ready, i.vtx_ready, i.mem_ready), (false, t, v, mm));
     }
+}
+
+#[test]
+fn old_may_name_an_isolated_vertex_but_not_one_past_the_array() {
+    let cfg = Config::default();
+    // Six records, the last two isolated: the traversal introduces 0..4, OLD may name 4 or 5.
+    let mut spec = Spec::plain(6);
+    spec.isolated = 2;
+    let with_old = |id: u32| {
+        let mut cmds = vec![C::start(), C::new(), C::cl(), C::cb()];
+        cmds.push(C::Start { corners: [Some(0), Some(1), Some(2)], st: false });
+        cmds.push(C::Old { id, st: false });
+        cmds.extend(std::iter::repeat_n(C::Null, 4));
+        cmds.push(C::End);
+        build(&spec, &cmds)
+    };
+    for id in [3, 4, 5] {
+        assert!(outcome(&cfg, &with_old(id)).is_ok(), "OLD {id}: {:?}", outcome(&cfg, &with_old(id)));
+    }
+    assert_eq!(outcome(&cfg, &with_old(6)), Err((ErrorCode::VertexRange, 6)));
+}
+
+#[test]
+fn a_start_corner_must_be_an_introduced_or_isolated_vertex() {
+    // After the tetrahedron (vertices 0..4 introduced), an appended START may name 0..3 and the
+    // isolated 4, not 5 = vertex_count.
+    let cfg = Config::default();
+    let mut spec = Spec::plain(5);
+    spec.isolated = 1;
+    let with_corner = |id: u32| {
+        let mut cmds = vec![C::start(), C::new(), C::cl(), C::cb()];
+        cmds.push(C::Start { corners: [Some(0), Some(1), Some(id)], st: false });
+        cmds.extend([C::Null, C::Null, C::Null, C::End]);
+        build(&spec, &cmds)
+    };
+    assert_eq!(outcome(&cfg, &with_corner(3)), Ok(5));
+    assert_eq!(outcome(&cfg, &with_corner(4)), Ok(5));
+    assert_eq!(outcome(&cfg, &with_corner(5)), Err((ErrorCode::VertexRange, 5)));
+}
+
+#[test]
+fn a_stale_crc_reports_the_computed_and_the_stored_value() {
+    // docs/rtl.md section 5: `integrity`, detail computed << 32 | stored.
+    let cfg = Config::default();
+    let mut s = build(&Spec::plain(4), &[C::start(), C::new(), C::cl(), C::cb(), C::End]);
+    let n = s.len();
+    let computed = rtl_model::crc::crc32(&s[..n - 4]);
+    s[n - 1] ^= 0x5a;
+    let stored = u32::from_le_bytes(s[n - 4..].try_into().unwrap());
+    assert_ne!(computed, stored);
+    assert_eq!(outcome(&cfg, &s), Err((ErrorCode::Integrity, ((computed as u64) << 32) | stored as u64)));
 }

@@ -1,13 +1,13 @@
 //! Invariants of the performance counters and the watchdog that no golden record pins down
 //! (docs/results-recorded.md, "Mutation testing of the cycle model"): every cycle either retires a
 //! command or is charged to exactly one stall cause; the budget before the header is the header
-//! fetch's; OLD may name an isolated vertex (docs/format.md) but not one past the array.
+//! fetch's.
 
 mod common;
 
 use common::Pattern;
 use rtl_model::stream::{build, Spec, C};
-use rtl_model::{Config, ErrorCode, Inputs, Model};
+use rtl_model::{Config, Inputs, Model};
 
 /// Streams with every command kind, deleted faces and an appended component.
 fn streams() -> Vec<Vec<u8>> {
@@ -97,39 +97,4 @@ fn before_the_header_the_budget_is_the_header_fetch() {
         }
         assert_ne!(m.budget(), want, "the header's budget after the check");
     }
-}
-
-/// The run's end: triangles emitted, or the error code and detail.
-fn outcome(s: &[u8]) -> Result<u64, (ErrorCode, u64)> {
-    let mut m = Model::new(&Config::default(), s).unwrap();
-    for _ in 0..200_000 {
-        let o = m.clock(Inputs { rst: false, tri_ready: true, vtx_ready: true, mem_ready: true });
-        if o.done {
-            return Ok(m.perf().triangles);
-        }
-        if o.error {
-            let e = m.error().unwrap();
-            return Err((e.code, e.detail));
-        }
-    }
-    panic!("no end");
-}
-
-#[test]
-fn old_may_name_an_isolated_vertex_but_not_one_past_the_array() {
-    // Six records, the last two isolated: the traversal introduces 0..4, OLD may name 4 or 5.
-    let mut spec = Spec::plain(6);
-    spec.isolated = 2;
-    let with_old = |id: u32| {
-        let mut cmds = vec![C::start(), C::new(), C::cl(), C::cb()];
-        cmds.push(C::Start { corners: [Some(0), Some(1), Some(2)], st: false });
-        cmds.push(C::Old { id, st: false });
-        cmds.extend(std::iter::repeat_n(C::Null, 4));
-        cmds.push(C::End);
-        build(&spec, &cmds)
-    };
-    for id in [3, 4, 5] {
-        assert!(outcome(&with_old(id)).is_ok(), "OLD {id}: {:?}", outcome(&with_old(id)));
-    }
-    assert_eq!(outcome(&with_old(6)), Err((ErrorCode::VertexRange, 6)));
 }
