@@ -101,7 +101,8 @@ fn closes_and_old_at_their_limits() {
         let s = build(&Spec::plain(3), &[C::start(), C::cr(), c, C::End]);
         assert_eq!(outcome(&cfg, &s), Err((ErrorCode::FrontierUnderflow, 2)), "{c:?}");
     }
-    // OLD on a frontier well below its limit, and at it.
+    // OLD on a frontier well below its limit (with max_frontier 3 the first component's NEW already
+    // overflows; OLD itself at the limit: `old_growing_past_the_limit_fails_at_the_old`).
     let mut cmds = vec![C::start(), C::new(), C::cl(), C::cb()];
     cmds.push(C::Start { corners: [Some(0), Some(1), None], st: false });
     cmds.push(C::Old { id: 2, st: false });
@@ -237,4 +238,21 @@ fn a_stale_crc_reports_the_computed_and_the_stored_value() {
     let stored = u32::from_le_bytes(s[n - 4..].try_into().unwrap());
     assert_ne!(computed, stored);
     assert_eq!(outcome(&cfg, &s), Err((ErrorCode::Integrity, ((computed as u64) << 32) | stored as u64)));
+}
+
+#[test]
+fn old_growing_past_the_limit_fails_at_the_old() {
+    // START fills a 3-entry frontier; the OLD after it would make four: with max_frontier 3 the OLD
+    // (command 1) is the one that overflows, with the length it would have had.
+    let cfg = Config::default();
+    let cmds = [C::start(), C::Old { id: 0, st: false }, C::Null, C::Null, C::Null, C::Null, C::End];
+    let mut spec = Spec::plain(3);
+    spec.max_frontier = Some(3);
+    let s = build(&spec, &cmds);
+    assert_eq!(outcome(&cfg, &s), Err((ErrorCode::FrontierOverflow, (4 << 32) | 3)));
+    let mut m = Model::new(&cfg, &s).unwrap();
+    while !m.clock(Inputs { rst: false, tri_ready: true, vtx_ready: true, mem_ready: true }).error {}
+    assert_eq!(m.error().unwrap().command, 1, "the OLD overflows");
+    spec.max_frontier = Some(4);
+    assert!(outcome(&cfg, &build(&spec, &cmds)).is_ok(), "{:?}", outcome(&cfg, &build(&spec, &cmds)));
 }
