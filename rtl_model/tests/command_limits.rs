@@ -256,3 +256,13 @@ fn old_growing_past_the_limit_fails_at_the_old() {
     spec.max_frontier = Some(4);
     assert!(outcome(&cfg, &build(&spec, &cmds)).is_ok(), "{:?}", outcome(&cfg, &build(&spec, &cmds)));
 }
+
+#[test]
+fn ref_k_never_names_the_current_edge_or_past_the_tail() {
+    // d = 0 would be F[n] (no gamma code gives it; ref_k refuses it anyway); d = -1 is the tail F[n-1].
+    for n in 2..12u64 {
+        assert_eq!(rtl_model::frontier::ref_k(0, n), None, "n {n}");
+        assert_eq!(rtl_model::frontier::ref_k(-1, n), (n >= 3).then_some(n - 1), "n {n}");
+        assert_eq!(rtl_model::frontier::ref_k(n as i64, n), None, "n {n}");
+    }
+}
