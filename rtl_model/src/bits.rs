@@ -1,4 +1,5 @@
-//! A 256-bit MSB-first shift register: the bit aligners of the command decoder and the vertex channel.
+//! A 256-bit MSB-first shift register: the bit aligners of the command decoder and the vertex channel;
+//! and the ring-index helper of the FIFOs.
 
 /// Bits enter at the bottom (after the `n` valid ones) and leave at the top. Held as four 64-bit
 /// limbs, most significant first; the bits past the valid ones are zero.
@@ -71,6 +72,16 @@ impl BitBuf {
             }
         }
         self.n += nb;
+    }
+}
+
+/// `i mod cap` for `i < 2 cap` (ring indices) without a division.
+#[inline]
+pub fn wrap(i: usize, cap: usize) -> usize {
+    if i >= cap {
+        i - cap
+    } else {
+        i
     }
 }
 

@@ -4,8 +4,9 @@
 //! error register in command order.
 
 use crate::bits::{top, BitBuf};
-use crate::header::Hdr;
-use crate::model::{Model, Wires};
+pub use crate::format::{REF_NEAR, REF_SHORT};
+pub use crate::ports::DecOut;
+use crate::ports::{DecIn, Hdr};
 use crate::types::{cmdflag, Cmd, ErrorCode, Op};
 
 /// The longest command: START with status bit and three OLD corners of 31-bit ids.
@@ -22,17 +23,6 @@ pub struct Decoder {
     pub index: u64,
     /// END or a fault has been issued: decoding stops, the FIFO is drained for the CRC checker.
     pub stopped: bool,
-}
-
-/// The decoder's combinational outputs.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct DecOut {
-    /// A command (or fault token) pushed into the command queue this cycle.
-    pub push: Option<Cmd>,
-    /// The decoder takes the FIFO's front word this cycle.
-    pub take: bool,
-    /// Waiting for bits (the command at the top of the aligner is incomplete).
-    pub starved: bool,
 }
 
 /// The decoder's verdict on the bits at the top of the aligner.
@@ -152,32 +142,26 @@ pub fn decode(peek: u128, buf_len: u32, remaining: u64, h: &Hdr, index: u64, bit
     Decoded::Cmd(c)
 }
 
-/// REF short forms `0s`: (d, kill_right, kill_left).
-pub const REF_SHORT: [(i64, u8, u8); 2] = [(-2, 1, 0), (3, 0, 1)];
-/// REF near forms `10nnn`.
-pub const REF_NEAR: [(i64, u8, u8); 8] =
-    [(3, 0, 0), (4, 0, 0), (-3, 1, 0), (4, 0, 1), (5, 0, 1), (-3, 0, 0), (-2, 0, 0), (5, 0, 0)];
-
 impl Decoder {
     /// Phase A: the command pushed into the queue and the word taken from the FIFO this cycle.
     #[inline]
-    pub fn comb(&self, m: &Model) -> DecOut {
+    pub fn comb(&self, i: &DecIn) -> DecOut {
         let mut out = DecOut::default();
-        self.comb_into(m, &mut out);
+        self.comb_into(i, &mut out);
         out
     }
 
     /// Phase A into `out` (which holds no command, no take: [`DecOut::default`]'s values).
     #[inline(always)]
-    pub fn comb_into(&self, m: &Model, out: &mut DecOut) {
-        let Some(h) = m.hdr.checked() else { return };
-        if m.ctl.halted() {
+    pub fn comb_into(&self, i: &DecIn, out: &mut DecOut) {
+        let Some(h) = i.hdr else { return };
+        if i.halted {
             return;
         }
         let mut consumed = 0;
         if !self.stopped {
             let remaining = h.command_bits - self.pos;
-            if m.cmdq.len() < m.cfg.cmd_queue {
+            if i.cmdq_ready {
                 match decode(self.buf.peek(), self.buf.len(), remaining, h, self.index, self.pos) {
                     Decoded::Wait => out.starved = true,
                     Decoded::Cmd(c) => {
@@ -188,7 +172,7 @@ impl Decoder {
             }
         }
         // Take a word when it fits behind what stays in the aligner (a word is at most 128 bits).
-        if !m.cfifo.is_empty() && (self.stopped || self.buf.len() - consumed <= BitBuf::CAP - 128) {
+        if i.cfifo.is_some() && (self.stopped || self.buf.len() - consumed <= BitBuf::CAP - 128) {
             out.take = true;
         }
     }
@@ -196,18 +180,18 @@ impl Decoder {
     /// Phase B: what the clock edge does to the registers (the aligner's shift and load, the command
     /// counters).
     #[inline]
-    pub fn next(&self, m: &Model, w: &Wires) -> DecNext {
+    pub fn next(&self, i: &DecIn, o: &DecOut) -> DecNext {
         let mut n = DecNext::default();
-        let Some(h) = m.hdr.checked() else { return n };
-        if let Some(c) = &w.dec.push {
+        let Some(h) = i.hdr else { return n };
+        if let Some(c) = &o.push {
             n.consume = c.len as u32;
             n.issued = true;
             n.stop = matches!(c.op, Op::End | Op::Fault);
         }
-        if w.dec.take && !self.stopped {
-            if let Some((addr, data)) = m.cfifo.front() {
+        if o.take && !self.stopped {
+            if let Some((addr, data)) = i.cfifo {
                 // Keep the word's command bytes: [cmd_off, cmd_off + ceil(command_bits / 8)).
-                let wb = m.cfg.mem.word_bytes as u64;
+                let wb = i.word_bytes as u64;
                 let base = addr * wb;
                 let lo = h.cmd_off.max(base);
                 let hi = (h.cmd_off + h.command_bits.div_ceil(8)).min(base + wb);
@@ -258,7 +242,7 @@ mod tests {
     use crate::stream::{encode_commands, RefForm, Spec, C};
 
     fn hdr(status: bool, vc: u32) -> Hdr {
-        Hdr { flags: status as u16, vertex_count: vc, id_bits: crate::header::id_bits(vc), ..Default::default() }
+        Hdr { flags: status as u16, vertex_count: vc, id_bits: crate::format::id_bits(vc), ..Default::default() }
     }
 
     /// Encodes one command with the stream builder and decodes it back.

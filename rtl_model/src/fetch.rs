@@ -1,49 +1,8 @@
 //! External memory, the fetch unit (three read streams on one memory port) and the word FIFOs.
 
-use crate::model::{Model, Wires};
-
-/// Which read stream a memory request belongs to.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-#[repr(u8)]
-pub enum StreamId {
-    /// The 96 header bytes.
-    #[default]
-    Header = 0,
-    /// The command stream (`cmd_off .. len`, the CRC included).
-    Command = 1,
-    /// The vertex array (`96 .. cmd_off`).
-    Vertex = 2,
-}
-
-/// A memory read request (one word).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct MemReq {
-    /// The stream that issued it.
-    pub stream: StreamId,
-    /// Word address (byte address / word_bytes).
-    pub addr: u64,
-}
-
-/// A memory read response, `read_latency` cycles after its request.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct MemRsp {
-    /// The stream that issued the request.
-    pub stream: StreamId,
-    /// Word address (byte address / word_bytes).
-    pub addr: u64,
-    /// The word's bytes, first byte in the top 8 bits (MSB-aligned); bytes past the image read as 0.
-    pub data: u128,
-}
-
-/// `i mod cap` for `i < 2 cap` (ring indices) without a division.
-#[inline]
-pub fn wrap(i: usize, cap: usize) -> usize {
-    if i >= cap {
-        i - cap
-    } else {
-        i
-    }
-}
+pub use crate::bits::wrap;
+use crate::ports::{FetchEdgeIn, FetchIn, FetchOut, FifoIn, FifoOut, MemEdgeIn, MemIn, MemOut, Word};
+pub use crate::ports::{MemReq, MemRsp, StreamId};
 
 /// Reads `w` bytes at word address `addr` of the image, MSB-aligned.
 #[inline]
@@ -94,18 +53,20 @@ impl Memory {
     }
     /// This cycle's response (the request issued `read_latency` cycles ago).
     #[inline]
-    pub fn comb(&self, m: &Model) -> Option<MemRsp> {
-        self.pipe[self.head].map(|r| MemRsp {
-            stream: r.stream,
-            addr: r.addr,
-            data: read_word(&m.image, r.addr, m.cfg.mem.word_bytes),
-        })
+    pub fn comb(&self, i: &MemIn) -> MemOut {
+        MemOut {
+            rsp: self.pipe[self.head].map(|r| MemRsp {
+                stream: r.stream,
+                addr: r.addr,
+                data: read_word(i.image, r.addr, i.word_bytes),
+            }),
+        }
     }
     /// Phase B: this cycle's request enters the pipeline.
     #[inline]
-    pub fn next(&self, w: &Wires) -> MemNext {
+    pub fn next(&self, e: &MemEdgeIn) -> MemNext {
         let out = self.pipe[self.head].is_some() as u32;
-        MemNext { slot: w.fetch, in_flight: self.in_flight + w.fetch.is_some() as u32 - out }
+        MemNext { slot: e.req, in_flight: self.in_flight + e.req.is_some() as u32 - out }
     }
     /// The clock edge.
     #[inline]
@@ -156,8 +117,14 @@ impl Fetch {
 
     /// Phase A: the request issued this cycle, if any (credit and round-robin).
     #[inline]
-    pub fn comb(&self, m: &Model) -> Option<MemReq> {
-        if m.ctl.halted() || self.in_flight >= m.cfg.mem.max_outstanding {
+    pub fn comb(&self, i: &FetchIn) -> FetchOut {
+        FetchOut { req: if i.mem_ready { self.request(i) } else { None } }
+    }
+
+    /// The request the arbiter picks, before the bus's `mem_ready`.
+    #[inline]
+    fn request(&self, i: &FetchIn) -> Option<MemReq> {
+        if i.halted || self.in_flight >= i.max_outstanding {
             return None;
         }
         if self.hdr_next < self.hdr_end {
@@ -166,8 +133,8 @@ impl Fetch {
         if !self.started {
             return None;
         }
-        let cmd_ok = self.cmd_next < self.cmd_end && m.cfifo.len() + self.in_flight_cmd < m.cfg.cmd_fifo_words;
-        let vtx_ok = self.vtx_next < self.vtx_end && m.vfifo.len() + self.in_flight_vtx < m.cfg.vtx_fifo_words;
+        let cmd_ok = self.cmd_next < self.cmd_end && i.cfifo_count + self.in_flight_cmd < i.cmd_fifo_words;
+        let vtx_ok = self.vtx_next < self.vtx_end && i.vfifo_count + self.in_flight_vtx < i.vtx_fifo_words;
         let pick_vtx = match (cmd_ok, vtx_ok) {
             (false, false) => return None,
             (true, false) => false,
@@ -184,11 +151,11 @@ impl Fetch {
     /// Phase B: the events of the cycle that move the address generators and counters (applied at the
     /// clock edge by [`Fetch::commit`]).
     #[inline]
-    pub fn next(&self, m: &Model, w: &Wires) -> FetchNext {
-        let mut n = FetchNext { setup: None, issued: w.fetch.map(|r| r.stream), returned: w.mem.map(|r| r.stream) };
+    pub fn next(&self, i: &FetchIn, o: &FetchOut, e: &FetchEdgeIn) -> FetchNext {
+        let mut n = FetchNext { setup: None, issued: o.req.map(|r| r.stream), returned: e.rsp_stream };
         if !self.started {
-            if let Some(h) = m.hdr.checked() {
-                let wb = m.cfg.mem.word_bytes as u64;
+            if let Some(h) = i.hdr {
+                let wb = i.word_bytes as u64;
                 n.setup = Some(StreamSetup {
                     vtx_next: 96 / wb,
                     vtx_end: if h.cmd_off > 96 { h.cmd_off.div_ceil(wb) } else { 96 / wb },
@@ -265,7 +232,7 @@ pub struct FetchNext {
 /// A word FIFO (ring buffer) between the memory return path and a consumer.
 #[derive(Clone, Debug)]
 pub struct WordFifo {
-    buf: Vec<(u64, u128)>,
+    buf: Vec<Word>,
     head: usize,
     len: u32,
     stream: StreamId,
@@ -273,7 +240,7 @@ pub struct WordFifo {
 
 /// A word FIFO's next state: the word pushed and whether the front is popped.
 pub struct FifoNext {
-    push: Option<(u64, u128)>,
+    push: Option<Word>,
     pop: bool,
 }
 
@@ -294,37 +261,42 @@ impl WordFifo {
     }
     /// The front word `(address, data)`.
     #[inline]
-    pub fn front(&self) -> Option<(u64, u128)> {
+    pub fn front(&self) -> Option<Word> {
         if self.len > 0 {
             Some(self.buf[self.head])
         } else {
             None
         }
     }
-    /// `pop`: the consumer takes the front word this cycle.
+    /// The outputs: count and front word.
     #[inline]
-    pub fn next(&self, w: &Wires, pop: bool) -> FifoNext {
-        let push = match w.mem {
+    pub fn out(&self) -> FifoOut {
+        FifoOut { count: self.len, front: self.front() }
+    }
+    /// Phase B: the response's word pushed when it is this FIFO's stream, the front popped.
+    #[inline]
+    pub fn next(&self, i: &FifoIn) -> FifoNext {
+        let push = match i.rsp {
             Some(r) if r.stream == self.stream => Some((r.addr, r.data)),
             _ => None,
         };
-        FifoNext { push, pop: pop && self.len > 0 }
+        FifoNext { push, pop: i.pop && self.len > 0 }
     }
     /// The clock edge.
     #[inline]
     pub fn commit(&mut self, n: FifoNext) {
-        self.commit_push(n.push.map(|(addr, data)| MemRsp { stream: self.stream, addr, data }).as_ref(), n.pop);
+        let rsp = n.push.map(|(addr, data)| MemRsp { stream: self.stream, addr, data });
+        self.commit_push(&FifoIn { rsp: rsp.as_ref(), pop: n.pop });
     }
-    /// The clock edge with the word taken straight from the memory's response wire (pushed when it
-    /// belongs to this FIFO's stream); `pop`: the consumer took the front word ([`WordFifo::next`]).
+    /// The clock edge straight from the inputs ([`WordFifo::next`] and [`WordFifo::commit`] in one).
     #[inline]
-    pub fn commit_push(&mut self, rsp: Option<&MemRsp>, pop: bool) {
+    pub fn commit_push(&mut self, i: &FifoIn) {
         let cap = self.buf.len();
-        if pop && self.len > 0 {
+        if i.pop && self.len > 0 {
             self.head = if self.head + 1 == cap { 0 } else { self.head + 1 };
             self.len -= 1;
         }
-        if let Some(r) = rsp {
+        if let Some(r) = i.rsp {
             // Credits guarantee room; a word that found none would be a model bug, so it is dropped
             // rather than overwriting (the equivalence tests would catch the loss).
             if r.stream == self.stream && (self.len as usize) < cap {

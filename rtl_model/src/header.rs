@@ -1,70 +1,10 @@
 //! The header unit: captures the 96 header bytes from the memory return path, checks them in one
 //! cycle (docs/format.md section 1) and holds the parsed fields for the other stages.
 
-use crate::fetch::StreamId;
-use crate::model::{Model, Wires};
+pub use crate::format::{id_bits, CRC_LEN, FLAG_COLOURS, FLAG_STATUS_BITS, HEADER_LEN, MAX_VERTICES};
+pub use crate::ports::Hdr;
+use crate::ports::{HdrIn, HdrOut, StreamId};
 use crate::types::{ErrorCode, HeaderCheck};
-
-/// Header length in bytes.
-pub const HEADER_LEN: u64 = 96;
-/// Length of the stored CRC-32 at the end of the stream.
-pub const CRC_LEN: u64 = 4;
-/// Header flag: every face command carries a status bit (STATUS_BITS).
-pub const FLAG_STATUS_BITS: u16 = 1;
-/// Header flag: vertex records carry a colour.
-pub const FLAG_COLOURS: u16 = 2;
-/// The largest vertex count: 2^31 - 2 (ids are below 2^31 - 2; 2^31 - 1 stays free).
-pub const MAX_VERTICES: u32 = (1 << 31) - 2;
-
-/// The parsed and checked header, with the values the stages derive from it.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Hdr {
-    /// Header flags (`FLAG_STATUS_BITS`, `FLAG_COLOURS`).
-    pub flags: u16,
-    /// Bits per quantized coordinate (1..=16).
-    pub quant_bits: u8,
-    /// Vertices in the vertex array, isolated ones included.
-    pub vertex_count: u32,
-    /// Triangles the command stream enumerates.
-    pub triangle_count: u32,
-    /// Commands, END included.
-    pub command_count: u32,
-    /// Components (START commands).
-    pub component_count: u32,
-    /// The largest frontier length the stream reaches.
-    pub max_frontier: u32,
-    /// Isolated vertices (the last records of the array, in no triangle).
-    pub isolated: u32,
-    /// Bits of the command stream.
-    pub command_bits: u64,
-    /// Bits per vertex record.
-    pub record_bits: u32,
-    /// Byte offset of the command stream.
-    pub cmd_off: u64,
-    /// Stream length in bytes.
-    pub len: u64,
-    /// Bits of an OLD id: max(1, ceil(log2 vertex_count)).
-    pub id_bits: u32,
-    /// Vertices NEW introduces: vertex_count - isolated.
-    pub traversed: u32,
-    /// Frontier limit: min(RAM depth, max_frontier).
-    pub limit: u64,
-    /// Watchdog budget in cycles (see docs/rtl.md).
-    pub budget: u64,
-}
-
-impl Hdr {
-    /// Faces carry a status bit.
-    #[inline]
-    pub fn status_bits(&self) -> bool {
-        self.flags & FLAG_STATUS_BITS != 0
-    }
-    /// Vertex records carry a colour.
-    #[inline]
-    pub fn colours(&self) -> bool {
-        self.flags & FLAG_COLOURS != 0
-    }
-}
 
 /// `hdr.state`: collecting, checking, checked (ok or bad).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -94,15 +34,6 @@ pub struct HeaderUnit {
 impl Default for HeaderUnit {
     fn default() -> Self {
         HeaderUnit { bytes: [0; 96], got: 0, state: HdrState::Collect }
-    }
-}
-
-/// Bits of an OLD id for `n` vertices: `max(1, ceil(log2 n))`.
-pub fn id_bits(n: u32) -> u32 {
-    if n <= 2 {
-        1
-    } else {
-        32 - (n - 1).leading_zeros()
     }
 }
 
@@ -229,22 +160,35 @@ impl HeaderUnit {
         }
     }
 
+    /// The outputs (registered).
+    #[inline]
+    pub fn out(&self) -> HdrOut<'_> {
+        HdrOut {
+            hdr: self.checked(),
+            error: match self.state {
+                HdrState::Bad(code, detail) => Some((code, detail)),
+                _ => None,
+            },
+            active: !matches!(self.state, HdrState::Collect | HdrState::Ok(_)),
+        }
+    }
+
     /// The next state, or None when it does not change (the common case, saving a copy).
     #[inline]
-    pub fn next(&self, m: &Model, w: &Wires) -> Option<HeaderUnit> {
+    pub fn next(&self, i: &HdrIn) -> Option<HeaderUnit> {
         match self.state {
             HdrState::Collect | HdrState::Check => {}
             _ => return None,
         }
-        if self.state == HdrState::Collect && !w.mem.is_some_and(|r| r.stream == StreamId::Header) {
+        if self.state == HdrState::Collect && !i.rsp.is_some_and(|r| r.stream == StreamId::Header) {
             return None;
         }
         let mut n = *self;
         match self.state {
             HdrState::Collect => {
-                if let Some(r) = w.mem {
+                if let Some(r) = i.rsp {
                     if r.stream == StreamId::Header {
-                        let wb = m.cfg.mem.word_bytes as usize;
+                        let wb = i.word_bytes as usize;
                         let base = r.addr as usize * wb;
                         for i in 0..wb {
                             let a = base + i;
@@ -260,13 +204,7 @@ impl HeaderUnit {
                 }
             }
             HdrState::Check => {
-                n.state = match check_header(
-                    &self.bytes,
-                    m.image.len() as u64,
-                    m.cfg.frontier.depth,
-                    m.cfg.mem.read_latency,
-                    m.cfg.mem.word_bytes,
-                ) {
+                n.state = match check_header(&self.bytes, i.stream_len, i.depth, i.read_latency, i.word_bytes) {
                     Ok(h) => HdrState::Ok(h),
                     Err((c, d)) => HdrState::Bad(c, d),
                 }
@@ -339,11 +277,5 @@ mod tests {
         let mut b = [0u8; 96];
         b.copy_from_slice(&s[..96]);
         assert_eq!(check_header(&b, s.len() as u64, 2, 16, 8), Err((ErrorCode::FrontierOverflow, (4 << 32) | 2)));
-    }
-
-    #[test]
-    fn id_bits_rule() {
-        assert_eq!([0, 1, 2, 3, 4, 5, 8, 9].map(id_bits), [1, 1, 1, 2, 2, 3, 3, 4]);
-        assert_eq!(id_bits(MAX_VERTICES), 31);
     }
 }

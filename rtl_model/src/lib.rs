@@ -8,13 +8,16 @@
 
 pub mod bits;
 pub mod config;
+pub mod control;
 pub mod crc;
 pub mod decoder;
 pub mod fetch;
+pub mod format;
 pub mod frontier;
 pub mod header;
 pub mod model;
 pub mod output;
+pub mod ports;
 pub mod probe;
 pub mod stream;
 pub mod types;

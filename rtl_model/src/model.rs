@@ -7,13 +7,18 @@
 //! which stages are evaluated within a phase cannot change the result (see `clock_in_order`).
 
 use crate::config::Config;
+pub use crate::control::Control;
 use crate::crc::CrcUnit;
-use crate::decoder::{DecOut, Decoder};
-use crate::fetch::{Fetch, MemReq, MemRsp, Memory, StreamId, WordFifo};
+use crate::decoder::Decoder;
+use crate::fetch::{Fetch, Memory, StreamId, WordFifo};
 use crate::frontier::{CmdQueue, FcPlan, FrontierCtl, FrontierRam};
-use crate::header::{HdrState, HeaderUnit};
-use crate::output::{AsmOut, Assembly, OutPort, TriFifo, VertexChannel, VtxOut};
-use crate::types::{Cycle, ErrorCode, ErrorInfo, Inputs, Outputs, Perf, Stall, Triangle, VertexRecord};
+use crate::header::HeaderUnit;
+use crate::output::{Assembly, TriFifo, VertexChannel};
+use crate::ports::{
+    AsmEdgeIn, AsmIn, AsmOut, CmdqIn, CrcIn, CtlIn, DecIn, DecOut, FcIn, FetchEdgeIn, FetchIn, FetchOut, FifoIn, HdrIn,
+    MemEdgeIn, MemIn, MemOut, OfifoEdgeIn, OfifoIn, OutPort, VtxIn, VtxOut,
+};
+use crate::types::{Cycle, ErrorCode, ErrorInfo, Inputs, Outputs, Perf, Triangle, VertexRecord};
 
 /// Phase A outputs: every wire between stages in one cycle.
 #[derive(Clone, Copy, Debug)]
@@ -21,18 +26,18 @@ pub struct Wires {
     /// This cycle's inputs.
     pub inp: Inputs,
     /// FETCH: the memory request issued.
-    pub fetch: Option<MemReq>,
-    /// The memory response returned.
-    pub mem: Option<MemRsp>,
+    pub fetch: FetchOut,
+    /// MEM: the memory response returned.
+    pub mem: MemOut,
     /// DEC's outputs.
     pub dec: DecOut,
-    /// FC's plan: combinational outputs and next registers.
+    /// FC's plan: outputs and next registers.
     pub fc: FcPlan,
     /// ASM's outputs.
     pub asm: AsmOut,
-    /// The triangle port (output FIFO head).
+    /// OFIFO: the triangle port.
     pub out: OutPort,
-    /// The vertex port.
+    /// VTX: the vertex port.
     pub vtx: VtxOut,
 }
 
@@ -42,8 +47,8 @@ impl Wires {
     fn hold(inp: Inputs, m: &Model) -> Wires {
         Wires {
             inp,
-            fetch: None,
-            mem: None,
+            fetch: FetchOut::default(),
+            mem: MemOut::default(),
             dec: DecOut::default(),
             fc: FcPlan::hold(&m.fc.regs),
             asm: AsmOut::default(),
@@ -51,145 +56,6 @@ impl Wires {
             vtx: VtxOut::default(),
         }
     }
-}
-
-/// Error register, done flag, counters and watchdog.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Control {
-    /// The sticky error register.
-    pub err: ErrorInfo,
-    /// `done`: the stream decoded, checked and delivered.
-    pub done: bool,
-    /// The performance counters.
-    pub perf: Perf,
-    /// Cycles since the last progress anywhere.
-    pub idle: u64,
-    /// Cycles charged against the watchdog budget (all but those the downstream or the memory stalls).
-    pub charged: u64,
-}
-
-impl Control {
-    /// `done` or an error: everything halts.
-    pub fn halted(&self) -> bool {
-        self.done || self.err.code != ErrorCode::None
-    }
-
-    /// Phase B: the error register, done and watchdog decisions (the counters' next values are
-    /// `current + increments from the wires`, applied in `commit`).
-    #[inline(always)]
-    fn next(&self, m: &Model, w: &Wires) -> CtlNext {
-        let mut n = CtlNext { count: !self.halted(), err: None, done: false, idle: self.idle, charged: self.charged };
-        if self.halted() {
-            return n;
-        }
-        let progress = w.mem.is_some()
-            || w.dec.push.is_some()
-            || w.fc.stall == Stall::None
-            || w.fc.rotations + w.fc.compactions > 0
-            || w.asm.emit
-            || w.asm.suppress
-            || w.out.fire
-            || w.vtx.record.is_some()
-            || w.vtx.fire
-            || (m.crc.v_complete && m.crc.zeros_left > 0)
-            || !matches!(m.hdr.state, HdrState::Collect | HdrState::Ok(_));
-        n.idle = if progress { 0 } else { self.idle + 1 };
-        // Cycles the environment holds the decoder (downstream back-pressure, a busy memory) are not
-        // charged against the cycle budget.
-        let pressured = (w.out.valid & !w.inp.tri_ready) | (w.vtx.valid & !w.inp.vtx_ready) | !w.inp.mem_ready;
-        if !pressured {
-            n.charged += 1;
-        }
-        let cyc = m.cycle;
-        let set = |code: ErrorCode, command: u64, bit: u64, detail: u64| {
-            Some(ErrorInfo { code, cycle: cyc, command, bit, detail })
-        };
-        // Sources in priority order (at most one can be new in a cycle but the order is fixed anyway).
-        if let HdrState::Bad(code, detail) = m.hdr.state {
-            n.err = set(code, 0, 0, detail);
-        } else if let Some((code, cmd, bit, d)) = w.fc.error {
-            n.err = set(code, cmd, bit, d);
-        } else if n.idle > m.cfg.watchdog_idle_cycles || n.charged > m.budget() {
-            n.err = set(ErrorCode::Watchdog, m.fc.regs.cmds, m.dec.pos, n.charged);
-        } else if m.fc.regs.ended {
-            if let (Some(h), Some(crc)) = (m.hdr.checked(), m.crc.result(m)) {
-                if crc != m.crc.stored() {
-                    n.err = set(
-                        ErrorCode::Integrity,
-                        m.fc.regs.cmds,
-                        m.dec.pos,
-                        ((crc as u64) << 32) | m.crc.stored() as u64,
-                    );
-                } else {
-                    // done: END retired, CRC good, every triangle and vertex record delivered.
-                    n.done = m.asm.slot.is_none()
-                        && m.ofifo.is_empty()
-                        && !w.asm.emit
-                        && m.vtx.delivered == h.vertex_count as u64
-                        && m.vtx.fifo_len() == 0;
-                }
-            }
-        }
-        n
-    }
-
-    #[inline(always)]
-    fn commit(&mut self, n: CtlNext, m_ended: bool, vbt: bool, w: &Wires) {
-        if !n.count {
-            return;
-        }
-        let p = &mut self.perf;
-        p.cycles += 1;
-        match w.fc.stall {
-            Stall::None => p.commands += 1,
-            Stall::InputStarvation => p.stall_input_starvation += 1,
-            // The output FIFO is full: the downstream's fault if it is not ready now, else the FIFO
-            // filled while its head waited for vertex records.
-            Stall::OutputBackpressure if w.out.vertex_wait || (w.inp.tri_ready && vbt) => p.stall_vertex_wait += 1,
-            Stall::OutputBackpressure => p.stall_output_backpressure += 1,
-            Stall::FrontierHazard => p.stall_frontier_hazard += 1,
-            Stall::ImplicitStep => p.stall_implicit_step += 1,
-            Stall::VertexWait => p.stall_vertex_wait += 1,
-            Stall::Other => {
-                // After END only the drain is left: charge the downstream if it is the cause.
-                if m_ended && ((w.out.valid && !w.inp.tri_ready) || (w.vtx.valid && !w.inp.vtx_ready)) {
-                    p.stall_output_backpressure += 1
-                } else {
-                    p.stall_other += 1
-                }
-            }
-        }
-        let steps = (w.fc.rotations + w.fc.compactions) as u64;
-        if steps > 0 {
-            p.rotations += w.fc.rotations as u64;
-            p.compactions += w.fc.compactions as u64;
-            p.implicit_steps += steps;
-        }
-        p.ref_ram_reads += (w.fc.stall == Stall::None && w.fc.ref_ram) as u64;
-        p.ref_ram_waits += w.fc.ref_wait as u64;
-        p.triangles += w.asm.emit as u64;
-        p.suppressed += w.asm.suppress as u64;
-        p.mem_requests += w.fetch.is_some() as u64;
-        p.vertices += w.vtx.fire as u64;
-        p.vertex_wait_cycles += w.out.vertex_wait as u64;
-        p.max_frontier = p.max_frontier.max(w.fc.len_after_cmd);
-        self.idle = n.idle;
-        self.charged = n.charged;
-        if let Some(e) = n.err {
-            self.err = e;
-        }
-        self.done = n.done;
-    }
-}
-
-/// Control's next-state decisions.
-#[derive(Clone, Copy, Debug)]
-pub struct CtlNext {
-    count: bool,
-    err: Option<ErrorInfo>,
-    done: bool,
-    idle: u64,
-    charged: u64,
 }
 
 /// The cycle model of the decoder, with its memory holding one stream.
@@ -295,35 +161,153 @@ impl Model {
         w
     }
 
+    // The stages' inputs, from the other stages' registers and outputs: the only wiring there is.
+
+    #[inline]
+    fn mem_in(&self) -> MemIn<'_> {
+        MemIn { image: &self.image, word_bytes: self.cfg.mem.word_bytes }
+    }
+    #[inline]
+    fn fetch_in(&self, inp: &Inputs) -> FetchIn<'_> {
+        FetchIn {
+            halted: self.ctl.halted(),
+            mem_ready: inp.mem_ready,
+            hdr: self.hdr.checked(),
+            cfifo_count: self.cfifo.len(),
+            vfifo_count: self.vfifo.len(),
+            word_bytes: self.cfg.mem.word_bytes,
+            max_outstanding: self.cfg.mem.max_outstanding,
+            cmd_fifo_words: self.cfg.cmd_fifo_words,
+            vtx_fifo_words: self.cfg.vtx_fifo_words,
+        }
+    }
+    #[inline]
+    fn hdr_in<'a>(&'a self, w: &'a Wires) -> HdrIn<'a> {
+        HdrIn {
+            rsp: w.mem.rsp.as_ref(),
+            stream_len: self.image.len() as u64,
+            word_bytes: self.cfg.mem.word_bytes,
+            depth: self.cfg.frontier.depth,
+            read_latency: self.cfg.mem.read_latency,
+        }
+    }
+    #[inline]
+    fn crc_in<'a>(&'a self, w: &'a Wires) -> CrcIn<'a> {
+        CrcIn { hdr: self.hdr.checked(), rsp: w.mem.rsp.as_ref(), word_bytes: self.cfg.mem.word_bytes }
+    }
+    #[inline]
+    fn dec_in(&self) -> DecIn<'_> {
+        DecIn {
+            hdr: self.hdr.checked(),
+            halted: self.ctl.halted(),
+            cmdq_ready: self.cmdq.len() < self.cfg.cmd_queue,
+            cfifo: self.cfifo.front(),
+            word_bytes: self.cfg.mem.word_bytes,
+        }
+    }
+    #[inline]
+    fn fc_in(&self) -> FcIn<'_> {
+        FcIn {
+            hdr: self.hdr.checked(),
+            halted: self.ctl.halted(),
+            cmd: self.cmdq.get(0),
+            cmd_next: self.cmdq.get(1),
+            ram_q: &self.fram.q,
+            asm_ready: self.asm.ready(&self.asm_in()),
+            cfg: &self.cfg.frontier,
+        }
+    }
+    #[inline]
+    fn asm_in(&self) -> AsmIn {
+        AsmIn { ofifo_count: self.ofifo.len(), out_fifo: self.cfg.out_fifo }
+    }
+    #[inline]
+    fn ofifo_in(&self, inp: &Inputs) -> OfifoIn {
+        OfifoIn {
+            halted: self.ctl.halted(),
+            tri_ready: inp.tri_ready,
+            vtx_delivered: self.vtx.delivered,
+            vertex_before_triangle: self.cfg.vertex_before_triangle,
+        }
+    }
+    #[inline]
+    fn vtx_in(&self, inp: &Inputs) -> VtxIn<'_> {
+        VtxIn {
+            hdr: self.hdr.checked(),
+            halted: self.ctl.halted(),
+            vtx_ready: inp.vtx_ready,
+            vfifo: self.vfifo.front(),
+            word_bytes: self.cfg.mem.word_bytes,
+        }
+    }
+    #[inline]
+    fn ctl_in<'a>(&'a self, w: &'a Wires) -> CtlIn<'a> {
+        let hdr = self.hdr.out();
+        CtlIn {
+            inp: w.inp,
+            cycle: self.cycle,
+            mem_req: w.fetch.req.is_some(),
+            mem_rsp: w.mem.rsp.is_some(),
+            hdr,
+            crc: self.crc.out(hdr.hdr),
+            dec: &w.dec,
+            dec_pos: self.dec.pos,
+            fc: &w.fc.out,
+            fc_cmds: self.fc.regs.cmds,
+            fc_ended: self.fc.regs.ended,
+            asm: &w.asm,
+            asm_empty: self.asm.slot.is_none(),
+            out: &w.out,
+            ofifo_empty: self.ofifo.is_empty(),
+            vtx: &w.vtx,
+            vtx_delivered: self.vtx.delivered,
+            vtx_fifo_count: self.vtx.fifo_len(),
+            budget: self.budget(),
+            watchdog_idle_cycles: self.cfg.watchdog_idle_cycles,
+            vertex_before_triangle: self.cfg.vertex_before_triangle,
+        }
+    }
+    #[inline]
+    fn fetch_edge(w: &Wires) -> FetchEdgeIn {
+        FetchEdgeIn { rsp_stream: w.mem.rsp.map(|r| r.stream) }
+    }
+    #[inline]
+    fn fifo_in(w: &Wires, pop: bool) -> FifoIn<'_> {
+        FifoIn { rsp: w.mem.rsp.as_ref(), pop }
+    }
+    #[inline]
+    fn cmdq_in(w: &Wires) -> CmdqIn<'_> {
+        CmdqIn { push: w.dec.push.as_ref(), pop: w.fc.out.pop_cmd }
+    }
+
     /// Phase A, fixed order, into `w` (built by [`Wires::hold`]): every stage writes its outputs in
     /// place.
     #[inline]
     fn comb(&self, w: &mut Wires) {
         let inp = w.inp;
-        w.fetch = self.fetch.comb(self).filter(|_| inp.mem_ready);
-        w.mem = self.mem.comb(self);
+        w.fetch = self.fetch.comb(&self.fetch_in(&inp));
+        w.mem = self.mem.comb(&self.mem_in());
         w.dec = DecOut::default();
-        self.dec.comb_into(self, &mut w.dec);
-        self.fc.comb_into(self, &mut w.fc);
-        w.asm = self.asm.comb(self);
-        w.out = self.ofifo.comb(self, &inp);
-        w.vtx = self.vtx.comb(self, &inp);
+        self.dec.comb_into(&self.dec_in(), &mut w.dec);
+        self.fc.comb_into(&self.fc_in(), &mut w.fc);
+        w.asm = self.asm.comb(&self.asm_in());
+        w.out = self.ofifo.comb(&self.ofifo_in(&inp));
+        w.vtx = self.vtx.comb(&self.vtx_in(&inp));
     }
 
     /// Phases B and C.
     #[inline]
-    fn update(&mut self, w: &Wires) {
-        let ended = self.fc.regs.ended;
-        let mem = self.mem.next(w);
-        let fetch = self.fetch.next(self, w);
-        let hdr = self.hdr.next(self, w);
-        let crc = self.crc.next(self, w);
-        let dec = self.dec.next(self, w);
-        let fc = self.fc.next(w);
-        let asm = self.asm.next(self, w);
-        let out = self.ofifo.next(&self.asm, w);
-        let vtx = self.vtx.next(self, w);
-        let ctl = self.ctl.next(self, w);
+    pub(crate) fn update(&mut self, w: &Wires) {
+        let mem = self.mem.next(&MemEdgeIn { req: w.fetch.req });
+        let fetch = self.fetch.next(&self.fetch_in(&w.inp), &w.fetch, &Self::fetch_edge(w));
+        let hdr = self.hdr.next(&self.hdr_in(w));
+        let crc = self.crc.next(&self.crc_in(w));
+        let dec = self.dec.next(&self.dec_in(), &w.dec);
+        let fc = self.fc.next(&w.fc);
+        let asm = self.asm.next(&self.asm_in(), &AsmEdgeIn { load: w.fc.out.tri.as_ref() });
+        let out = self.ofifo.next(&w.out, &OfifoEdgeIn { push: self.asm.emitted(&w.asm) });
+        let vtx = self.vtx.next(&self.vtx_in(&w.inp), &w.vtx);
+        let ctl = self.ctl.next(&self.ctl_in(w));
         self.mem.commit(mem);
         self.fetch.commit(fetch);
         if let Some(h) = hdr {
@@ -332,28 +316,28 @@ impl Model {
         if let Some(c) = crc {
             self.crc = c;
         }
-        self.cfifo.commit_push(w.mem.as_ref(), w.dec.take);
-        self.vfifo.commit_push(w.mem.as_ref(), w.vtx.take);
+        self.cfifo.commit_push(&Self::fifo_in(w, w.dec.take));
+        self.vfifo.commit_push(&Self::fifo_in(w, w.vtx.take));
         self.dec.commit(dec);
-        self.cmdq.commit_push(w.dec.push.as_ref(), w.fc.pop_cmd);
+        self.cmdq.commit_push(&Self::cmdq_in(w));
         self.fc.commit(fc);
-        self.fram.commit(&w.fc.ports);
+        self.fram.commit(&w.fc.out.ports);
         self.ofifo.commit(out);
         self.asm.commit(asm);
         self.vtx.commit(vtx);
-        self.ctl.commit(ctl, ended, self.cfg.vertex_before_triangle, w);
+        self.ctl.commit(ctl);
         self.cycle.0 += 1;
     }
 
     /// The cycle's transfers at the ports (before the clock edge: they read the registers that drive
     /// them); `done` and `error` are filled in after the edge by [`Model::registered`].
     #[inline]
-    fn transfers(&self, w: &Wires) -> Outputs {
+    pub(crate) fn transfers(&self, w: &Wires) -> Outputs {
         Outputs {
             tri: if w.out.fire { self.ofifo.front() } else { None },
             vtx: if w.vtx.fire { self.vtx.front() } else { None },
             suppressed: self.asm.suppressed(&w.asm),
-            retired: w.fc.retired,
+            retired: w.fc.out.retired,
             done: false,
             error: false,
         }
@@ -361,19 +345,28 @@ impl Model {
 
     /// `done` and `error` after the clock edge.
     #[inline]
-    fn registered(&self, mut o: Outputs) -> Outputs {
-        o.done = self.ctl.done;
-        o.error = self.ctl.err.code != ErrorCode::None;
+    pub(crate) fn registered(&self, mut o: Outputs) -> Outputs {
+        let c = self.ctl.out();
+        o.done = c.done;
+        o.error = c.error;
         o
+    }
+
+    /// Applies a synchronous reset when `inp.rst` is set (then the cycle is over); for the clocks.
+    #[inline]
+    pub(crate) fn reset_if(&mut self, inp: &Inputs) -> bool {
+        self.scratch = None;
+        if inp.rst {
+            self.reset();
+        }
+        inp.rst
     }
 
     /// One clock cycle. The returned transfers happened in this cycle; `done` and `error` are the
     /// registers after its clock edge.
     #[inline(always)]
     pub fn clock(&mut self, inp: Inputs) -> Outputs {
-        self.scratch = None;
-        if inp.rst {
-            self.reset();
+        if self.reset_if(&inp) {
             return Outputs::default();
         }
         let mut w = Wires::hold(inp, self);
@@ -383,76 +376,33 @@ impl Model {
         self.registered(o)
     }
 
-    /// One clock cycle, reporting every probe signal's value in this cycle (registers as they were
-    /// during the cycle, wires as computed in it) to `sink` before the clock edge.
-    pub fn clock_probed(&mut self, inp: Inputs, sink: &mut dyn FnMut(Cycle, &[u64])) -> Outputs {
-        self.scratch = None;
-        if inp.rst {
-            self.reset();
-            return Outputs::default();
-        }
-        let w = self.comb_for_probe(inp);
-        let mut vals = Vec::with_capacity(crate::probe::signals().len());
-        crate::probe::sample(self, &w, &mut vals);
-        sink(self.cycle, &vals);
-        let o = self.transfers(&w);
-        self.update(&w);
-        self.registered(o)
-    }
-
     /// One clock cycle with the stages of phase A and of phase B evaluated in the given orders
     /// (permutations of `0..STAGES.len()`). For tests: the result must not depend on them.
     pub fn clock_in_order(&mut self, inp: Inputs, order_a: &[usize], order_b: &[usize]) -> Outputs {
-        self.scratch = None;
-        if inp.rst {
-            self.reset();
+        if self.reset_if(&inp) {
             return Outputs::default();
         }
-        let (mut fetch, mut mem, mut dec, mut fc, mut asm, mut out, mut vtx) =
-            (None, None, None, None, None, None, None);
-        for &s in order_a {
-            match STAGES[s] {
-                "fetch" => fetch = Some(if inp.mem_ready { self.fetch.comb(self) } else { None }),
-                "mem" => mem = Some(self.mem.comb(self)),
-                "dec" => dec = Some(self.dec.comb(self)),
-                "fc" => fc = Some(self.fc.comb(self)),
-                "asm" => asm = Some(self.asm.comb(self)),
-                "out" => out = Some(self.ofifo.comb(self, &inp)),
-                "vtx" => vtx = Some(self.vtx.comb(self, &inp)),
-                _ => {} // registered-output-only stages
-            }
-        }
-        let w = Wires {
-            inp,
-            fetch: fetch.expect("order_a names every stage"),
-            mem: mem.expect("order_a names every stage"),
-            dec: dec.expect("order_a names every stage"),
-            fc: fc.expect("order_a names every stage"),
-            asm: asm.expect("order_a names every stage"),
-            out: out.expect("order_a names every stage"),
-            vtx: vtx.expect("order_a names every stage"),
-        };
+        let w = self.comb_in_order(inp, order_a);
         let (mut n_mem, mut n_fetch, mut n_hdr, mut n_crc, mut n_cf, mut n_vf) = (None, None, None, None, None, None);
         let (mut n_dec, mut n_q, mut n_fc, mut n_asm, mut n_out, mut n_vtx) = (None, None, None, None, None, None);
         for &s in order_b {
             match STAGES[s] {
-                "mem" => n_mem = Some(self.mem.next(&w)),
-                "fetch" => n_fetch = Some(self.fetch.next(self, &w)),
-                "hdr" => n_hdr = Some(self.hdr.next(self, &w)),
-                "crc" => n_crc = Some(self.crc.next(self, &w)),
-                "cfifo" => n_cf = Some(self.cfifo.next(&w, w.dec.take)),
-                "vfifo" => n_vf = Some(self.vfifo.next(&w, w.vtx.take)),
-                "dec" => n_dec = Some(self.dec.next(self, &w)),
-                "cmdq" => n_q = Some(self.cmdq.next(&w)),
-                "fc" => n_fc = Some(self.fc.next(&w)),
-                "asm" => n_asm = Some(self.asm.next(self, &w)),
-                "out" => n_out = Some(self.ofifo.next(&self.asm, &w)),
-                "vtx" => n_vtx = Some(self.vtx.next(self, &w)),
+                "mem" => n_mem = Some(self.mem.next(&MemEdgeIn { req: w.fetch.req })),
+                "fetch" => n_fetch = Some(self.fetch.next(&self.fetch_in(&w.inp), &w.fetch, &Self::fetch_edge(&w))),
+                "hdr" => n_hdr = Some(self.hdr.next(&self.hdr_in(&w))),
+                "crc" => n_crc = Some(self.crc.next(&self.crc_in(&w))),
+                "cfifo" => n_cf = Some(self.cfifo.next(&Self::fifo_in(&w, w.dec.take))),
+                "vfifo" => n_vf = Some(self.vfifo.next(&Self::fifo_in(&w, w.vtx.take))),
+                "dec" => n_dec = Some(self.dec.next(&self.dec_in(), &w.dec)),
+                "cmdq" => n_q = Some(self.cmdq.next(&Self::cmdq_in(&w))),
+                "fc" => n_fc = Some(self.fc.next(&w.fc)),
+                "asm" => n_asm = Some(self.asm.next(&self.asm_in(), &AsmEdgeIn { load: w.fc.out.tri.as_ref() })),
+                "out" => n_out = Some(self.ofifo.next(&w.out, &OfifoEdgeIn { push: self.asm.emitted(&w.asm) })),
+                "vtx" => n_vtx = Some(self.vtx.next(&self.vtx_in(&w.inp), &w.vtx)),
                 _ => unreachable!(),
             }
         }
-        let ctl = self.ctl.next(self, &w);
-        let ended = self.fc.regs.ended;
+        let ctl = self.ctl.next(&self.ctl_in(&w));
         let o = self.transfers(&w);
         let e = "order_b names every stage";
         self.mem.commit(n_mem.expect(e));
@@ -468,13 +418,42 @@ impl Model {
         self.dec.commit(n_dec.expect(e));
         self.cmdq.commit(n_q.expect(e));
         self.fc.commit(n_fc.expect(e));
-        self.fram.commit(&w.fc.ports);
+        self.fram.commit(&w.fc.out.ports);
         self.ofifo.commit(n_out.expect(e));
         self.asm.commit(n_asm.expect(e));
         self.vtx.commit(n_vtx.expect(e));
-        self.ctl.commit(ctl, ended, self.cfg.vertex_before_triangle, &w);
+        self.ctl.commit(ctl);
         self.cycle.0 += 1;
         self.registered(o)
+    }
+
+    /// Phase A with the stages evaluated in `order` (for [`Model::clock_in_order`]).
+    fn comb_in_order(&self, inp: Inputs, order: &[usize]) -> Wires {
+        let (mut fetch, mut mem, mut dec, mut fc, mut asm, mut out, mut vtx) =
+            (None, None, None, None, None, None, None);
+        for &s in order {
+            match STAGES[s] {
+                "fetch" => fetch = Some(self.fetch.comb(&self.fetch_in(&inp))),
+                "mem" => mem = Some(self.mem.comb(&self.mem_in())),
+                "dec" => dec = Some(self.dec.comb(&self.dec_in())),
+                "fc" => fc = Some(self.fc.comb(&self.fc_in())),
+                "asm" => asm = Some(self.asm.comb(&self.asm_in())),
+                "out" => out = Some(self.ofifo.comb(&self.ofifo_in(&inp))),
+                "vtx" => vtx = Some(self.vtx.comb(&self.vtx_in(&inp))),
+                _ => {} // registered-output-only stages
+            }
+        }
+        let e = "order_a names every stage";
+        Wires {
+            inp,
+            fetch: fetch.expect(e),
+            mem: mem.expect(e),
+            dec: dec.expect(e),
+            fc: fc.expect(e),
+            asm: asm.expect(e),
+            out: out.expect(e),
+            vtx: vtx.expect(e),
+        }
     }
 
     /// Runs to `done` or `error` (the watchdog bounds the run) with the downstream's readiness from

@@ -1,9 +1,9 @@
 //! Triangle assembly (the status-bit filter), the triangle output FIFO and the vertex channel.
 
-use crate::bits::BitBuf;
-use crate::fetch::wrap;
-use crate::model::{Model, Wires};
-use crate::types::{Inputs, Triangle, VertexRecord};
+use crate::bits::{wrap, BitBuf};
+use crate::ports::{AsmEdgeIn, AsmIn, OfifoEdgeIn, OfifoIn, VtxIn};
+pub use crate::ports::{AsmOut, OutPort, VtxOut};
+use crate::types::{Triangle, VertexRecord};
 
 /// Triangle assembly: one register behind the execute stage. A live face moves on into the output
 /// FIFO; a deleted one (status bit set) is dropped here and counted as suppressed.
@@ -13,50 +13,40 @@ pub struct Assembly {
     pub slot: Option<Triangle>,
 }
 
-/// The assembly register's outputs this cycle. The face itself is the register's content
-/// ([`Assembly::slot`]): the flags say where it goes.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct AsmOut {
-    /// The slot's face goes into the output FIFO this cycle.
-    pub emit: bool,
-    /// The slot's face is dropped by the status-bit filter this cycle.
-    pub suppress: bool,
-}
-
 impl Assembly {
     /// The slot empties this cycle (registered state only, so the execute stage may use it).
     #[inline]
-    fn moves(&self, m: &Model) -> bool {
+    fn moves(&self, i: &AsmIn) -> bool {
         match self.slot {
-            Some(t) => t.deleted || m.ofifo.len() < m.cfg.out_fifo,
+            Some(t) => t.deleted || i.ofifo_count < i.out_fifo,
             None => false,
         }
     }
     /// `asm.ready` towards the execute stage.
     #[inline]
-    pub fn ready(&self, m: &Model) -> bool {
-        self.slot.is_none() || self.moves(m)
+    pub fn ready(&self, i: &AsmIn) -> bool {
+        self.slot.is_none() || self.moves(i)
     }
     /// Phase A: the face moves on (emitted or suppressed) this cycle.
     #[inline]
-    pub fn comb(&self, m: &Model) -> AsmOut {
-        let moves = self.moves(m);
+    pub fn comb(&self, i: &AsmIn) -> AsmOut {
+        let moves = self.moves(i);
         let deleted = self.slot.is_some_and(|t| t.deleted);
-        AsmOut { emit: moves & !deleted, suppress: moves & deleted }
+        AsmOut { emit: moves & !deleted, suppress: moves & deleted, ready: self.slot.is_none() || moves }
     }
     /// The face that goes into the output FIFO this cycle.
     #[inline]
-    pub fn emitted(&self, w: &AsmOut) -> Option<Triangle> {
-        if w.emit {
-            self.slot
+    pub fn emitted(&self, o: &AsmOut) -> Option<&Triangle> {
+        if o.emit {
+            self.slot.as_ref()
         } else {
             None
         }
     }
     /// The face the status-bit filter drops this cycle.
     #[inline]
-    pub fn suppressed(&self, w: &AsmOut) -> Option<Triangle> {
-        if w.suppress {
+    pub fn suppressed(&self, o: &AsmOut) -> Option<Triangle> {
+        if o.suppress {
             self.slot
         } else {
             None
@@ -64,10 +54,10 @@ impl Assembly {
     }
     /// Phase B: load the execute stage's face, clear, or hold.
     #[inline]
-    pub fn next<'w>(&self, m: &Model, w: &'w Wires) -> AsmNext<'w> {
-        match &w.fc.tri {
+    pub fn next<'w>(&self, i: &AsmIn, e: &AsmEdgeIn<'w>) -> AsmNext<'w> {
+        match e.load {
             Some(t) => AsmNext::Load(t),
-            None if self.moves(m) => AsmNext::Clear,
+            None if self.moves(i) => AsmNext::Clear,
             None => AsmNext::Hold,
         }
     }
@@ -99,17 +89,6 @@ pub struct TriFifo {
     buf: Vec<Triangle>,
     head: usize,
     len: u32,
-}
-
-/// The triangle port's outputs in one cycle.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct OutPort {
-    /// `out.valid`: a triangle at the head, its vertices delivered.
-    pub valid: bool,
-    /// The head waits for its vertices' records.
-    pub vertex_wait: bool,
-    /// The head transfers this cycle (valid and ready).
-    pub fire: bool,
 }
 
 /// The output FIFO's next state: the face pushed and whether the head is popped.
@@ -145,27 +124,27 @@ impl TriFifo {
     }
     /// Phase A: the triangle port (valid, held for its vertices, transfer).
     #[inline]
-    pub fn comb(&self, m: &Model, inp: &Inputs) -> OutPort {
+    pub fn comb(&self, i: &OfifoIn) -> OutPort {
         let mut o = OutPort::default();
-        if m.ctl.halted() {
+        if i.halted {
             return o;
         }
         if self.len > 0 {
             let t = &self.buf[self.head];
             let maxv = t.v[0].max(t.v[1]).max(t.v[2]) as u64;
-            if m.cfg.vertex_before_triangle && maxv >= m.vtx.delivered {
+            if i.vertex_before_triangle && maxv >= i.vtx_delivered {
                 o.vertex_wait = true;
             } else {
                 o.valid = true;
-                o.fire = inp.tri_ready;
+                o.fire = i.tri_ready;
             }
         }
         o
     }
     /// Phase B: the assembly register's face pushed, the head popped when it transferred.
     #[inline]
-    pub fn next<'a>(&self, asm: &'a Assembly, w: &Wires) -> TriFifoNext<'a> {
-        TriFifoNext { push: if w.asm.emit { asm.slot.as_ref() } else { None }, pop: w.out.fire }
+    pub fn next<'a>(&self, o: &OutPort, e: &OfifoEdgeIn<'a>) -> TriFifoNext<'a> {
+        TriFifoNext { push: e.push, pop: o.fire }
     }
     /// The clock edge.
     #[inline]
@@ -197,19 +176,6 @@ pub struct VertexChannel {
     fifo: Vec<VertexRecord>,
     head: usize,
     len: u32,
-}
-
-/// The vertex channel's outputs in one cycle.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct VtxOut {
-    /// The unpacker takes the vertex FIFO's front word.
-    pub take: bool,
-    /// A record unpacked this cycle.
-    pub record: Option<VertexRecord>,
-    /// `vtx.valid`.
-    pub valid: bool,
-    /// The head record transfers this cycle.
-    pub fire: bool,
 }
 
 /// The vertex channel's next state as the changes the clock edge makes.
@@ -252,10 +218,10 @@ impl VertexChannel {
     }
     /// Phase A: the record unpacked, the word taken, the vertex port (valid, transfer).
     #[inline]
-    pub fn comb(&self, m: &Model, inp: &Inputs) -> VtxOut {
+    pub fn comb(&self, i: &VtxIn) -> VtxOut {
         let mut o = VtxOut::default();
-        let Some(h) = m.hdr.checked() else { return o };
-        if m.ctl.halted() || (self.produced == h.vertex_count && self.len == 0 && m.vfifo.is_empty()) {
+        let Some(h) = i.hdr else { return o };
+        if i.halted || (self.produced == h.vertex_count && self.len == 0 && i.vfifo.is_none()) {
             return o;
         }
         let rb = h.record_bits;
@@ -270,29 +236,29 @@ impl VertexChannel {
             o.record = Some(VertexRecord { index: self.produced, q, colour });
             used = rb;
         }
-        if !m.vfifo.is_empty() && self.buf.len() - used <= BitBuf::CAP - 128 {
+        if i.vfifo.is_some() && self.buf.len() - used <= BitBuf::CAP - 128 {
             o.take = true;
         }
         if self.len > 0 {
             o.valid = true;
-            o.fire = inp.vtx_ready;
+            o.fire = i.vtx_ready;
         }
         o
     }
     /// The next state, or None when nothing changes this cycle (the channel idles once the vertex
     /// array has been delivered).
     #[inline]
-    pub fn next(&self, m: &Model, w: &Wires) -> Option<VtxNext> {
-        if w.vtx.record.is_none() && !w.vtx.take && !w.vtx.fire {
+    pub fn next(&self, i: &VtxIn, o: &VtxOut) -> Option<VtxNext> {
+        if o.record.is_none() && !o.take && !o.fire {
             return None;
         }
-        let mut n = VtxNext { consume: 0, push: w.vtx.record, load: 0, load_bits: 0, pop: w.vtx.fire };
-        if w.vtx.record.is_some() {
-            n.consume = m.hdr.checked().map_or(0, |h| h.record_bits);
+        let mut n = VtxNext { consume: 0, push: o.record, load: 0, load_bits: 0, pop: o.fire };
+        if o.record.is_some() {
+            n.consume = i.hdr.map_or(0, |h| h.record_bits);
         }
-        if w.vtx.take {
-            if let (Some(h), Some((addr, data))) = (m.hdr.checked(), m.vfifo.front()) {
-                let wb = m.cfg.mem.word_bytes as u64;
+        if o.take {
+            if let (Some(h), Some((addr, data))) = (i.hdr, i.vfifo) {
+                let wb = i.word_bytes as u64;
                 let base = addr * wb;
                 let lo = base.max(96);
                 let hi = (base + wb).min(h.cmd_off);

@@ -3,7 +3,7 @@
 
 use crate::header::HdrState;
 use crate::model::{Model, Wires};
-use crate::types::Inputs;
+use crate::types::{Cycle, Inputs, Outputs};
 use std::sync::OnceLock;
 
 /// One probe signal.
@@ -55,14 +55,14 @@ fn visit_fetch(m: &Model, w: &Wires, f: &mut dyn FnMut(&'static str, u8, u64)) {
     f("top.done", 1, b(m.ctl.done));
     f("top.error", 1, b(m.ctl.err.code as u8 != 0));
     // memory port
-    f("mem.req_valid", 1, b(w.fetch.is_some()));
+    f("mem.req_valid", 1, b(w.fetch.req.is_some()));
     f("mem.req_ready", 1, b(w.inp.mem_ready));
-    f("mem.req_stream", 2, w.fetch.map_or(0, |r| r.stream as u64));
-    f("mem.req_addr", 32, w.fetch.map_or(0, |r| r.addr));
-    f("mem.rsp_valid", 1, b(w.mem.is_some()));
-    f("mem.rsp_stream", 2, w.mem.map_or(0, |r| r.stream as u64));
-    f("mem.rsp_addr", 32, w.mem.map_or(0, |r| r.addr));
-    f("mem.rsp_data_hi", 64, w.mem.map_or(0, |r| (r.data >> 64) as u64));
+    f("mem.req_stream", 2, w.fetch.req.map_or(0, |r| r.stream as u64));
+    f("mem.req_addr", 32, w.fetch.req.map_or(0, |r| r.addr));
+    f("mem.rsp_valid", 1, b(w.mem.rsp.is_some()));
+    f("mem.rsp_stream", 2, w.mem.rsp.map_or(0, |r| r.stream as u64));
+    f("mem.rsp_addr", 32, w.mem.rsp.map_or(0, |r| r.addr));
+    f("mem.rsp_data_hi", 64, w.mem.rsp.map_or(0, |r| (r.data >> 64) as u64));
     f("mem.outstanding", 16, m.mem.in_flight() as u64);
     f("fetch.cmd_addr", 32, m.fetch.cmd_next);
     f("fetch.vtx_addr", 32, m.fetch.vtx_next);
@@ -107,13 +107,13 @@ fn visit_decoder(m: &Model, w: &Wires, f: &mut dyn FnMut(&'static str, u8, u64))
 fn visit_frontier(m: &Model, w: &Wires, f: &mut dyn FnMut(&'static str, u8, u64)) {
     let r = &m.fc.regs;
     let pos_mask = m.cfg.frontier.depth as u64 - 1;
-    f("fc.retire", 1, b(w.fc.retired.is_some()));
-    f("fc.retire_opcode", 4, w.fc.retired.map_or(0, |x| x.1 as u64));
-    f("fc.stall_cause", 3, w.fc.stall as u64);
-    f("fc.steps", 5, (w.fc.rotations + w.fc.compactions) as u64);
-    f("fc.rotate", 1, b(w.fc.rotations > 0));
-    f("fc.compact", 5, w.fc.compactions as u64);
-    f("fc.ref_wait", 1, b(w.fc.ref_wait));
+    f("fc.retire", 1, b(w.fc.out.retired.is_some()));
+    f("fc.retire_opcode", 4, w.fc.out.retired.map_or(0, |x| x.1 as u64));
+    f("fc.stall_cause", 3, w.fc.out.stall as u64);
+    f("fc.steps", 5, (w.fc.out.rotations + w.fc.out.compactions) as u64);
+    f("fc.rotate", 1, b(w.fc.out.rotations > 0));
+    f("fc.compact", 5, w.fc.out.compactions as u64);
+    f("fc.ref_wait", 1, b(w.fc.out.ref_wait));
     f("frontier.head", 24, r.h & pos_mask);
     f("frontier.tail", 24, r.t & pos_mask);
     f("frontier.len", 25, r.t - r.h);
@@ -140,7 +140,7 @@ fn visit_frontier(m: &Model, w: &Wires, f: &mut dyn FnMut(&'static str, u8, u64)
     f("frontier.refill_ptr", 24, r.rf & pos_mask);
     f("frontier.wb_ptr", 24, r.wp & pos_mask);
     for (bank, nm) in [(0usize, &BANK0), (1, &BANK1)] {
-        let p = &w.fc.ports;
+        let p = &w.fc.out.ports;
         let q = &m.fram.q[bank];
         f(nm[0], 1, b(p.rd[bank].is_some()));
         f(nm[1], 24, p.rd[bank].map_or(0, |x| m.fram.addr(x) as u64));
@@ -156,7 +156,7 @@ fn visit_frontier(m: &Model, w: &Wires, f: &mut dyn FnMut(&'static str, u8, u64)
 /// ASM, OFIFO and the triangle port, VFIFO and the vertex port.
 fn visit_output(m: &Model, w: &Wires, f: &mut dyn FnMut(&'static str, u8, u64)) {
     f("asm.valid", 1, b(m.asm.slot.is_some()));
-    f("asm.ready", 1, b(m.asm.ready(m)));
+    f("asm.ready", 1, b(w.asm.ready));
     f("asm.deleted", 1, m.asm.slot.map_or(0, |t| b(t.deleted)));
     f("asm.suppress", 1, b(w.asm.suppress));
     f("ofifo.count", 11, m.ofifo.len() as u64);
@@ -189,6 +189,23 @@ fn visit_ctl(m: &Model, f: &mut dyn FnMut(&'static str, u8, u64)) {
     f("perf.commands", 32, m.ctl.perf.commands);
     f("perf.triangles", 32, m.ctl.perf.triangles);
     f("perf.suppressed", 32, m.ctl.perf.suppressed);
+}
+
+impl Model {
+    /// One clock cycle, reporting every probe signal's value in this cycle (registers as they were
+    /// during the cycle, wires as computed in it) to `sink` before the clock edge.
+    pub fn clock_probed(&mut self, inp: Inputs, sink: &mut dyn FnMut(Cycle, &[u64])) -> Outputs {
+        if self.reset_if(&inp) {
+            return Outputs::default();
+        }
+        let w = self.comb_for_probe(inp);
+        let mut vals = Vec::with_capacity(signals().len());
+        sample(self, &w, &mut vals);
+        sink(self.cycle, &vals);
+        let o = self.transfers(&w);
+        self.update(&w);
+        self.registered(o)
+    }
 }
 
 /// Every probe signal, in the order [`sample`] reports values.

@@ -1,9 +1,7 @@
 //! A stream builder written from docs/format.md, for hand-built test streams and the benchmark's
 //! synthetic input. It encodes commands as given; it does not check that they make sense.
 
-use crate::crc::crc32;
-use crate::decoder::{REF_NEAR, REF_SHORT};
-use crate::header::{id_bits, FLAG_COLOURS, FLAG_STATUS_BITS};
+use crate::format::{crc32, id_bits, FLAG_COLOURS, FLAG_STATUS_BITS, REF_NEAR, REF_SHORT};
 
 /// MSB-first bit writer.
 #[derive(Clone, Debug, Default)]

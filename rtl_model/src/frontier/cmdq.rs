@@ -1,6 +1,6 @@
 //! CMDQ: decoded commands waiting for the execute stage. See docs/rtl.md section 3.
 
-use crate::model::Wires;
+use crate::ports::CmdqIn;
 use crate::types::Cmd;
 
 /// Decoded commands waiting for the execute stage (a small FIFO; `ready` = not full, registered).
@@ -39,22 +39,22 @@ impl CmdQueue {
     }
     /// Phase B: the decoder's push and the execute stage's pop.
     #[inline]
-    pub fn next(&self, w: &Wires) -> CmdQueueNext {
-        CmdQueueNext { push: w.dec.push, pop: w.fc.pop_cmd }
+    pub fn next(&self, i: &CmdqIn) -> CmdQueueNext {
+        CmdQueueNext { push: i.push.copied(), pop: i.pop }
     }
     /// The clock edge.
     #[inline]
     pub fn commit(&mut self, n: CmdQueueNext) {
-        self.commit_push(n.push.as_ref(), n.pop);
+        self.commit_push(&CmdqIn { push: n.push.as_ref(), pop: n.pop });
     }
-    /// The clock edge with the pushed command taken straight from the decoder's output wire.
+    /// The clock edge straight from the inputs ([`CmdQueue::next`] and [`CmdQueue::commit`] in one).
     #[inline]
-    pub fn commit_push(&mut self, push: Option<&Cmd>, pop: bool) {
-        if pop && self.len > 0 {
+    pub fn commit_push(&mut self, i: &CmdqIn) {
+        if i.pop && self.len > 0 {
             self.head = (self.head + 1) & 7;
             self.len -= 1;
         }
-        if let Some(c) = push {
+        if let Some(c) = i.push {
             if self.len < 8 {
                 self.q[((self.head + self.len) & 7) as usize] = *c;
                 self.len += 1;

@@ -14,10 +14,4 @@ pub use cmdq::{CmdQueue, CmdQueueNext};
 pub use ctl::{ref_k, FcPlan, FcRegs, FrontierCtl};
 pub use ram::{FrontierRam, RamPorts, RamQ};
 
-/// The dead-edge flag of a frontier entry (the edge from it to the next entry has no unvisited face).
-pub const DEAD: u32 = 1 << 31;
-/// The vertex id of a frontier entry (the low 31 bits).
-pub const ID: u32 = DEAD - 1;
-/// Register arrays are 16 entries; the configured window and buffer use a prefix of them.
-const RING: u32 = 16;
-const RMASK: u32 = RING - 1;
+pub use crate::ports::{DEAD, ID};

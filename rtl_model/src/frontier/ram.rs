@@ -1,26 +1,7 @@
 //! FRAM: the frontier RAM, two banks of a simple dual-port block RAM. See docs/rtl.md section 3.
 
-/// A bank's read data register.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct RamQ {
-    /// The register holds a read's data (`fram.bN.q_valid`).
-    pub valid: bool,
-    /// Frontier position (push number) the read was for: the tag the controller matches.
-    pub pos: u64,
-    /// The entry read (`fram.bN.q`).
-    pub data: u32,
-    /// The read collided with a write to the same address and took the written data.
-    pub bypass: bool,
-}
-
-/// This cycle's port operations: per bank one read (port B) and one write (port A).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct RamPorts {
-    /// Port B: the position read, per bank.
-    pub rd: [Option<u64>; 2],
-    /// Port A: the position written and its data, per bank.
-    pub wr: [Option<(u64, u32)>; 2],
-}
+use crate::ports::{FramIn, FramOut};
+pub use crate::ports::{RamPorts, RamQ};
 
 /// Two banks (even and odd positions) of depth/2 entries of 32 bits `{dead, id[30:0]}`, each a simple
 /// dual-port block RAM with a one-cycle read latency, READ_FIRST on a same-address collision, and a
@@ -29,7 +10,7 @@ pub struct RamPorts {
 pub struct FrontierRam {
     banks: [Vec<u32>; 2],
     /// The banks' read data registers.
-    pub q: [RamQ; 2],
+    pub q: FramOut,
     mask: u64,
 }
 
@@ -49,7 +30,7 @@ impl FrontierRam {
     }
     /// The clock edge: port B reads (with the collision bypass), port A writes.
     #[inline]
-    pub fn commit(&mut self, p: &RamPorts) {
+    pub fn commit(&mut self, p: &FramIn) {
         for b in 0..2 {
             match p.rd[b] {
                 Some(pos) => {
@@ -83,7 +64,7 @@ impl FrontierRam {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::frontier::DEAD;
+    use crate::ports::DEAD;
 
     #[test]
     fn ram_read_latency_and_collision_bypass() {

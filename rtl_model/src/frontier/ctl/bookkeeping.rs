@@ -3,11 +3,10 @@
 //! tail buffer's write-back to the RAM, and the RAM reads for the next cycle (REF read-ahead first).
 
 use super::exec::ref_k;
+use super::regs::{FcRegs, RMASK};
 use super::view::Effect;
-use super::FcRegs;
 use crate::config::FrontierConfig;
-use crate::frontier::ram::{RamPorts, RamQ};
-use crate::frontier::RMASK;
+use crate::ports::{RamPorts, RamQ};
 use crate::types::{cmdflag, Cmd, Op};
 
 /// Window, tail buffer and RAM bookkeeping for one cycle's effect.

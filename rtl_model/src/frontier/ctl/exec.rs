@@ -5,10 +5,26 @@
 //! Also the implicit-step unit ([`skip`]). See docs/rtl.md section 3, "FC".
 
 use super::view::{Effect, View};
-use super::ExecOut;
-use crate::frontier::{DEAD, ID};
-use crate::header::Hdr;
+use crate::ports::{Hdr, DEAD, ID};
 use crate::types::{cmdflag, Cmd, ErrorCode, Op, Stall, Triangle};
+
+/// What a retired command does to the controller's counters, besides its [`Effect`].
+pub(super) struct ExecOut {
+    /// The live-edge count after the command.
+    pub(super) live: u64,
+    /// next_vertex after the command.
+    pub(super) nv: u32,
+    /// The face sent to the assembly register.
+    pub(super) tri: Option<Triangle>,
+    /// A START: a component begins.
+    pub(super) start: bool,
+    /// END retired.
+    pub(super) ended: bool,
+    /// Dead flag of the tail after the command.
+    pub(super) tail_dead: bool,
+    /// A REF whose target (or killed neighbour) came from the RAM.
+    pub(super) ref_ram: bool,
+}
 
 /// Why a command does not retire this cycle.
 pub(super) enum Halt {

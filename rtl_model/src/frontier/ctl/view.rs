@@ -2,9 +2,8 @@
 //! buffer and REF read registers) and what one cycle does to it (the [`Effect`]). See docs/rtl.md
 //! section 3, "FC".
 
-use super::FcRegs;
-use crate::frontier::ram::RamQ;
-use crate::frontier::RMASK;
+use super::regs::{FcRegs, RMASK};
+use crate::ports::RamQ;
 
 /// The entries the execute stage sees: window, landing reads, tail buffer, REF read registers.
 pub(super) struct View<'a> {
