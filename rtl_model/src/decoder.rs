@@ -189,7 +189,7 @@ impl Decoder {
             n.stop = matches!(c.op, Op::End | Op::Fault);
         }
         if o.take && !self.stopped {
-            if let Some((addr, data)) = i.cfifo {
+            if let Some(&(addr, data)) = i.cfifo {
                 // Keep the word's command bytes: [cmd_off, cmd_off + ceil(command_bits / 8)).
                 let wb = i.word_bytes as u64;
                 let base = addr * wb;

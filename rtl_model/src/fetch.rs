@@ -268,6 +268,15 @@ impl WordFifo {
             None
         }
     }
+    /// The front word in place (`valid` and the data).
+    #[inline]
+    pub fn front_ref(&self) -> Option<&Word> {
+        if self.len > 0 {
+            self.buf.get(self.head)
+        } else {
+            None
+        }
+    }
     /// The outputs: count and front word.
     #[inline]
     pub fn out(&self) -> FifoOut {

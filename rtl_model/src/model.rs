@@ -7,7 +7,7 @@
 //! which stages are evaluated within a phase cannot change the result (see `clock_in_order`).
 
 use crate::config::Config;
-pub use crate::control::Control;
+pub use crate::control::{Control, CtlNext};
 use crate::crc::CrcUnit;
 use crate::decoder::Decoder;
 use crate::fetch::{Fetch, Memory, StreamId, WordFifo};
@@ -15,8 +15,8 @@ use crate::frontier::{CmdQueue, FcPlan, FrontierCtl, FrontierRam};
 use crate::header::HeaderUnit;
 use crate::output::{Assembly, TriFifo, VertexChannel};
 use crate::ports::{
-    AsmEdgeIn, AsmIn, AsmOut, CmdqIn, CrcIn, CtlIn, DecIn, DecOut, FcIn, FetchEdgeIn, FetchIn, FetchOut, FifoIn, HdrIn,
-    MemEdgeIn, MemIn, MemOut, OfifoEdgeIn, OfifoIn, OutPort, VtxIn, VtxOut,
+    AsmEdgeIn, AsmIn, AsmOut, CmdqIn, CrcIn, CtlIn, DecIn, DecOut, FcIn, FetchEdgeIn, FetchIn, FetchOut, FifoIn, Hdr,
+    HdrIn, MemEdgeIn, MemIn, MemOut, OfifoEdgeIn, OfifoIn, OutPort, VtxIn, VtxOut,
 };
 use crate::types::{Cycle, ErrorCode, ErrorInfo, Inputs, Outputs, Perf, Triangle, VertexRecord};
 
@@ -44,7 +44,7 @@ pub struct Wires {
 impl Wires {
     /// The wires before phase A: no transfers, the frontier controller's plan holding its registers.
     #[inline]
-    fn hold(inp: Inputs, m: &Model) -> Wires {
+    pub(crate) fn hold(inp: Inputs, m: &Model) -> Wires {
         Wires {
             inp,
             fetch: FetchOut::default(),
@@ -56,6 +56,12 @@ impl Wires {
             vtx: VtxOut::default(),
         }
     }
+}
+
+/// Registered signals read by most stages: HDR's checked header and CTL's halt.
+struct Common<'a> {
+    hdr: Option<&'a Hdr>,
+    halted: bool,
 }
 
 /// The cycle model of the decoder, with its memory holding one stream.
@@ -155,24 +161,24 @@ impl Model {
         self.image = image;
     }
 
-    pub(crate) fn comb_for_probe(&self, inp: Inputs) -> Wires {
-        let mut w = Wires::hold(inp, self);
-        self.comb(&mut w);
-        w
-    }
-
     // The stages' inputs, from the other stages' registers and outputs: the only wiring there is.
+
+    /// The registered signals most stages read, once a cycle.
+    #[inline]
+    fn common(&self) -> Common<'_> {
+        Common { hdr: self.hdr.checked(), halted: self.ctl.halted() }
+    }
 
     #[inline]
     fn mem_in(&self) -> MemIn<'_> {
         MemIn { image: &self.image, word_bytes: self.cfg.mem.word_bytes }
     }
     #[inline]
-    fn fetch_in(&self, inp: &Inputs) -> FetchIn<'_> {
+    fn fetch_in<'a>(&'a self, inp: &Inputs, c: &Common<'a>) -> FetchIn<'a> {
         FetchIn {
-            halted: self.ctl.halted(),
+            halted: c.halted,
             mem_ready: inp.mem_ready,
-            hdr: self.hdr.checked(),
+            hdr: c.hdr,
             cfifo_count: self.cfifo.len(),
             vfifo_count: self.vfifo.len(),
             word_bytes: self.cfg.mem.word_bytes,
@@ -192,28 +198,28 @@ impl Model {
         }
     }
     #[inline]
-    fn crc_in<'a>(&'a self, w: &'a Wires) -> CrcIn<'a> {
-        CrcIn { hdr: self.hdr.checked(), rsp: w.mem.rsp.as_ref(), word_bytes: self.cfg.mem.word_bytes }
+    fn crc_in<'a>(&'a self, w: &'a Wires, c: &Common<'a>) -> CrcIn<'a> {
+        CrcIn { hdr: c.hdr, rsp: w.mem.rsp.as_ref(), word_bytes: self.cfg.mem.word_bytes }
     }
     #[inline]
-    fn dec_in(&self) -> DecIn<'_> {
+    fn dec_in<'a>(&'a self, c: &Common<'a>) -> DecIn<'a> {
         DecIn {
-            hdr: self.hdr.checked(),
-            halted: self.ctl.halted(),
+            hdr: c.hdr,
+            halted: c.halted,
             cmdq_ready: self.cmdq.len() < self.cfg.cmd_queue,
-            cfifo: self.cfifo.front(),
+            cfifo: self.cfifo.front_ref(),
             word_bytes: self.cfg.mem.word_bytes,
         }
     }
     #[inline]
-    fn fc_in(&self) -> FcIn<'_> {
+    fn fc_in<'a>(&'a self, asm: &AsmIn, c: &Common<'a>) -> FcIn<'a> {
         FcIn {
-            hdr: self.hdr.checked(),
-            halted: self.ctl.halted(),
+            hdr: c.hdr,
+            halted: c.halted,
             cmd: self.cmdq.get(0),
             cmd_next: self.cmdq.get(1),
             ram_q: &self.fram.q,
-            asm_ready: self.asm.ready(&self.asm_in()),
+            asm_ready: self.asm.ready(asm),
             cfg: &self.cfg.frontier,
         }
     }
@@ -222,21 +228,21 @@ impl Model {
         AsmIn { ofifo_count: self.ofifo.len(), out_fifo: self.cfg.out_fifo }
     }
     #[inline]
-    fn ofifo_in(&self, inp: &Inputs) -> OfifoIn {
+    fn ofifo_in(&self, inp: &Inputs, c: &Common) -> OfifoIn {
         OfifoIn {
-            halted: self.ctl.halted(),
+            halted: c.halted,
             tri_ready: inp.tri_ready,
             vtx_delivered: self.vtx.delivered,
             vertex_before_triangle: self.cfg.vertex_before_triangle,
         }
     }
     #[inline]
-    fn vtx_in(&self, inp: &Inputs) -> VtxIn<'_> {
+    fn vtx_in<'a>(&'a self, inp: &Inputs, c: &Common<'a>) -> VtxIn<'a> {
         VtxIn {
-            hdr: self.hdr.checked(),
-            halted: self.ctl.halted(),
+            hdr: c.hdr,
+            halted: c.halted,
             vtx_ready: inp.vtx_ready,
-            vfifo: self.vfifo.front(),
+            vfifo: self.vfifo.front_ref(),
             word_bytes: self.cfg.mem.word_bytes,
         }
     }
@@ -280,34 +286,41 @@ impl Model {
         CmdqIn { push: w.dec.push.as_ref(), pop: w.fc.out.pop_cmd }
     }
 
-    /// Phase A, fixed order, into `w` (built by [`Wires::hold`]): every stage writes its outputs in
-    /// place.
-    #[inline]
-    fn comb(&self, w: &mut Wires) {
+    /// One cycle into `w` (built by [`Wires::hold`], or a previous cycle's with the frontier
+    /// controller's plan rearmed): phase A in a fixed order, every stage writing its outputs in place;
+    /// then `between` sees the registers and the wires before the clock edge; then phases B and C.
+    /// Each phase A input is built once and read by both phases.
+    #[inline(always)]
+    pub(crate) fn step(&mut self, w: &mut Wires, between: impl FnOnce(&Model, &Wires)) {
         let inp = w.inp;
-        w.fetch = self.fetch.comb(&self.fetch_in(&inp));
+        let c = self.common();
+        let fetch_in = self.fetch_in(&inp, &c);
+        let dec_in = self.dec_in(&c);
+        let asm_in = self.asm_in();
+        let vtx_in = self.vtx_in(&inp, &c);
+        // Phase A.
+        w.fetch = self.fetch.comb(&fetch_in);
         w.mem = self.mem.comb(&self.mem_in());
         w.dec = DecOut::default();
-        self.dec.comb_into(&self.dec_in(), &mut w.dec);
-        self.fc.comb_into(&self.fc_in(), &mut w.fc);
-        w.asm = self.asm.comb(&self.asm_in());
-        w.out = self.ofifo.comb(&self.ofifo_in(&inp));
-        w.vtx = self.vtx.comb(&self.vtx_in(&inp));
-    }
-
-    /// Phases B and C.
-    #[inline]
-    pub(crate) fn update(&mut self, w: &Wires) {
+        self.dec.comb_into(&dec_in, &mut w.dec);
+        self.fc.comb_into(&self.fc_in(&asm_in, &c), &mut w.fc);
+        w.asm = self.asm.comb(&asm_in);
+        w.out = self.ofifo.comb(&self.ofifo_in(&inp, &c));
+        w.vtx = self.vtx.comb(&vtx_in);
+        let w = &*w;
+        between(self, w);
+        // Phase B.
         let mem = self.mem.next(&MemEdgeIn { req: w.fetch.req });
-        let fetch = self.fetch.next(&self.fetch_in(&w.inp), &w.fetch, &Self::fetch_edge(w));
+        let fetch = self.fetch.next(&fetch_in, &w.fetch, &Self::fetch_edge(w));
         let hdr = self.hdr.next(&self.hdr_in(w));
-        let crc = self.crc.next(&self.crc_in(w));
-        let dec = self.dec.next(&self.dec_in(), &w.dec);
+        let crc = self.crc.next(&self.crc_in(w, &c));
+        let dec = self.dec.next(&dec_in, &w.dec);
         let fc = self.fc.next(&w.fc);
-        let asm = self.asm.next(&self.asm_in(), &AsmEdgeIn { load: w.fc.out.tri.as_ref() });
+        let asm = self.asm.next(&asm_in, &AsmEdgeIn { load: w.fc.out.tri.as_ref() });
         let out = self.ofifo.next(&w.out, &OfifoEdgeIn { push: self.asm.emitted(&w.asm) });
-        let vtx = self.vtx.next(&self.vtx_in(&w.inp), &w.vtx);
+        let vtx = self.vtx.next(&vtx_in, &w.vtx);
         let ctl = self.ctl.next(&self.ctl_in(w));
+        // Phase C.
         self.mem.commit(mem);
         self.fetch.commit(fetch);
         if let Some(h) = hdr {
@@ -370,9 +383,8 @@ impl Model {
             return Outputs::default();
         }
         let mut w = Wires::hold(inp, self);
-        self.comb(&mut w);
-        let o = self.transfers(&w);
-        self.update(&w);
+        let mut o = Outputs::default();
+        self.step(&mut w, |m, w| o = m.transfers(w));
         self.registered(o)
     }
 
@@ -383,22 +395,23 @@ impl Model {
             return Outputs::default();
         }
         let w = self.comb_in_order(inp, order_a);
+        let c = self.common();
         let (mut n_mem, mut n_fetch, mut n_hdr, mut n_crc, mut n_cf, mut n_vf) = (None, None, None, None, None, None);
         let (mut n_dec, mut n_q, mut n_fc, mut n_asm, mut n_out, mut n_vtx) = (None, None, None, None, None, None);
         for &s in order_b {
             match STAGES[s] {
                 "mem" => n_mem = Some(self.mem.next(&MemEdgeIn { req: w.fetch.req })),
-                "fetch" => n_fetch = Some(self.fetch.next(&self.fetch_in(&w.inp), &w.fetch, &Self::fetch_edge(&w))),
+                "fetch" => n_fetch = Some(self.fetch.next(&self.fetch_in(&w.inp, &c), &w.fetch, &Self::fetch_edge(&w))),
                 "hdr" => n_hdr = Some(self.hdr.next(&self.hdr_in(&w))),
-                "crc" => n_crc = Some(self.crc.next(&self.crc_in(&w))),
+                "crc" => n_crc = Some(self.crc.next(&self.crc_in(&w, &c))),
                 "cfifo" => n_cf = Some(self.cfifo.next(&Self::fifo_in(&w, w.dec.take))),
                 "vfifo" => n_vf = Some(self.vfifo.next(&Self::fifo_in(&w, w.vtx.take))),
-                "dec" => n_dec = Some(self.dec.next(&self.dec_in(), &w.dec)),
+                "dec" => n_dec = Some(self.dec.next(&self.dec_in(&c), &w.dec)),
                 "cmdq" => n_q = Some(self.cmdq.next(&Self::cmdq_in(&w))),
                 "fc" => n_fc = Some(self.fc.next(&w.fc)),
                 "asm" => n_asm = Some(self.asm.next(&self.asm_in(), &AsmEdgeIn { load: w.fc.out.tri.as_ref() })),
                 "out" => n_out = Some(self.ofifo.next(&w.out, &OfifoEdgeIn { push: self.asm.emitted(&w.asm) })),
-                "vtx" => n_vtx = Some(self.vtx.next(&self.vtx_in(&w.inp), &w.vtx)),
+                "vtx" => n_vtx = Some(self.vtx.next(&self.vtx_in(&w.inp, &c), &w.vtx)),
                 _ => unreachable!(),
             }
         }
@@ -429,17 +442,18 @@ impl Model {
 
     /// Phase A with the stages evaluated in `order` (for [`Model::clock_in_order`]).
     fn comb_in_order(&self, inp: Inputs, order: &[usize]) -> Wires {
+        let c = self.common();
         let (mut fetch, mut mem, mut dec, mut fc, mut asm, mut out, mut vtx) =
             (None, None, None, None, None, None, None);
         for &s in order {
             match STAGES[s] {
-                "fetch" => fetch = Some(self.fetch.comb(&self.fetch_in(&inp))),
+                "fetch" => fetch = Some(self.fetch.comb(&self.fetch_in(&inp, &c))),
                 "mem" => mem = Some(self.mem.comb(&self.mem_in())),
-                "dec" => dec = Some(self.dec.comb(&self.dec_in())),
-                "fc" => fc = Some(self.fc.comb(&self.fc_in())),
+                "dec" => dec = Some(self.dec.comb(&self.dec_in(&c))),
+                "fc" => fc = Some(self.fc.comb(&self.fc_in(&self.asm_in(), &c))),
                 "asm" => asm = Some(self.asm.comb(&self.asm_in())),
-                "out" => out = Some(self.ofifo.comb(&self.ofifo_in(&inp))),
-                "vtx" => vtx = Some(self.vtx.comb(&self.vtx_in(&inp))),
+                "out" => out = Some(self.ofifo.comb(&self.ofifo_in(&inp, &c))),
+                "vtx" => vtx = Some(self.vtx.comb(&self.vtx_in(&inp, &c))),
                 _ => {} // registered-output-only stages
             }
         }
@@ -479,20 +493,20 @@ impl Model {
                 }
                 None => Box::new(Wires::hold(inp, self)),
             };
-            self.comb(&mut w);
-            if collect {
-                let o = self.transfers(&w);
-                if let Some(t) = o.tri {
-                    res.triangles.push(t);
+            self.step(&mut w, |m, w| {
+                if collect {
+                    let o = m.transfers(w);
+                    if let Some(t) = o.tri {
+                        res.triangles.push(t);
+                    }
+                    if let Some(t) = o.suppressed {
+                        res.suppressed.push(t);
+                    }
+                    if let Some(v) = o.vtx {
+                        res.vertices.push(v);
+                    }
                 }
-                if let Some(t) = o.suppressed {
-                    res.suppressed.push(t);
-                }
-                if let Some(v) = o.vtx {
-                    res.vertices.push(v);
-                }
-            }
-            self.update(&w);
+            });
             self.scratch = Some(w);
         }
         res.perf = self.ctl.perf;

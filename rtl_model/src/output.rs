@@ -257,7 +257,7 @@ impl VertexChannel {
             n.consume = i.hdr.map_or(0, |h| h.record_bits);
         }
         if o.take {
-            if let (Some(h), Some((addr, data))) = (i.hdr, i.vfifo) {
+            if let (Some(h), Some(&(addr, data))) = (i.hdr, i.vfifo) {
                 let wb = i.word_bytes as u64;
                 let base = addr * wb;
                 let lo = base.max(96);

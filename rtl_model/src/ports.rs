@@ -271,7 +271,7 @@ pub struct DecIn<'a> {
     /// CMDQ: `dec.ready`, the queue has room (`cmdq.count < cmd_queue`).
     pub cmdq_ready: bool,
     /// CFIFO: `cfifo.valid` and the front word.
-    pub cfifo: Option<Word>,
+    pub cfifo: Option<&'a Word>,
     /// Parameter `mem.word_bytes`.
     pub word_bytes: u32,
 }
@@ -431,7 +431,7 @@ pub struct VtxIn<'a> {
     /// Top input `vtx_ready`.
     pub vtx_ready: bool,
     /// VFIFO: `vfifo.valid` and the front word.
-    pub vfifo: Option<Word>,
+    pub vfifo: Option<&'a Word>,
     /// Parameter `mem.word_bytes`.
     pub word_bytes: u32,
 }

@@ -198,12 +198,14 @@ impl Model {
         if self.reset_if(&inp) {
             return Outputs::default();
         }
-        let w = self.comb_for_probe(inp);
-        let mut vals = Vec::with_capacity(signals().len());
-        sample(self, &w, &mut vals);
-        sink(self.cycle, &vals);
-        let o = self.transfers(&w);
-        self.update(&w);
+        let mut w = Wires::hold(inp, self);
+        let mut o = Outputs::default();
+        self.step(&mut w, |m, w| {
+            let mut vals = Vec::with_capacity(signals().len());
+            sample(m, w, &mut vals);
+            sink(m.cycle, &vals);
+            o = m.transfers(w);
+        });
         self.registered(o)
     }
 }
@@ -212,10 +214,10 @@ impl Model {
 pub fn signals() -> &'static [Signal] {
     static S: OnceLock<Vec<Signal>> = OnceLock::new();
     S.get_or_init(|| {
-        let m = Model::new(&crate::config::Config::default(), &[]).expect("default config is valid");
-        let w = m.comb_for_probe(Inputs::default());
+        let mut m = Model::new(&crate::config::Config::default(), &[]).expect("default config is valid");
+        let mut w = Wires::hold(Inputs::default(), &m);
         let mut v = Vec::new();
-        visit(&m, &w, &mut |name, width, _| v.push(Signal { name, width }));
+        m.step(&mut w, |m, w| visit(m, w, &mut |name, width, _| v.push(Signal { name, width })));
         v
     })
 }

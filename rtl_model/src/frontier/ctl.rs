@@ -10,7 +10,7 @@ mod view;
 pub use exec::ref_k;
 pub use regs::FcRegs;
 
-use crate::ports::{FcIn, FcOut, RamQ, DEAD};
+use crate::ports::{FcIn, FcOut, RamPorts, RamQ, DEAD};
 use crate::types::{Op, Stall};
 use bookkeeping::{apply, reads};
 use exec::{skip, Exec, Halt};
@@ -36,7 +36,19 @@ impl FcPlan {
     /// [`FcPlan::hold`] for a plan whose next registers already equal the registers.
     #[inline]
     pub fn rearm(&mut self) {
-        self.out = FcOut::IDLE;
+        // Field by field: a whole-struct store of the constant becomes a call to memcpy.
+        let o = &mut self.out;
+        o.ports = RamPorts::default();
+        o.pop_cmd = false;
+        o.retired = None;
+        o.tri = None;
+        o.stall = Stall::Other;
+        o.error = None;
+        o.rotations = 0;
+        o.compactions = 0;
+        o.ref_ram = false;
+        o.ref_wait = false;
+        o.len_after_cmd = 0;
     }
 
     /// The plan of a cycle in which nothing happens: the registers hold.
