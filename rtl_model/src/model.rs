@@ -495,16 +495,7 @@ impl Model {
             };
             self.step(&mut w, |m, w| {
                 if collect {
-                    let o = m.transfers(w);
-                    if let Some(t) = o.tri {
-                        res.triangles.push(t);
-                    }
-                    if let Some(t) = o.suppressed {
-                        res.suppressed.push(t);
-                    }
-                    if let Some(v) = o.vtx {
-                        res.vertices.push(v);
-                    }
+                    res.record(&m.transfers(w));
                 }
             });
             self.scratch = Some(w);
@@ -531,6 +522,15 @@ pub struct RunResult {
     pub suppressed: Vec<Triangle>,
     /// Vertex records delivered, in order (when collected).
     pub vertices: Vec<VertexRecord>,
+}
+
+impl RunResult {
+    /// Appends a cycle's transfers (triangle, suppressed face, vertex record).
+    pub fn record(&mut self, o: &Outputs) {
+        self.triangles.extend(o.tri);
+        self.suppressed.extend(o.suppressed);
+        self.vertices.extend(o.vtx);
+    }
 }
 
 /// Decodes a stream on a model with configuration `cfg` and an always-ready downstream.
