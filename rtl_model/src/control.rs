@@ -35,14 +35,7 @@ impl Control {
     /// once halted everything holds.
     #[inline(always)]
     pub fn next(&self, i: &CtlIn) -> CtlNext {
-        let mut n = CtlNext {
-            count: !self.halted(),
-            err: None,
-            done: false,
-            idle: self.idle,
-            charged: self.charged,
-            inc: PerfInc::default(),
-        };
+        let mut n = CtlNext { count: !self.halted(), err: None, done: false, idle: self.idle, charged: self.charged };
         if self.halted() {
             return n;
         }
@@ -89,41 +82,17 @@ impl Control {
                 }
             }
         }
-        n.inc = PerfInc::of(i);
         n
     }
 
-    /// The clock edge (in place: the counters are many, the increments few).
+    /// The clock edge: the registers take `n`; the counters add this cycle's increments, read from
+    /// the same inputs `n` was computed from (`current + increments`: no copy of the counters).
     #[inline(always)]
-    pub fn commit(&mut self, n: CtlNext) {
+    pub fn commit(&mut self, n: CtlNext, i: &CtlIn) {
         if !n.count {
             return;
         }
-        let (p, d) = (&mut self.perf, &n.inc);
-        p.cycles += 1;
-        match d.slot {
-            Slot::Command => p.commands += 1,
-            Slot::InputStarvation => p.stall_input_starvation += 1,
-            Slot::OutputBackpressure => p.stall_output_backpressure += 1,
-            Slot::FrontierHazard => p.stall_frontier_hazard += 1,
-            Slot::ImplicitStep => p.stall_implicit_step += 1,
-            Slot::VertexWait => p.stall_vertex_wait += 1,
-            Slot::Other => p.stall_other += 1,
-        }
-        let steps = (d.rotations + d.compactions) as u64;
-        if steps > 0 {
-            p.rotations += d.rotations as u64;
-            p.compactions += d.compactions as u64;
-            p.implicit_steps += steps;
-        }
-        p.ref_ram_reads += d.ref_ram_read as u64;
-        p.ref_ram_waits += d.ref_wait as u64;
-        p.triangles += d.triangle as u64;
-        p.suppressed += d.suppressed as u64;
-        p.mem_requests += d.mem_request as u64;
-        p.vertices += d.vertex as u64;
-        p.vertex_wait_cycles += d.vertex_wait as u64;
-        p.max_frontier = p.max_frontier.max(d.len_after_cmd);
+        count(&mut self.perf, i);
         self.idle = n.idle;
         self.charged = n.charged;
         if let Some(e) = n.err {
@@ -141,71 +110,45 @@ pub struct CtlNext {
     done: bool,
     idle: u64,
     charged: u64,
-    inc: PerfInc,
 }
 
-/// Which cycle counter a cycle goes to: `commands` or a stall cause.
-#[derive(Clone, Copy, Debug, Default)]
-enum Slot {
-    Command,
-    InputStarvation,
-    OutputBackpressure,
-    FrontierHazard,
-    ImplicitStep,
-    VertexWait,
-    #[default]
-    Other,
-}
-
-/// The performance counters' increments in a cycle.
-#[derive(Clone, Copy, Debug, Default)]
-struct PerfInc {
-    slot: Slot,
-    rotations: u8,
-    compactions: u8,
-    ref_ram_read: bool,
-    ref_wait: bool,
-    triangle: bool,
-    suppressed: bool,
-    mem_request: bool,
-    vertex: bool,
-    vertex_wait: bool,
-    len_after_cmd: u64,
-}
-
-impl PerfInc {
-    #[inline(always)]
-    fn of(i: &CtlIn) -> PerfInc {
-        let slot = match i.fc.stall {
-            Stall::None => Slot::Command,
-            Stall::InputStarvation => Slot::InputStarvation,
-            // The output FIFO is full: the downstream's fault if it is not ready now, else the FIFO
-            // filled while its head waited for vertex records.
-            Stall::OutputBackpressure if i.out.vertex_wait || (i.inp.tri_ready && i.vertex_before_triangle) => {
-                Slot::VertexWait
-            }
-            Stall::OutputBackpressure => Slot::OutputBackpressure,
-            Stall::FrontierHazard => Slot::FrontierHazard,
-            Stall::ImplicitStep => Slot::ImplicitStep,
-            Stall::VertexWait => Slot::VertexWait,
+/// The performance counters' increments of a cycle.
+#[inline(always)]
+fn count(p: &mut Perf, i: &CtlIn) {
+    p.cycles += 1;
+    match i.fc.stall {
+        Stall::None => p.commands += 1,
+        Stall::InputStarvation => p.stall_input_starvation += 1,
+        // The output FIFO is full: the downstream's fault if it is not ready now, else the FIFO
+        // filled while its head waited for vertex records.
+        Stall::OutputBackpressure if i.out.vertex_wait || (i.inp.tri_ready && i.vertex_before_triangle) => {
+            p.stall_vertex_wait += 1
+        }
+        Stall::OutputBackpressure => p.stall_output_backpressure += 1,
+        Stall::FrontierHazard => p.stall_frontier_hazard += 1,
+        Stall::ImplicitStep => p.stall_implicit_step += 1,
+        Stall::VertexWait => p.stall_vertex_wait += 1,
+        Stall::Other => {
             // After END only the drain is left: charge the downstream if it is the cause.
-            Stall::Other if i.fc_ended && ((i.out.valid && !i.inp.tri_ready) || (i.vtx.valid && !i.inp.vtx_ready)) => {
-                Slot::OutputBackpressure
+            if i.fc_ended && ((i.out.valid && !i.inp.tri_ready) || (i.vtx.valid && !i.inp.vtx_ready)) {
+                p.stall_output_backpressure += 1
+            } else {
+                p.stall_other += 1
             }
-            Stall::Other => Slot::Other,
-        };
-        PerfInc {
-            slot,
-            rotations: i.fc.rotations,
-            compactions: i.fc.compactions,
-            ref_ram_read: i.fc.stall == Stall::None && i.fc.ref_ram,
-            ref_wait: i.fc.ref_wait,
-            triangle: i.asm.emit,
-            suppressed: i.asm.suppress,
-            mem_request: i.mem_req,
-            vertex: i.vtx.fire,
-            vertex_wait: i.out.vertex_wait,
-            len_after_cmd: i.fc.len_after_cmd,
         }
     }
+    let steps = (i.fc.rotations + i.fc.compactions) as u64;
+    if steps > 0 {
+        p.rotations += i.fc.rotations as u64;
+        p.compactions += i.fc.compactions as u64;
+        p.implicit_steps += steps;
+    }
+    p.ref_ram_reads += (i.fc.stall == Stall::None && i.fc.ref_ram) as u64;
+    p.ref_ram_waits += i.fc.ref_wait as u64;
+    p.triangles += i.asm.emit as u64;
+    p.suppressed += i.asm.suppress as u64;
+    p.mem_requests += i.mem_req as u64;
+    p.vertices += i.vtx.fire as u64;
+    p.vertex_wait_cycles += i.out.vertex_wait as u64;
+    p.max_frontier = p.max_frontier.max(i.fc.len_after_cmd);
 }

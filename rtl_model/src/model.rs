@@ -16,7 +16,7 @@ use crate::header::HeaderUnit;
 use crate::output::{Assembly, TriFifo, VertexChannel};
 use crate::ports::{
     AsmEdgeIn, AsmIn, AsmOut, CmdqIn, CrcIn, CtlIn, DecIn, DecOut, FcIn, FetchEdgeIn, FetchIn, FetchOut, FifoIn, Hdr,
-    HdrIn, MemEdgeIn, MemIn, MemOut, OfifoEdgeIn, OfifoIn, OutPort, VtxIn, VtxOut,
+    HdrIn, HdrOut, MemEdgeIn, MemIn, MemOut, OfifoEdgeIn, OfifoIn, OutPort, VtxIn, VtxOut,
 };
 use crate::types::{Cycle, ErrorCode, ErrorInfo, Inputs, Outputs, Perf, Triangle, VertexRecord};
 
@@ -247,8 +247,9 @@ impl Model {
         }
     }
     #[inline]
-    fn ctl_in<'a>(&'a self, w: &'a Wires) -> CtlIn<'a> {
-        let hdr = self.hdr.out();
+    /// CTL's inputs; they borrow only HDR's registers and the wires, so that CTL can commit while
+    /// they live.
+    fn ctl_in<'a>(&self, hdr: HdrOut<'a>, w: &'a Wires) -> CtlIn<'a> {
         CtlIn {
             inp: w.inp,
             cycle: self.cycle,
@@ -319,8 +320,10 @@ impl Model {
         let asm = self.asm.next(&asm_in, &AsmEdgeIn { load: w.fc.out.tri.as_ref() });
         let out = self.ofifo.next(&w.out, &OfifoEdgeIn { push: self.asm.emitted(&w.asm) });
         let vtx = self.vtx.next(&vtx_in, &w.vtx);
-        let ctl = self.ctl.next(&self.ctl_in(w));
-        // Phase C.
+        let ctl_in = self.ctl_in(self.hdr.out(), w);
+        let ctl = self.ctl.next(&ctl_in);
+        // Phase C (CTL first: its counters add the increments its inputs show).
+        self.ctl.commit(ctl, &ctl_in);
         self.mem.commit(mem);
         self.fetch.commit(fetch);
         if let Some(h) = hdr {
@@ -338,7 +341,6 @@ impl Model {
         self.ofifo.commit(out);
         self.asm.commit(asm);
         self.vtx.commit(vtx);
-        self.ctl.commit(ctl);
         self.cycle.0 += 1;
     }
 
@@ -415,9 +417,11 @@ impl Model {
                 _ => unreachable!(),
             }
         }
-        let ctl = self.ctl.next(&self.ctl_in(&w));
+        let ctl_in = self.ctl_in(self.hdr.out(), &w);
+        let ctl = self.ctl.next(&ctl_in);
         let o = self.transfers(&w);
         let e = "order_b names every stage";
+        self.ctl.commit(ctl, &ctl_in);
         self.mem.commit(n_mem.expect(e));
         self.fetch.commit(n_fetch.expect(e));
         if let Some(h) = n_hdr.expect(e) {
@@ -435,7 +439,6 @@ impl Model {
         self.ofifo.commit(n_out.expect(e));
         self.asm.commit(n_asm.expect(e));
         self.vtx.commit(n_vtx.expect(e));
-        self.ctl.commit(ctl);
         self.cycle.0 += 1;
         self.registered(o)
     }
