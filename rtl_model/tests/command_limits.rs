@@ -211,7 +211,7 @@ fn old_may_name_an_isolated_vertex_but_not_one_past_the_array() {
 
 #[test]
 fn a_start_corner_must_be_an_introduced_or_isolated_vertex() {
-    // After the tetrahedron (vertices 0..4 introduced), an appended START may name 0..3 and the
+    // After the tetrahedron (vertices 0..3 introduced), an appended START may name 0..3 and the
     // isolated 4, not 5 = vertex_count.
     let cfg = Config::default();
     let mut spec = Spec::plain(5);
@@ -225,6 +225,13 @@ fn a_start_corner_must_be_an_introduced_or_isolated_vertex() {
     assert_eq!(outcome(&cfg, &with_corner(3)), Ok(5));
     assert_eq!(outcome(&cfg, &with_corner(4)), Ok(5));
     assert_eq!(outcome(&cfg, &with_corner(5)), Err((ErrorCode::VertexRange, 5)));
+    // Without isolated vertices, 4 is the next vertex the traversal would introduce: not yet a corner.
+    spec.isolated = 0;
+    let s = build(
+        &spec,
+        &[C::start(), C::new(), C::cl(), C::cb(), C::Start { corners: [Some(0), Some(1), Some(4)], st: false }],
+    );
+    assert_eq!(outcome(&cfg, &s), Err((ErrorCode::VertexRange, 4)));
 }
 
 #[test]
