@@ -187,6 +187,11 @@ fn small_pure_functions() {
         let i = Inputs::from((t, v, mm));
         assert_eq!((i.rst, i.tri_ready, i.vtx_ready, i.mem_ready), (false, t, v, mm));
     }
+    // The two-port form leaves the memory always ready.
+    for (t, v) in [(true, false), (false, true), (false, false)] {
+        let i = Inputs::from((t, v));
+        assert_eq!((i.rst, i.tri_ready, i.vtx_ready, i.mem_ready), (false, t, v, true));
+    }
 }
 
 #[test]
