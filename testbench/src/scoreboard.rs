@@ -237,11 +237,12 @@ pub fn verify(
     stim: &Stimulus,
     hardware_limit: bool,
 ) -> Result<Verdict, rtl_model::ConfigError> {
-    verify_bounded(cfg, bytes, g, stim, hardware_limit, u64::MAX, &mut |_| {})
+    verify_bounded(cfg, bytes, g, stim, hardware_limit, u64::MAX, &mut |_, _| {})
 }
 
 /// [`verify`] that stops after `max_cycles` cycles (the verdict then has neither `done` nor an error,
-/// and the scoreboard's end-of-run checks are not made), calling `tick(cycle)` every 2^20 cycles.
+/// and the scoreboard's end-of-run checks are not made), calling `tick(cycle, commands retired)` every
+/// 2^20 cycles.
 pub fn verify_bounded(
     cfg: &Config,
     bytes: &[u8],
@@ -249,7 +250,7 @@ pub fn verify_bounded(
     stim: &Stimulus,
     hardware_limit: bool,
     max_cycles: u64,
-    tick: &mut dyn FnMut(u64),
+    tick: &mut dyn FnMut(u64, u64),
 ) -> Result<Verdict, rtl_model::ConfigError> {
     let mut m = Model::new(cfg, bytes)?;
     let mut sb = Scoreboard::new(g);
@@ -272,7 +273,7 @@ pub fn verify_bounded(
             });
         }
         if cycle.0 & ((1 << 20) - 1) == 0 && cycle.0 > 0 {
-            tick(cycle.0);
+            tick(cycle.0, m.perf().commands);
         }
         let (tri_ready, vtx_ready, mem_ready) = pat.next_cycle();
         let o = m.clock(Inputs { rst: false, tri_ready, vtx_ready, mem_ready });

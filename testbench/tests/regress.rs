@@ -130,3 +130,35 @@ fn the_same_seed_gives_the_same_run() {
     assert_eq!(va.perf, vb.perf);
     assert_eq!(va.checksum, vb.checksum);
 }
+
+#[test]
+fn a_bounded_verify_reports_its_progress_and_stops_where_asked() {
+    // A torus on a one-byte bus runs past 2^20 cycles: the progress callback sees the cycle and the
+    // commands retired so far (what `cde verify` shows on a terminal), and max_cycles stops the run.
+    let mesh = sw::generate::torus(160, 120);
+    let bytes = sw::compress(&mesh, &Default::default()).unwrap().bytes;
+    let g = testbench::golden::Golden::decode(&bytes);
+    let mut cfg = rtl_model::Config::default();
+    cfg.mem.word_bytes = 1;
+    cfg.mem.read_latency = 8;
+    cfg.mem.max_outstanding = 1;
+    let stim = testbench::stimulus::Stimulus::ALWAYS_READY;
+    let mut ticks = Vec::new();
+    let v =
+        testbench::scoreboard::verify_bounded(&cfg, &bytes, &g, &stim, false, u64::MAX, &mut |c, n| ticks.push((c, n)))
+            .unwrap();
+    assert!(v.passed() && v.done, "{:?}", v.mismatch);
+    assert!(v.perf.cycles > 1 << 20, "{} cycles", v.perf.cycles);
+    assert_eq!(
+        ticks.iter().map(|t| t.0).collect::<Vec<_>>(),
+        (1..=(v.perf.cycles - 1) >> 20).map(|k| k << 20).collect::<Vec<_>>()
+    );
+    assert!(
+        ticks.windows(2).all(|w| w[0].1 < w[1].1) && ticks[0].1 > 0 && ticks.last().unwrap().1 < v.perf.commands,
+        "{ticks:?}"
+    );
+    let stop = (1 << 20) + 5;
+    let s = testbench::scoreboard::verify_bounded(&cfg, &bytes, &g, &stim, false, stop, &mut |_, _| {}).unwrap();
+    assert!(!s.done && s.error.is_none() && s.mismatch.is_none());
+    assert_eq!(s.perf.cycles, stop);
+}

@@ -132,7 +132,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     }
     let max_cycles = a.max_cycles.unwrap_or(u64::MAX);
     let mut prog = SimProgress::new(format!("verifying {}", input.display()));
-    let v = verify_bounded(&cfg, &bytes, &g, &stim, false, max_cycles, &mut |c| prog.tick(c, 0))
+    let v = verify_bounded(&cfg, &bytes, &g, &stim, false, max_cycles, &mut |c, n| prog.tick(c, n))
         .map_err(|e| cannot("read", config.unwrap_or(input), e))?;
     prog.finish();
     let replay = format!(
