@@ -9,6 +9,8 @@
 //! * [`coverage`]: functional coverage bins of a run.
 //! * [`regress`], [`soak`]: golden-trace regression cases, random soak runs.
 //! * [`vectors`]: test vectors for an external HDL testbench.
+//! * [`cosim`]: the Verilated RTL (`rtl_model/hdl`) against the model, cycle by cycle; [`hdl_params`]:
+//!   its parameter header from a configuration.
 //!
 //! Waveforms: [`vcd_out`] (the VCD writer of the model's probes), [`gtkw`] (GTKWave save files),
 //! [`vcd_check`] (an independent VCD checker, for tests), [`wave`] (writing them to files).
@@ -21,11 +23,13 @@
 //! one-line errors), [`progress`] (progress bars on stderr).
 
 pub mod bench_editor;
+pub mod cosim;
 pub mod coverage;
 pub mod demo;
 pub mod files;
 pub mod golden;
 pub mod gtkw;
+pub mod hdl_params;
 pub mod input;
 pub mod output;
 pub mod progress;

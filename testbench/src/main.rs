@@ -40,6 +40,11 @@ enum Cmd {
     /// Write test vectors for an external HDL testbench: the stream as a `$readmemh` file, the expected
     /// triangle and vertex outputs, and the expected counts and cycles (docs/vectors.md).
     Vectors(cli::vectors::Args),
+    /// Run the Verilated RTL (rtl_model/hdl, or your own) and the cycle model in lock-step on a stream,
+    /// comparing every output and probe every cycle (exit 1 at the first divergence).
+    Cosim(cli::cosim::Args),
+    /// Write the Verilog parameter header of a hardware configuration (for the RTL).
+    HdlParams(cli::hdl_params::Args),
     /// Replay the golden regression cases (traces/cases/*.ron) and report every difference.
     Regress(cli::regress::Args),
     /// Random meshes x random edit scripts x random configs x random back-pressure, for a time.
@@ -73,6 +78,8 @@ fn main() -> ExitCode {
         Cmd::Sim(a) => cli::sim::run(a),
         Cmd::Verify(a) => cli::verify::run(a),
         Cmd::Vectors(a) => cli::vectors::run(a),
+        Cmd::Cosim(a) => cli::cosim::run(a),
+        Cmd::HdlParams(a) => cli::hdl_params::run(a),
         Cmd::Regress(a) => cli::regress::run(a),
         Cmd::Soak(a) => cli::soak::run(a),
         Cmd::Edit(a) => cli::edit::run(a),

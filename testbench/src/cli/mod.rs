@@ -4,10 +4,12 @@
 
 pub mod bench_editor;
 pub mod compress;
+pub mod cosim;
 pub mod decompress;
 pub mod demo;
 pub mod edit;
 pub mod finalize;
+pub mod hdl_params;
 pub mod regress;
 pub mod render;
 pub mod report;
