@@ -31,7 +31,8 @@ module cde_dec #(
     output reg                 push_valid,
     output reg  [`CMD_W-1:0]   push_cmd,
     output reg                 take,
-    output reg                 starved
+    output reg                 starved,
+    output wire [39:0]         pos_out        // dec.bitpos, for CTL's error register (CtlIn::dec_pos)
 );
 
     localparam [63:0] WB = 64'd1 * WORD_BYTES;
@@ -47,6 +48,7 @@ module cde_dec #(
     /* verilator lint_off UNUSEDSIGNAL */
     wire [8:0]   buf_bits = nbits;
     wire [39:0]  bitpos   = pos[39:0];
+    assign pos_out = bitpos;
     wire         valid    = push_valid;
     wire         ready    = cmdq_ready;
     wire [3:0]   opcode   = push_valid ? push_cmd[`CMD_OP] : 4'd0;

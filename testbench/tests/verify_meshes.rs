@@ -5,36 +5,9 @@
 //! for it (the encoder's frontier limit set to the RAM depth), as a user of that hardware would.
 
 use std::path::Path;
-use sw::edit::{EditOp, EditOptions, Session};
-use sw::generate::SplitMix64;
+use sw::edit::{EditOptions, Session};
+use testbench::soak::random_edits;
 use testbench::scoreboard::{verify, Golden, Stimulus};
-
-/// Applies random primitives until `n` have succeeded (a failing one changes nothing).
-fn random_edits(s: &mut Session, faces: &[[u32; 3]], n: usize, seed: u64) -> usize {
-    let mut r = SplitMix64(seed);
-    let nv = s.vertex_count() as u64;
-    let h = *s.header();
-    let (mut done, mut tries) = (0, 0);
-    while done < n && tries < 20 * n {
-        tries += 1;
-        let f = faces[r.below(faces.len() as u64) as usize];
-        let v = r.below(nv) as u32;
-        let op = match r.below(8) {
-            0..=2 => EditOp::DeleteVertex { v },
-            3 | 4 => EditOp::DeleteFace { v0: f[0], v1: f[1], v2: f[2] },
-            5 => EditOp::DeleteEdge { v0: f[1], v1: f[2] },
-            6 => EditOp::AddFace { v0: f[0], v1: f[2], v2: v },
-            _ => {
-                let t = |i: usize, r: &mut SplitMix64| h.bbox_min[i] + (h.bbox_max[i] - h.bbox_min[i]) * r.unit();
-                EditOp::MoveVertex { v, to: (t(0, &mut r), t(1, &mut r), t(2, &mut r)) }
-            }
-        };
-        if s.apply(&op).is_ok() {
-            done += 1;
-        }
-    }
-    done
-}
 
 #[test]
 fn every_mesh_plain_and_edited_on_every_config_passes_the_scoreboard() {

@@ -12,6 +12,7 @@ pub mod memory;
 pub mod rtl;
 pub mod verilate;
 pub mod wave;
+pub mod workloads;
 
 use memory::MemoryModel;
 use rtl::{Handle, Rtl};
