@@ -176,7 +176,7 @@ module cde_decoder #(
     wire [39:0]        fc_error_bit;
     wire [63:0]        fc_error_detail;
     wire [4:0]         fc_rotations, fc_compactions;
-    wire [24:0]        fc_len_after_cmd;
+    wire [31:0]        fc_len_after_cmd;
     // the frontier.* probes (docs/rtl.md section 8), driven by FC
     wire [23:0]        frontier_head, frontier_tail, frontier_refill_ptr, frontier_wb_ptr;
     wire [24:0]        frontier_len, frontier_live;
@@ -189,10 +189,9 @@ module cde_decoder #(
     cde_fc #(.DEPTH(DEPTH), .HEAD_WINDOW(HEAD_WINDOW), .TAIL_BUFFER(TAIL_BUFFER), .TAIL_KEEP(TAIL_KEEP),
              .MAX_SKIP(MAX_SKIP)) fc (
         .clk(clk), .rst(rst),
-        .hdr_ok(hdr_ok), .hdr_flags(hdr_flags), .hdr_vertex_count(hdr_vertex_count),
+        .hdr_ok(hdr_ok), .hdr_vertex_count(hdr_vertex_count),
         .hdr_triangle_count(hdr_triangle_count), .hdr_command_count(hdr_command_count),
-        .hdr_component_count(hdr_component_count), .hdr_isolated(hdr_isolated), .hdr_id_bits(hdr_id_bits),
-        .hdr_traversed(hdr_traversed), .hdr_limit(hdr_limit),
+        .hdr_component_count(hdr_component_count), .hdr_traversed(hdr_traversed), .hdr_limit(hdr_limit),
         .halted(halted),
         .cmd_valid(cmdq_head_valid), .cmd(cmdq_head_cmd), .cmd_next_valid(cmdq_next_valid), .cmd_next(cmdq_next_cmd),
         .ram_q0_valid(ram_q0_valid), .ram_q0_pos(ram_q0_pos), .ram_q0_data(ram_q0_data), .ram_q0_bypass(ram_q0_bypass),
@@ -204,7 +203,7 @@ module cde_decoder #(
         .ports_wr1_data(wr1_data),
         .pop_cmd(fc_pop_cmd),
         .retired_valid(fc_retired_valid), .retired_index(fc_retired_index), .retired_op(fc_retired_op),
-        .tri_valid(fc_tri_valid), .tri(fc_tri), .stall(fc_stall),
+        .tri_valid(fc_tri_valid), .tri_face(fc_tri), .stall(fc_stall),
         .error_valid(fc_error_valid), .error_code(fc_error_code), .error_command(fc_error_command),
         .error_bit(fc_error_bit), .error_detail(fc_error_detail),
         .rotations(fc_rotations), .compactions(fc_compactions), .ref_ram(fc_ref_ram), .ref_wait(fc_ref_wait),
@@ -221,8 +220,10 @@ module cde_decoder #(
 
     cde_fram #(.DEPTH(DEPTH)) fram (
         .clk(clk), .rst(rst),
-        .rd0_en(rd0_en), .rd0_pos(rd0_pos), .wr0_en(wr0_en), .wr0_pos(wr0_pos), .wr0_data(wr0_data),
-        .rd1_en(rd1_en), .rd1_pos(rd1_pos), .wr1_en(wr1_en), .wr1_pos(wr1_pos), .wr1_data(wr1_data),
+        .ports_rd0_en(rd0_en), .ports_rd0_pos(rd0_pos), .ports_wr0_en(wr0_en), .ports_wr0_pos(wr0_pos),
+        .ports_wr0_data(wr0_data),
+        .ports_rd1_en(rd1_en), .ports_rd1_pos(rd1_pos), .ports_wr1_en(wr1_en), .ports_wr1_pos(wr1_pos),
+        .ports_wr1_data(wr1_data),
         .q0_valid(ram_q0_valid), .q0_pos(ram_q0_pos), .q0_data(ram_q0_data), .q0_bypass(ram_q0_bypass),
         .q1_valid(ram_q1_valid), .q1_pos(ram_q1_pos), .q1_data(ram_q1_data), .q1_bypass(ram_q1_bypass)
     );
@@ -285,7 +286,7 @@ module cde_decoder #(
         .fc_stall(fc_stall), .fc_error_valid(fc_error_valid), .fc_error_code(fc_error_code),
         .fc_error_command(fc_error_command), .fc_error_bit(fc_error_bit), .fc_error_detail(fc_error_detail),
         .fc_rotations(fc_rotations), .fc_compactions(fc_compactions), .fc_ref_ram(fc_ref_ram),
-        .fc_ref_wait(fc_ref_wait), .fc_len_after_cmd(fc_len_after_cmd), .fc_cmds(fc_cmds), .fc_ended(fc_ended),
+        .fc_ref_wait(fc_ref_wait), .fc_len_after_cmd(fc_len_after_cmd[24:0]), .fc_cmds(fc_cmds), .fc_ended(fc_ended),
         .asm_emit(asm_emit), .asm_suppress(asm_suppress), .asm_empty(!asm_slot_valid),
         .out_valid(out_valid), .out_vertex_wait(out_vertex_wait), .out_fire(out_fire),
         .ofifo_empty(ofifo_count == 11'd0),

@@ -138,10 +138,12 @@ pub fn run(a: Args) -> Result<ExitCode> {
         };
         say!("{}", serde_json::to_string_pretty(&r)?);
     } else {
-        let end = if res.done {
+        let end = if res.divergences > 0 {
+            "stopped after the first divergence".to_string()
+        } else if res.done {
             "done".to_string()
         } else {
-            format!("error code {}", res.error_code)
+            format!("both stopped with error code {}", res.error_code)
         };
         say!(
             "{}: {} cycles in lock-step ({end}), {} probes compared{}; RTL {:.3} M cycles/s, model {:.3} M cycles/s",

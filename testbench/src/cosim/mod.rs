@@ -136,7 +136,12 @@ impl Design {
     /// Loads the library and resolves the top's ports (an error names a missing one) and the probes.
     pub fn load(lib: &std::path::Path, top: &str) -> Result<Design, String> {
         let mut rtl = Rtl::load(lib)?;
-        let mut port = |n: &str| rtl.find("TOP", n).ok_or_else(|| format!("the design's top {top} has no port {n}"));
+        let scopes = rtl.scopes();
+        // Verilator names scopes `<prefix>.<name>` with the prefix `TOP`: the top's ports are in
+        // `TOP.TOP`, the top instance is `TOP.<top>`.
+        let port_scope = if scopes.iter().any(|s| s == "TOP.TOP") { "TOP.TOP" } else { "TOP" };
+        let mut port =
+            |n: &str| rtl.find(port_scope, n).ok_or_else(|| format!("the design's top {top} has no port {n}"));
         let arr6 = |f: &mut dyn FnMut(&str) -> Result<Handle, String>, n: [&str; 6]| -> Result<[Handle; 6], String> {
             Ok([f(n[0])?, f(n[1])?, f(n[2])?, f(n[3])?, f(n[4])?, f(n[5])?])
         };
@@ -160,8 +165,7 @@ impl Design {
             done: port("done")?,
             error: port("error")?,
         };
-        let scopes = rtl.scopes();
-        // Verilator names the top instance's scope `TOP.<top>` (or `<top>`).
+        // The top instance's scope: `TOP.<top>` (or `<top>`).
         let base = if scopes.iter().any(|s| s == &format!("TOP.{top}")) { format!("TOP.{top}") } else { top.to_string() };
         let mut probes = Vec::new();
         let mut missing = Vec::new();

@@ -31,6 +31,14 @@ fn write_vcd(path: &Path, sigs: &[Signal], rows: &[(u64, Vec<u64>)], opts: &VcdO
     .map_err(|e| cannot("write", path, e))
 }
 
+/// The save-file lines of one probe on both sides: hex for buses, binary for single bits.
+fn pair(g: &mut String, s: &Signal) {
+    g.push_str(if s.width > 1 { "@22\n" } else { "@28\n" });
+    for side in ["model", "rtl"] {
+        let _ = writeln!(g, "{}", fac_name(&format!("cosim.{side}.{}", s.name), s.width as u32));
+    }
+}
+
 /// Writes the failure's waveforms into `dir`; returns the paths written. `present` names the probes
 /// the design has (in the order of `res.window`'s design rows).
 pub fn write_failure(dir: &Path, res: &CosimResult, present: &[&'static str]) -> Result<Vec<PathBuf>> {
@@ -76,17 +84,12 @@ pub fn write_failure(dir: &Path, res: &CosimResult, present: &[&'static str]) ->
     g.push_str("[size] 1400 900\n");
     let div = res.first_divergence.as_ref().map(|d| d.signal.clone()).unwrap_or_default();
     if let Some(s) = present_sigs.iter().find(|s| s.name == div) {
-        g.push_str("@800200\n-first divergence\n@22\n");
-        for side in ["model", "rtl"] {
-            let _ = writeln!(g, "{}", fac_name(&format!("cosim.{side}.{}", s.name), s.width as u32));
-        }
+        g.push_str("@800200\n-first divergence\n");
+        pair(&mut g, s);
         g.push_str("@1000200\n-first divergence\n");
     }
-    g.push_str("@22\n");
     for s in &present_sigs {
-        for side in ["model", "rtl"] {
-            let _ = writeln!(g, "{}", fac_name(&format!("cosim.{side}.{}", s.name), s.width as u32));
-        }
+        pair(&mut g, s);
     }
     write_bytes_atomic(&gtkw, g.as_bytes()).map_err(|e| cannot("write", &gtkw, e))?;
     Ok(vec![model_vcd, rtl_vcd, both_vcd, gtkw])
