@@ -23,6 +23,10 @@ pub struct Args {
     /// Print the suite's functional coverage table.
     #[arg(long)]
     coverage: bool,
+    /// Also run every case on the Verilated RTL in lock-step with the model (`cde cosim`): a
+    /// divergence fails the case.
+    #[arg(long)]
+    cosim: bool,
 }
 
 /// traces/cases -> traces/configs (or the cases' own configs/).
@@ -45,6 +49,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     }
     let mut failed = 0;
     let mut total = Coverage::default();
+    let mut pool = a.cosim.then(|| testbench::cosim::Pool::new(Default::default()));
     for path in &files {
         let text = read_text(path, MAX_CONFIG_BYTES)?;
         let case = Case::parse(path, &text)?;
@@ -61,10 +66,24 @@ pub fn run(a: Args) -> Result<ExitCode> {
             }
             continue;
         }
-        let problems = match &case.expect {
+        let mut problems = match &case.expect {
             None => vec!["no expectations recorded (run `cde regress --bless`)".to_string()],
             Some(want) => diff(want, &out.got),
         };
+        if let Some(pool) = pool.as_mut() {
+            let w = testbench::cosim::workloads::Workload {
+                name: name.to_string(),
+                config_name: case.config.clone(),
+                config: testbench::files::load_config(Some(&configs.join(format!("{}.ron", case.config))))?,
+                stream: case.stream().map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?,
+                stimulus: case.stimulus,
+            };
+            let r = pool.run(&w, &Default::default()).map_err(|e| anyhow::anyhow!("cosim: {e}"))?;
+            match &r.first_divergence {
+                None => say!("cosim {name}: 0 divergences in {} cycles", r.cycles),
+                Some(d) => problems.push(format!("cosim: {d}")),
+            }
+        }
         if problems.is_empty() {
             say!(
                 "ok    {name}: {} {}, {} triangles, {} cycles",

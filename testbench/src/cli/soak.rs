@@ -26,6 +26,14 @@ pub struct Args {
     /// On a mismatch, write DIR/soak-SEED.vcd and .gtkw around it.
     #[arg(long, value_name = "DIR")]
     vcd_on_fail: Option<PathBuf>,
+    /// Also run every soak run on the Verilated RTL in lock-step with the model (`cde cosim`). For
+    /// it, run `seed` takes configuration `seed mod N` of a fixed pool of `--cosim-configs` (N)
+    /// random configurations (each is a Verilator build), so a seed replays on its own.
+    #[arg(long)]
+    cosim: bool,
+    /// Random configurations in the co-simulation pool.
+    #[arg(long, value_name = "N", default_value_t = 4, value_parser = clap::value_parser!(u64).range(1..=64))]
+    cosim_configs: u64,
 }
 
 pub fn run(a: Args) -> Result<ExitCode> {
@@ -38,10 +46,15 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let limit = Duration::from_secs(seconds);
     let (mut n, mut tris, mut cycles, mut edits, mut failures) = (0u64, 0u64, 0u64, 0u64, 0u64);
     let mut cov = Coverage::default();
+    let mut pool = a.cosim.then(|| testbench::cosim::Pool::new(Default::default()));
+    let pool_configs: Vec<rtl_model::Config> = (0..a.cosim_configs)
+        .map(|k| testbench::stimulus::random_config(0xc051_0000 + k, 256))
+        .collect();
+    let (mut cosim_runs, mut cosim_cycles) = (0u64, 0u64);
     while t0.elapsed() < limit && runs.is_none_or(|r| n < r) {
         let s = base.wrapping_add(n);
         n += 1;
-        let (run, v) = match testbench::soak::soak_one(s) {
+        let (mut run, v) = match testbench::soak::soak_one(s) {
             Ok(x) => x,
             Err(e) => {
                 failures += 1;
@@ -53,6 +66,24 @@ pub fn run(a: Args) -> Result<ExitCode> {
         cycles += v.perf.cycles;
         edits += run.edits.len() as u64;
         cov.merge(&v.coverage);
+        if let Some(pool) = pool.as_mut() {
+            run.config = pool_configs[(s % pool_configs.len() as u64) as usize].clone();
+            let w = testbench::cosim::workloads::Workload {
+                name: format!("seed {s}"),
+                config_name: String::new(),
+                config: run.config.clone(),
+                stream: run.stream.clone(),
+                stimulus: run.stimulus,
+            };
+            let r = pool.run(&w, &Default::default()).map_err(|e| anyhow::anyhow!("cosim: {e}"))?;
+            cosim_runs += 1;
+            cosim_cycles += r.cycles;
+            if let Some(d) = &r.first_divergence {
+                failures += 1;
+                say!("FAIL cosim seed {s}: {} size {}, {} edits: {d}", run.generator, run.size, run.edits.len());
+                say!("  replay: cde soak --seconds 60 --runs 1 --cosim --seed {s} --cosim-configs {}", a.cosim_configs);
+            }
+        }
         if let Some(m) = &v.mismatch {
             failures += 1;
             say!(
@@ -69,6 +100,12 @@ pub fn run(a: Args) -> Result<ExitCode> {
                 say!("  waveform: {}", p.display());
             }
         }
+    }
+    if a.cosim {
+        say!(
+            "cosim: {cosim_runs} runs in lock-step on {} configurations, {cosim_cycles} cycles",
+            pool_configs.len()
+        );
     }
     let hit = bin_names().iter().filter(|b| cov.bins.contains_key(*b)).count();
     say!(

@@ -34,6 +34,8 @@ pub struct DesignSpec {
     pub bug: Option<u32>,
     /// The build cache.
     pub cache_dir: PathBuf,
+    /// Build quickly, simulate slower (`verilate::BuildSpec::quick`).
+    pub quick: bool,
 }
 
 impl Default for DesignSpec {
@@ -43,6 +45,7 @@ impl Default for DesignSpec {
             top: "cde_decoder".into(),
             bug: None,
             cache_dir: verilate::default_cache_dir(),
+            quick: false,
         }
     }
 }
@@ -59,6 +62,7 @@ pub fn build(spec: &DesignSpec, cfg: &Config) -> Result<PathBuf, verilate::Build
         cfg_header: crate::hdl_params::header(cfg, "the co-simulation's configuration"),
         defines,
         trace: false,
+        quick: spec.quick,
         cache_dir: spec.cache_dir.clone(),
     })
 }
@@ -580,4 +584,44 @@ fn compare_final(rtl: &mut Rtl, top: &str, model: &Model, cycle: u64) -> Option<
         }
     }
     None
+}
+
+/// Designs built and loaded once per configuration, for runs over many configurations.
+pub struct Pool {
+    spec: DesignSpec,
+    designs: std::collections::HashMap<String, Design>,
+}
+
+impl Pool {
+    /// An empty pool building designs as `spec` says.
+    pub fn new(spec: DesignSpec) -> Pool {
+        Pool { spec, designs: Default::default() }
+    }
+
+    /// The design for `cfg` (built, or found in the cache, the first time).
+    pub fn design(&mut self, cfg: &Config) -> Result<&mut Design, String> {
+        let key = cfg.to_ron();
+        if !self.designs.contains_key(&key) {
+            let lib = build(&self.spec, cfg).map_err(|e| e.to_string())?;
+            let d = Design::load(&lib, &self.spec.top)?;
+            self.designs.insert(key.clone(), d);
+        }
+        Ok(self.designs.get_mut(&key).expect("inserted above"))
+    }
+
+    /// Runs `w` on its configuration's design.
+    pub fn run(&mut self, w: &workloads::Workload, opts: &CosimOptions) -> Result<CosimResult, String> {
+        let d = self.design(&w.config)?;
+        Ok(run(d, &w.config, &w.stream, &w.stimulus, opts))
+    }
+}
+
+impl std::fmt::Display for Divergence {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "cycle {}: {} is {:#x} in the RTL, {:#x} in the model", self.cycle, self.signal, self.rtl, self.model)?;
+        if let Some((i, op)) = self.command {
+            write!(f, " (command {i}, {op}, at the head of the queue)")?;
+        }
+        Ok(())
+    }
 }

@@ -30,6 +30,9 @@ pub struct BuildSpec {
     pub defines: Vec<(String, String)>,
     /// Build with VCD tracing (`--trace`).
     pub trace: bool,
+    /// Compile the design's C++ without optimisation: builds in about half the time, simulates a few
+    /// times slower (for short runs such as the bug zoo's).
+    pub quick: bool,
     /// Where builds are cached.
     pub cache_dir: PathBuf,
 }
@@ -138,7 +141,7 @@ pub fn build(spec: &BuildSpec) -> Result<PathBuf, BuildError> {
             .map_err(|e| BuildError::Design { dir: spec.hdl_dir.display().to_string(), reason: e.to_string() })?
             .hash(&mut h);
     }
-    (&spec.top, &spec.cfg_header, &spec.defines, spec.trace, SHIM, &version, cxx()).hash(&mut h);
+    (&spec.top, &spec.cfg_header, &spec.defines, spec.trace, spec.quick, SHIM, &version, cxx()).hash(&mut h);
     let key = format!("{}-{:016x}", spec.top, h.finish());
     let done = spec.cache_dir.join(&key);
     let lib = done.join("libcde_rtl.so");
@@ -204,33 +207,44 @@ fn build_in(spec: &BuildSpec, files: &[PathBuf], work: &Path) -> Result<(), Buil
         .filter(|p| p.extension().and_then(|s| s.to_str()) == Some("cpp"))
         .collect();
     sources.sort();
-    sources.push(inc.join("verilated.cpp"));
-    sources.push(inc.join("verilated_threads.cpp"));
-    if spec.trace {
-        sources.push(inc.join("verilated_vcd_c.cpp"));
-    }
     sources.push(work.join("shim.cpp"));
-    // Compile the sources two at a time (the machines this runs on have few cores), then link.
-    let jobs = std::thread::available_parallelism().map_or(2, |n| n.get()).clamp(1, 4);
+    let opt = if spec.quick { "-O0" } else { "-O1" };
     let objects: Vec<PathBuf> = sources.iter().enumerate().map(|(i, _)| obj.join(format!("o{i}.o"))).collect();
+    compile_all(&sources, &objects, &[obj.clone(), inc.clone(), inc.join("vltstd")], opt, spec.trace, &spec.hdl_dir)?;
+    let mut all = objects;
+    all.extend(runtime_objects(spec, &inc)?);
+    let mut l = Command::new(cxx());
+    l.args(["-shared", "-o"]).arg(work.join("libcde_rtl.so")).args(&all).arg("-lpthread");
+    tool_output(&mut l, "the linker", &spec.hdl_dir)
+}
+
+/// Compiles `sources` into `objects`, as many at a time as there are cores (up to 4).
+fn compile_all(
+    sources: &[PathBuf],
+    objects: &[PathBuf],
+    includes: &[PathBuf],
+    opt: &str,
+    trace: bool,
+    dir: &Path,
+) -> Result<(), BuildError> {
+    let jobs = std::thread::available_parallelism().map_or(2, |n| n.get()).clamp(1, 4);
     let chunks: Vec<Vec<usize>> = (0..jobs).map(|j| (j..sources.len()).step_by(jobs).collect()).collect();
     let results: Vec<Result<(), BuildError>> = std::thread::scope(|s| {
         let hs: Vec<_> = chunks
             .iter()
             .map(|idx| {
-                let (sources, objects, obj, inc) = (&sources, &objects, &obj, &inc);
                 s.spawn(move || {
                     for &i in idx {
                         let mut c = Command::new(cxx());
-                        c.args(["-std=c++17", "-O1", "-fPIC", "-w", "-c"])
-                            .arg(format!("-I{}", obj.display()))
-                            .arg(format!("-I{}", inc.display()))
-                            .arg(format!("-I{}", inc.join("vltstd").display()));
-                        if spec.trace {
+                        c.args(["-std=c++17", opt, "-fPIC", "-w", "-c"]);
+                        for d in includes {
+                            c.arg(format!("-I{}", d.display()));
+                        }
+                        if trace {
                             c.arg("-DVM_TRACE=1").arg("-DCDE_TRACE=1");
                         }
                         c.arg(&sources[i]).arg("-o").arg(&objects[i]);
-                        tool_output(&mut c, "the C++ compiler", &spec.hdl_dir)?;
+                        tool_output(&mut c, "the C++ compiler", dir)?;
                     }
                     Ok(())
                 })
@@ -238,10 +252,37 @@ fn build_in(spec: &BuildSpec, files: &[PathBuf], work: &Path) -> Result<(), Buil
             .collect();
         hs.into_iter().map(|h| h.join().unwrap_or(Ok(()))).collect()
     });
-    for r in results {
-        r?;
+    results.into_iter().collect()
+}
+
+/// Verilator's runtime (`verilated.cpp`, its threads and VCD parts) compiled once per Verilator
+/// version, compiler and trace setting, and shared by every design's build.
+fn runtime_objects(spec: &BuildSpec, inc: &Path) -> Result<Vec<PathBuf>, BuildError> {
+    let mut names = vec!["verilated", "verilated_threads"];
+    if spec.trace {
+        names.push("verilated_vcd_c");
     }
-    let mut l = Command::new(cxx());
-    l.args(["-shared", "-o"]).arg(work.join("libcde_rtl.so")).args(&objects).arg("-lpthread");
-    tool_output(&mut l, "the linker", &spec.hdl_dir)
+    let mut h = DefaultHasher::new();
+    (verilator_version()?, cxx(), spec.trace, inc).hash(&mut h);
+    let dir = spec.cache_dir.join(format!("runtime-{:016x}", h.finish()));
+    let objects: Vec<PathBuf> = names.iter().map(|n| dir.join(format!("{n}.o"))).collect();
+    if objects.iter().all(|o| o.is_file()) {
+        return Ok(objects);
+    }
+    let cache_err = |e: std::io::Error| BuildError::Cache { dir: dir.display().to_string(), reason: e.to_string() };
+    let work = spec.cache_dir.join(format!(".runtime.{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&work);
+    std::fs::create_dir_all(&work).map_err(cache_err)?;
+    let sources: Vec<PathBuf> = names.iter().map(|n| inc.join(format!("{n}.cpp"))).collect();
+    let tmp: Vec<PathBuf> = names.iter().map(|n| work.join(format!("{n}.o"))).collect();
+    compile_all(&sources, &tmp, &[inc.to_path_buf(), inc.join("vltstd")], "-O2", spec.trace, &spec.hdl_dir)?;
+    if std::fs::rename(&work, &dir).is_err() {
+        // Another build got there first.
+        let _ = std::fs::remove_dir_all(&work);
+    }
+    if objects.iter().all(|o| o.is_file()) {
+        Ok(objects)
+    } else {
+        Err(BuildError::Cache { dir: dir.display().to_string(), reason: "the runtime objects are missing".into() })
+    }
 }
