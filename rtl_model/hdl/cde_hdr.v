@@ -1,0 +1,219 @@
+`default_nettype none
+`include "cde_defs.vh"
+// HDR (rtl_model/src/header.rs, struct HeaderUnit): collects the 96 header bytes from the header
+// stream's responses (Collect), checks them in one cycle (Check: check_header, combinational), then
+// holds the checked fields (Ok) or the error (Bad).
+module cde_hdr #(
+    parameter [31:0] WORD_BYTES   = 32'd8,
+    parameter [31:0] DEPTH        = 32'd4096,
+    parameter [31:0] READ_LATENCY = 32'd16
+) (
+    input  wire         clk,
+    input  wire         rst,
+    input  wire         rsp_valid,      // edge: HdrIn.rsp is Some
+    input  wire [1:0]   rsp_stream,     // edge
+    input  wire [31:0]  rsp_addr,       // edge
+    input  wire [127:0] rsp_data,       // edge
+    input  wire [63:0]  stream_len,     // HdrIn.stream_len (DMA descriptor length)
+    output wire         hdr_ok,         // HdrOut.hdr is Some (state == ok); fields below 0 otherwise
+    output reg  [15:0]  hdr_flags,
+    output reg  [7:0]   hdr_quant_bits,
+    output reg  [31:0]  hdr_vertex_count,
+    output reg  [31:0]  hdr_triangle_count,
+    output reg  [31:0]  hdr_command_count,
+    output reg  [31:0]  hdr_component_count,
+    output reg  [31:0]  hdr_max_frontier,
+    output reg  [31:0]  hdr_isolated,
+    output reg  [63:0]  hdr_command_bits,
+    output reg  [31:0]  hdr_record_bits,
+    output reg  [63:0]  hdr_cmd_off,
+    output reg  [63:0]  hdr_len,
+    output reg  [31:0]  hdr_id_bits,
+    output reg  [31:0]  hdr_traversed,
+    output reg  [63:0]  hdr_limit,
+    output reg  [63:0]  hdr_budget,
+    output wire         error_valid,    // HdrOut.error is Some (state == bad)
+    output reg  [3:0]   error_code,
+    output reg  [63:0]  error_detail,
+    output wire         active          // HdrOut.active: state is check or bad
+);
+    localparam [31:0] LAT32   = 32'd2 * (READ_LATENCY + 32'd4);
+    localparam [63:0] DEPTH64 = {32'd0, DEPTH};
+    localparam [63:0] LAT4x2  = {32'd0, LAT32};
+    localparam [8:0]  WB9     = WORD_BYTES[8:0];
+    localparam integer WB_LOG = $clog2(WORD_BYTES);
+
+    // Registers (HeaderUnit). Probes: state, bytes (= got, <= 96).
+    reg [1:0]   state /*verilator public_flat_rd*/;
+    reg [7:0]   bytes /*verilator public_flat_rd*/;
+    reg [767:0] hbuf;        // HeaderUnit.bytes: byte j at hbuf[8j +: 8]
+
+    assign hdr_ok      = state == `HDR_OK;
+    assign error_valid = state == `HDR_BAD;
+    assign active      = state == `HDR_CHECK || state == `HDR_BAD;
+
+    // Little-endian fields of the header bytes (the vector passed in, for @* sensitivity).
+    function [7:0] hb(input [767:0] v, input integer j);
+        hb = v[8 * j +: 8];
+    endfunction
+    function [15:0] le16(input [767:0] v, input integer o);
+        le16 = {v[8 * (o + 1) +: 8], v[8 * o +: 8]};
+    endfunction
+    function [31:0] le32(input [767:0] v, input integer o);
+        le32 = {le16(v, o + 2), le16(v, o)};
+    endfunction
+    function [63:0] le64(input [767:0] v, input integer o);
+        le64 = {le32(v, o + 4), le32(v, o)};
+    endfunction
+
+    // f64 `a < b` as Rust computes it: false if either is NaN; -0.0 == +0.0.
+    function f64_lt(input [63:0] a, input [63:0] b);
+        reg [63:0] a0, b0, ka, kb;
+        begin
+            a0 = (a == 64'h8000_0000_0000_0000) ? 64'd0 : a;
+            b0 = (b == 64'h8000_0000_0000_0000) ? 64'd0 : b;
+            ka = a0[63] ? ~a0 : (a0 ^ 64'h8000_0000_0000_0000);
+            kb = b0[63] ? ~b0 : (b0 ^ 64'h8000_0000_0000_0000);
+            f64_lt = (a[62:52] == 11'h7ff && a[51:0] != 52'd0) || (b[62:52] == 11'h7ff && b[51:0] != 52'd0)
+                     ? 1'b0 : (ka < kb);
+        end
+    endfunction
+    function [63:0] sat_add(input [63:0] a, input [63:0] b);
+        reg [64:0] s;
+        begin
+            s = {1'b0, a} + {1'b0, b};
+            sat_add = s[64] ? 64'hffff_ffff_ffff_ffff : s[63:0];
+        end
+    endfunction
+    // format::id_bits: max(1, ceil(log2 n)) = bit length of n - 1 for n > 2.
+    function [31:0] id_bits_f(input [31:0] n);
+        reg [31:0] m;
+        integer k;
+        begin
+            m = n - 32'd1;
+            id_bits_f = 32'd1;
+            if (n > 32'd2)
+                for (k = 0; k < 32; k = k + 1)
+                    if (m[k]) id_bits_f = k + 1;
+        end
+    endfunction
+
+    // ---- check_header (combinational over the registered bytes) ----
+    wire [15:0] f_flags  = le16(hbuf, 6);
+    wire [7:0]  f_quant  = hb(hbuf, 8);
+    wire [31:0] f_vc     = le32(hbuf, 64);
+    wire [31:0] f_tc     = le32(hbuf, 68);
+    wire [31:0] f_cc     = le32(hbuf, 72);
+    wire [31:0] f_comp   = le32(hbuf, 76);
+    wire [31:0] f_mf     = le32(hbuf, 80);
+    wire [31:0] f_iso    = le32(hbuf, 84);
+    wire [63:0] f_cbits  = le64(hbuf, 88);
+    wire [31:0] f_magic  = {hb(hbuf, 0), hb(hbuf, 1), hb(hbuf, 2), hb(hbuf, 3)};   // "CDEB" in order
+    wire [15:0] f_version = le16(hbuf, 4);
+    wire [55:0] f_reserved = hbuf[8 * 16 - 1 : 8 * 9];                             // bytes 9..16
+    wire [63:0] bb0 = le64(hbuf, 16), bb1 = le64(hbuf, 24), bb2 = le64(hbuf, 32);  // bbox min
+    wire [63:0] bb3 = le64(hbuf, 40), bb4 = le64(hbuf, 48), bb5 = le64(hbuf, 56);  // bbox max
+
+    // f64::is_finite: exponent not all ones.
+    wire bbox_nonfinite = &bb0[62:52] || &bb1[62:52] || &bb2[62:52] || &bb3[62:52] || &bb4[62:52]
+                          || &bb5[62:52];
+    wire bbox_order = f64_lt(bb3, bb0) || f64_lt(bb4, bb1) || f64_lt(bb5, bb2);
+
+    wire [31:0] record_bits = 32'd3 * {24'd0, f_quant} + (f_flags[1] ? 32'd16 : 32'd0);
+    wire [63:0] va_prod  = {32'd0, f_vc} * {32'd0, record_bits};      // < 2^37: no overflow
+    wire [63:0] va_bytes = (va_prod >> 3) + {63'd0, |va_prod[2:0]};
+    wire [63:0] cmd_bytes = (f_cbits >> 3) + {63'd0, |f_cbits[2:0]};
+    // 96 + va + cmd + 4 < 2^62: the Rust u128 sum fits 64 bits.
+    wire [63:0] expected = 64'd100 + va_bytes + cmd_bytes;
+    wire [63:0] cmd_off  = 64'd96 + va_bytes;
+    // budget: 65536 +sat 2(L+4)(len/wb + 16) (a plain u64 product, wrapping) +sat command_bits *sat 32
+    // +sat 2 vertex_count.
+    wire [63:0] lat_term = LAT4x2 * ((stream_len >> WB_LOG) + 64'd16);
+    wire [63:0] cb32     = (f_cbits[63:59] != 5'd0) ? 64'hffff_ffff_ffff_ffff : {f_cbits[58:0], 5'd0};
+    wire [63:0] budget   = sat_add(sat_add(sat_add(64'd65536, lat_term), cb32), {31'd0, f_vc, 1'b0});
+
+    reg        chk_ok;
+    reg [3:0]  chk_code;
+    reg [63:0] chk_detail;
+    always @* begin
+        chk_ok = 1'b0;
+        chk_code = `ERR_HEADER_INVALID;
+        chk_detail = 64'd0;
+        if (stream_len < 64'd100)                               chk_detail = 64'd1;
+        else if (f_magic != "CDEB")                            chk_detail = 64'd2;
+        else if (f_version != 16'd1)                           chk_detail = 64'd3;
+        else if ((f_flags & ~16'd3) != 16'd0)                   chk_detail = 64'd4;
+        else if (f_quant < 8'd1 || f_quant > 8'd16)             chk_detail = 64'd5;
+        else if (f_reserved != 56'd0)                          chk_detail = 64'd6;
+        else if (bbox_nonfinite)                                chk_detail = 64'd7;
+        else if (bbox_order)                                    chk_detail = 64'd8;
+        else if (f_vc > 32'h7fff_fffe)                          chk_detail = 64'd9;
+        else if (f_iso > f_vc)                                  chk_detail = 64'd10;
+        else if ({32'd0, f_cc} > f_cbits)                       chk_detail = 64'd11;
+        else if (f_tc > f_cc)                                   chk_detail = 64'd12;
+        else if (f_comp > f_tc)                                 chk_detail = 64'd13;
+        else if ({1'b0, f_mf} > {1'b0, f_cc} + 33'd3)           chk_detail = 64'd14;
+        else if (expected != stream_len)                        chk_detail = 64'd15;
+        else if ({32'd0, f_mf} > DEPTH64) begin
+            chk_code = `ERR_FRONTIER_OVERFLOW;
+            chk_detail = {f_mf, DEPTH64[31:0]};
+        end else begin
+            chk_ok = 1'b1;
+            chk_code = `ERR_NONE;
+        end
+    end
+
+    // Collect: which header bytes this response writes (byte j is byte j % wb of word j / wb).
+    wire hdr_rsp = rsp_valid && rsp_stream == `STREAM_HEADER;
+    wire [8:0] got_next = {1'b0, bytes} + WB9;
+
+    integer j;
+    always @(posedge clk) begin
+        if (rst) begin
+            state <= `HDR_COLLECT;
+            bytes <= 8'd0;
+            hbuf  <= 768'd0;
+            hdr_flags <= 16'd0; hdr_quant_bits <= 8'd0; hdr_vertex_count <= 32'd0;
+            hdr_triangle_count <= 32'd0; hdr_command_count <= 32'd0; hdr_component_count <= 32'd0;
+            hdr_max_frontier <= 32'd0; hdr_isolated <= 32'd0; hdr_command_bits <= 64'd0;
+            hdr_record_bits <= 32'd0; hdr_cmd_off <= 64'd0; hdr_len <= 64'd0; hdr_id_bits <= 32'd0;
+            hdr_traversed <= 32'd0; hdr_limit <= 64'd0; hdr_budget <= 64'd0;
+            error_code <= `ERR_NONE;
+            error_detail <= 64'd0;
+        end else if (state == `HDR_COLLECT) begin
+            if (hdr_rsp) begin
+                for (j = 0; j < 96; j = j + 1)
+                    if (rsp_addr == j / WORD_BYTES)
+                        hbuf[8 * j +: 8] <= rsp_data[127 - 8 * (j % WORD_BYTES) -: 8];
+                bytes <= got_next[7:0];
+                if (got_next >= 9'd96) state <= `HDR_CHECK;
+            end
+        end else if (state == `HDR_CHECK) begin
+            if (chk_ok) begin
+                state <= `HDR_OK;
+                hdr_flags <= f_flags;
+                hdr_quant_bits <= f_quant;
+                hdr_vertex_count <= f_vc;
+                hdr_triangle_count <= f_tc;
+                hdr_command_count <= f_cc;
+                hdr_component_count <= f_comp;
+                hdr_max_frontier <= f_mf;
+                hdr_isolated <= f_iso;
+                hdr_command_bits <= f_cbits;
+                hdr_record_bits <= record_bits;
+                hdr_cmd_off <= cmd_off;
+                hdr_len <= stream_len;
+                hdr_id_bits <= id_bits_f(f_vc);
+                hdr_traversed <= f_vc - f_iso;
+                hdr_limit <= ({32'd0, f_mf} < DEPTH64) ? {32'd0, f_mf} : DEPTH64;
+                hdr_budget <= budget;
+            end else begin
+                state <= `HDR_BAD;
+                error_code <= chk_code;
+                error_detail <= chk_detail;
+            end
+        end
+    end
+    wire _unused_ok = &{1'b0, rsp_data};   // the bytes past WORD_BYTES
+endmodule
+`default_nettype wire
