@@ -71,11 +71,15 @@ module cde_decoder #(
     wire halted;
 
     // ---------------------------------------------------------------- HDR
+    // The checked header's fields are all brought out (debug, probes); two have no reader here.
+    /* verilator lint_off UNUSEDSIGNAL */
+    wire [31:0] hdr_max_frontier, hdr_isolated;
+    /* verilator lint_on UNUSEDSIGNAL */
     wire        hdr_ok;
     wire [15:0] hdr_flags;
     wire [7:0]  hdr_quant_bits;
     wire [31:0] hdr_vertex_count, hdr_triangle_count, hdr_command_count, hdr_component_count;
-    wire [31:0] hdr_max_frontier, hdr_isolated, hdr_record_bits, hdr_id_bits, hdr_traversed;
+    wire [31:0] hdr_record_bits, hdr_id_bits, hdr_traversed;
     wire [63:0] hdr_command_bits, hdr_cmd_off, hdr_len, hdr_limit, hdr_budget;
     wire        hdr_error_valid, hdr_active;
     wire [3:0]  hdr_error_code;
@@ -112,13 +116,13 @@ module cde_decoder #(
     wire                cfifo_valid, vfifo_valid;
     wire [`ADDR_W-1:0]  cfifo_addr, vfifo_addr;
     wire [`WORD_W-1:0]  cfifo_data, vfifo_data;
-    cde_word_fifo #(.DEPTH_WORDS(CMD_FIFO_WORDS), .STREAM(`STREAM_COMMAND)) cfifo (
+    cde_word_fifo #(.DEPTH_WORDS(CMD_FIFO_WORDS), .STREAM(1)  /* `STREAM_COMMAND, as the integer the FIFO takes */) cfifo (
         .clk(clk), .rst(rst),
         .rsp_valid(mem_rsp_valid), .rsp_stream(mem_rsp_stream), .rsp_addr(mem_rsp_addr), .rsp_data(mem_rsp_data),
         .take(dec_take),
         .count(cfifo_count), .front_valid(cfifo_valid), .front_addr(cfifo_addr), .front_data(cfifo_data)
     );
-    cde_word_fifo #(.DEPTH_WORDS(VTX_FIFO_WORDS), .STREAM(`STREAM_VERTEX)) vfifo (
+    cde_word_fifo #(.DEPTH_WORDS(VTX_FIFO_WORDS), .STREAM(2)  /* `STREAM_VERTEX */) vfifo (
         .clk(clk), .rst(rst),
         .rsp_valid(mem_rsp_valid), .rsp_stream(mem_rsp_stream), .rsp_addr(mem_rsp_addr), .rsp_data(mem_rsp_data),
         .take(vtx_take),
@@ -137,7 +141,10 @@ module cde_decoder #(
 
     // ---------------------------------------------------------------- DEC, CMDQ
     wire [3:0]          cmdq_count;
-    wire                dec_push_valid, dec_starved;
+    wire                dec_push_valid;
+    /* verilator lint_off UNUSEDSIGNAL */
+    wire                dec_starved;        // dec.starved: a probe of DEC's (CTL does not read it)
+    /* verilator lint_on UNUSEDSIGNAL */
     wire [39:0]         dec_pos;
     wire [`CMD_W-1:0]   dec_push_cmd;
     wire                fc_pop_cmd;
@@ -176,8 +183,12 @@ module cde_decoder #(
     wire [39:0]        fc_error_bit;
     wire [63:0]        fc_error_detail;
     wire [4:0]         fc_rotations, fc_compactions;
-    wire [31:0]        fc_len_after_cmd;
-    // the frontier.* probes (docs/rtl.md section 8), driven by FC
+    /* verilator lint_off UNUSEDSIGNAL */
+    wire [31:0]        fc_len_after_cmd;   // CTL takes the 25 bits a frontier length needs
+    /* verilator lint_on UNUSEDSIGNAL */
+    // The frontier.* probes (docs/rtl.md section 8), driven by FC: read by the co-simulation harness
+    // and waveform viewers by name, not by logic.
+    /* verilator lint_off UNUSEDSIGNAL */
     wire [23:0]        frontier_head, frontier_tail, frontier_refill_ptr, frontier_wb_ptr;
     wire [24:0]        frontier_len, frontier_live;
     wire [31:0]        frontier_next_vertex;
@@ -185,6 +196,7 @@ module cde_decoder #(
     wire               frontier_f0_dead, frontier_f1_dead, frontier_f2_dead, frontier_ft_dead;
     wire               frontier_f0_valid, frontier_f1_valid, frontier_f2_valid;
     wire [5:0]         frontier_win_count, frontier_tb_count;
+    /* verilator lint_on UNUSEDSIGNAL */
 
     cde_fc #(.DEPTH(DEPTH), .HEAD_WINDOW(HEAD_WINDOW), .TAIL_BUFFER(TAIL_BUFFER), .TAIL_KEEP(TAIL_KEEP),
              .MAX_SKIP(MAX_SKIP)) fc (
@@ -240,7 +252,9 @@ module cde_decoder #(
 
     wire [31:0]        vtx_delivered;
     wire               out_valid, out_vertex_wait, out_fire;
-    wire [`TRI_W-1:0]  ofifo_head;
+    /* verilator lint_off UNUSEDSIGNAL */
+    wire [`TRI_W-1:0]  ofifo_head;   // its deleted bit is always 0 (ASM drops deleted faces)
+    /* verilator lint_on UNUSEDSIGNAL */
     cde_ofifo #(.OUT_FIFO(OUT_FIFO), .VERTEX_BEFORE_TRIANGLE(VERTEX_BEFORE_TRIANGLE)) ofifo (
         .clk(clk), .rst(rst), .halted(halted), .tri_ready(tri_ready), .vtx_delivered(vtx_delivered),
         .push_valid(asm_emit), .push(asm_slot),
@@ -249,7 +263,10 @@ module cde_decoder #(
 
     // ---------------------------------------------------------------- VTX
     wire               vtx_record_valid, vtx_chan_valid, vtx_fire;
-    wire [`VREC_W-1:0] vtx_record, vtx_head;
+    wire [`VREC_W-1:0] vtx_head;
+    /* verilator lint_off UNUSEDSIGNAL */
+    wire [`VREC_W-1:0] vtx_record;   // VtxOut::record: CTL counts it by its valid only
+    /* verilator lint_on UNUSEDSIGNAL */
     wire [10:0]        vtx_fifo_count;
     cde_vtx #(.WORD_BYTES(WORD_BYTES), .VTX_OUT_FIFO(VTX_OUT_FIFO)) vtx (
         .clk(clk), .rst(rst),
@@ -262,6 +279,8 @@ module cde_decoder #(
     );
 
     // ---------------------------------------------------------------- CTL
+    // clk.cycle, the error register and the counters: probes and debug outputs, read by name.
+    /* verilator lint_off UNUSEDSIGNAL */
     wire [63:0] clk_cycle;
     wire [3:0]  err_code;
     wire [63:0] err_cycle, err_detail;
@@ -272,6 +291,7 @@ module cde_decoder #(
     wire [63:0] perf_stall_implicit_step, perf_stall_vertex_wait, perf_stall_other;
     wire [63:0] perf_implicit_steps, perf_rotations, perf_compactions, perf_ref_ram_reads, perf_ref_ram_waits;
     wire [63:0] perf_mem_requests, perf_vertices, perf_max_frontier, perf_vertex_wait_cycles;
+    /* verilator lint_on UNUSEDSIGNAL */
     cde_ctl #(.READ_LATENCY(READ_LATENCY), .WORD_BYTES(WORD_BYTES), .WATCHDOG_IDLE_CYCLES(WATCHDOG_IDLE_CYCLES),
               .VERTEX_BEFORE_TRIANGLE(VERTEX_BEFORE_TRIANGLE)) ctl (
         .clk(clk), .rst(rst),
@@ -310,6 +330,7 @@ module cde_decoder #(
 
     // ---------------------------------------------------------------- the top-level probe scopes
     // (docs/rtl.md section 8: `top.*`, `mem.*`, `out.*` are signals of this module, `scope_name`)
+    /* verilator lint_off UNUSEDSIGNAL */
     wire        top_done = done;
     wire        top_error = error;
     wire        mem_req_ready = mem_ready;
@@ -319,6 +340,7 @@ module cde_decoder #(
     wire [31:0] out_tri_v0 = ofifo_head[`TRI_V0];
     wire [31:0] out_tri_v1 = ofifo_head[`TRI_V1];
     wire [31:0] out_tri_v2 = ofifo_head[`TRI_V2];
+    /* verilator lint_on UNUSEDSIGNAL */
 
     // ---------------------------------------------------------------- the ports
     assign tri_valid   = out_valid;

@@ -292,13 +292,13 @@ module cde_fc #(
 
     // Exec::room(face)
     task room;
-        input       fc;
+        input       is_face;
         input [4:0] free;       // tb_free
         input       ardy;       // asm_ready
         begin
             if (free < 5'd3) begin
                 hk = 2'd1; hs = `STALL_FRONTIER_HAZARD;
-            end else if (fc && !ardy) begin
+            end else if (is_face && !ardy) begin
                 hk = 2'd1; hs = `STALL_OUTPUT_BACKPRESSURE;
             end
         end

@@ -25,7 +25,11 @@ module cde_fram_bank #(
     wire [AW-1:0] ra = rd_pos[AW:1];
     wire [AW-1:0] wa = wr_pos[AW:1];
 
-    reg [31:0] mem [0:DEPTH/2-1];       // no reset: block RAM
+    // no reset: block RAM. no_rw_check: the primitive's value on a same-address read and write need
+    // not be emulated (Yosys would add collision logic around the DP16KD), because the bypass below
+    // substitutes the written data in exactly that case; simulators ignore the attribute.
+    (* no_rw_check *)
+    reg [31:0] mem [0:DEPTH/2-1];
     reg [31:0] rdata;                   // the primitive's read register (READ_FIRST: old data)
     reg [31:0] wdata_r;                 // the data written in the read's cycle
     reg        byp_r, qv_r;

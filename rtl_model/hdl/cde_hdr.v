@@ -38,7 +38,12 @@ module cde_hdr #(
     output wire         active          // HdrOut.active: state is check or bad
 );
     localparam [31:0] LAT32   = 32'd2 * (READ_LATENCY + 32'd4);
-    localparam [63:0] DEPTH64 = {32'd0, DEPTH};
+    localparam [31:0] DEPTH32 = DEPTH;
+    // DEPTH zero-extended to 64 bits. Verilator 5.006 calls a concatenation with a parameter the top
+    // overrides unsized (WIDTHCONCAT) although it has a range: waived here, the width is exact.
+    /* verilator lint_off WIDTHCONCAT */
+    localparam [63:0] DEPTH64 = {32'd0, DEPTH32};
+    /* verilator lint_on WIDTHCONCAT */
     localparam [63:0] LAT4x2  = {32'd0, LAT32};
     localparam [8:0]  WB9     = WORD_BYTES[8:0];
     localparam integer WB_LOG = $clog2(WORD_BYTES);
