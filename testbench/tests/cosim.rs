@@ -219,7 +219,13 @@ fn cde_cosim_json_keys_and_list_bugs() {
     std::fs::write(&stream, sw::compress(&mesh, &Default::default()).unwrap().bytes).unwrap();
     let cde = env!("CARGO_BIN_EXE_cde");
     let cache = spec().cache_dir;
-    let out = Command::new(cde).env("CDE_RTL_CACHE", &cache).arg("cosim").arg(&stream).args(["--seed", "5", "--json"]).output().unwrap();
+    let out = Command::new(cde)
+        .env("CDE_RTL_CACHE", &cache)
+        .arg("cosim")
+        .arg(&stream)
+        .args(["--seed", "5", "--json"])
+        .output()
+        .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     for k in ["cycles", "divergences", "first_divergence", "rtl_cycles_per_s", "model_cycles_per_s"] {

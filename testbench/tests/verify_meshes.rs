@@ -6,8 +6,8 @@
 
 use std::path::Path;
 use sw::edit::{EditOptions, Session};
-use testbench::soak::random_edits;
 use testbench::scoreboard::{verify, Golden, Stimulus};
+use testbench::soak::random_edits;
 
 #[test]
 fn every_mesh_plain_and_edited_on_every_config_passes_the_scoreboard() {

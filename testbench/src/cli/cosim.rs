@@ -42,6 +42,11 @@ pub struct Args {
     /// The design's top module.
     #[arg(long, value_name = "NAME", default_value = "cde_decoder")]
     top: String,
+    /// Measure simulation speed instead, side by side in this run: the Verilated RTL (untraced and
+    /// with its VCD) and the cycle model (untraced and with its VCD), downstream always ready. The
+    /// VCDs go to DIR.
+    #[arg(long, value_name = "DIR")]
+    speed: Option<PathBuf>,
     /// Give up after N cycles (a divergence: the model did not finish).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     max_cycles: Option<u64>,
@@ -97,6 +102,23 @@ pub fn run(a: Args) -> Result<ExitCode> {
     };
     let lib = with_spinner(format!("building {} with Verilator", spec.top), || cosim::build(&spec, &cfg))
         .map_err(|e| cannot("build", &spec.hdl_dir, e))?;
+    if let Some(dir) = &a.speed {
+        let rows = with_spinner(format!("measuring simulation speed on {}", input.display()), || {
+            cosim::speed::measure(&spec, &cfg, &bytes, dir)
+        })
+        .map_err(|e| cannot("measure", &input, e))?;
+        if a.json {
+            say!("{}", serde_json::to_string_pretty(&rows)?);
+        } else {
+            say!("| simulator | cycles | seconds | M cycles/s | VCD bytes |");
+            say!("|---|---:|---:|---:|---:|");
+            for r in &rows {
+                let vcd = r.vcd_bytes.map_or("-".to_string(), |b| b.to_string());
+                say!("| {} | {} | {:.3} | {:.3} | {vcd} |", r.what, r.cycles, r.seconds, r.cycles_per_s / 1e6);
+            }
+        }
+        return Ok(ExitCode::SUCCESS);
+    }
     let mut design = cosim::Design::load(&lib, &spec.top).map_err(|e| cannot("load", &spec.hdl_dir, e))?;
     let stim = a.seed.map_or(Stimulus::ALWAYS_READY, Stimulus::random);
     let opts = CosimOptions {
@@ -153,7 +175,11 @@ pub fn run(a: Args) -> Result<ExitCode> {
             if res.probes_missing.is_empty() {
                 String::new()
             } else {
-                format!(" ({} missing in the design, skipped: {})", res.probes_missing.len(), res.probes_missing.join(", "))
+                format!(
+                    " ({} missing in the design, skipped: {})",
+                    res.probes_missing.len(),
+                    res.probes_missing.join(", ")
+                )
             },
             res.rtl_cycles_per_s() / 1e6,
             res.model_cycles_per_s() / 1e6
@@ -161,7 +187,9 @@ pub fn run(a: Args) -> Result<ExitCode> {
         match fd {
             None => say!("0 divergences"),
             Some(d) => {
-                let cmd = d.command.map_or(String::new(), |(i, op)| format!(" while command {i} ({op}) is at the head of the queue"));
+                let cmd = d
+                    .command
+                    .map_or(String::new(), |(i, op)| format!(" while command {i} ({op}) is at the head of the queue"));
                 say!(
                     "first divergence at cycle {}: {} is {:#x} in the RTL, {:#x} in the model{cmd}",
                     d.cycle,

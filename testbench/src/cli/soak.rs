@@ -47,9 +47,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let (mut n, mut tris, mut cycles, mut edits, mut failures) = (0u64, 0u64, 0u64, 0u64, 0u64);
     let mut cov = Coverage::default();
     let mut pool = a.cosim.then(|| testbench::cosim::Pool::new(Default::default()));
-    let pool_configs: Vec<rtl_model::Config> = (0..a.cosim_configs)
-        .map(|k| testbench::stimulus::random_config(0xc051_0000 + k, 256))
-        .collect();
+    let pool_configs: Vec<rtl_model::Config> =
+        (0..a.cosim_configs).map(|k| testbench::stimulus::random_config(0xc051_0000 + k, 256)).collect();
     let (mut cosim_runs, mut cosim_cycles) = (0u64, 0u64);
     while t0.elapsed() < limit && runs.is_none_or(|r| n < r) {
         let s = base.wrapping_add(n);
@@ -102,10 +101,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         }
     }
     if a.cosim {
-        say!(
-            "cosim: {cosim_runs} runs in lock-step on {} configurations, {cosim_cycles} cycles",
-            pool_configs.len()
-        );
+        say!("cosim: {cosim_runs} runs in lock-step on {} configurations, {cosim_cycles} cycles", pool_configs.len());
     }
     let hit = bin_names().iter().filter(|b| cov.bins.contains_key(*b)).count();
     say!(

@@ -10,6 +10,7 @@
 pub mod bugs;
 pub mod memory;
 pub mod rtl;
+pub mod speed;
 pub mod verilate;
 pub mod wave;
 pub mod workloads;
@@ -62,6 +63,8 @@ pub fn build(spec: &DesignSpec, cfg: &Config) -> Result<PathBuf, verilate::Build
         cfg_header: crate::hdl_params::header(cfg, "the co-simulation's configuration"),
         defines,
         trace: false,
+        public: true,
+        ports: Vec::new(),
         quick: spec.quick,
         cache_dir: spec.cache_dir.clone(),
     })
@@ -143,7 +146,7 @@ impl Design {
         let scopes = rtl.scopes();
         // Verilator names scopes `<prefix>.<name>` with the prefix `TOP`: the top's ports are in
         // `TOP.TOP`, the top instance is `TOP.<top>`.
-        let port_scope = if scopes.iter().any(|s| s == "TOP.TOP") { "TOP.TOP" } else { "TOP" };
+        let port_scope = if scopes.iter().any(|s| s == "TOP.TOP") || scopes.is_empty() { "TOP.TOP" } else { "TOP" };
         let mut port =
             |n: &str| rtl.find(port_scope, n).ok_or_else(|| format!("the design's top {top} has no port {n}"));
         let arr6 = |f: &mut dyn FnMut(&str) -> Result<Handle, String>, n: [&str; 6]| -> Result<[Handle; 6], String> {
@@ -170,7 +173,8 @@ impl Design {
             error: port("error")?,
         };
         // The top instance's scope: `TOP.<top>` (or `<top>`).
-        let base = if scopes.iter().any(|s| s == &format!("TOP.{top}")) { format!("TOP.{top}") } else { top.to_string() };
+        let base =
+            if scopes.iter().any(|s| s == &format!("TOP.{top}")) { format!("TOP.{top}") } else { top.to_string() };
         let mut probes = Vec::new();
         let mut missing = Vec::new();
         for (i, s) in signals().iter().enumerate() {
@@ -314,11 +318,8 @@ pub fn run(d: &mut Design, cfg: &Config, stream: &[u8], stim: &Stimulus, opts: &
     rtl.eval();
     rtl.set(p.rst, 0);
 
-    let mut res = CosimResult {
-        probes_compared: d.probes.len(),
-        probes_missing: d.missing_probes.clone(),
-        ..Default::default()
-    };
+    let mut res =
+        CosimResult { probes_compared: d.probes.len(), probes_missing: d.missing_probes.clone(), ..Default::default() };
     let mut pattern = stim.pattern();
     let mut mvals: Vec<u64> = Vec::with_capacity(sigs.len());
     let mut rvals = vec![0u64; d.probes.len()];
@@ -544,7 +545,8 @@ fn compare_outputs(mo: &Outputs, ro: &[u64; 22], done: bool, error: bool) -> Opt
 /// After the last cycle: the error register and every performance counter, where the design has
 /// them as top-level signals `err_<field>` / `perf_<field>` (after the last clock edge).
 fn compare_final(rtl: &mut Rtl, top: &str, model: &Model, cycle: u64) -> Option<Divergence> {
-    let base = if rtl.scopes().iter().any(|s| s == &format!("TOP.{top}")) { format!("TOP.{top}") } else { top.to_string() };
+    let base =
+        if rtl.scopes().iter().any(|s| s == &format!("TOP.{top}")) { format!("TOP.{top}") } else { top.to_string() };
     let e = model.error().unwrap_or_default();
     let p = model.perf();
     let fields: [(&str, u64); 24] = [
@@ -579,7 +581,13 @@ fn compare_final(rtl: &mut Rtl, top: &str, model: &Model, cycle: u64) -> Option<
             let mask = if w >= 64 { u64::MAX } else { (1u64 << w) - 1 };
             let r = rtl.get(h) & mask;
             if r != m & mask {
-                return Some(Divergence { cycle, signal: format!("final:{name}"), rtl: r, model: m & mask, command: None });
+                return Some(Divergence {
+                    cycle,
+                    signal: format!("final:{name}"),
+                    rtl: r,
+                    model: m & mask,
+                    command: None,
+                });
             }
         }
     }
@@ -618,7 +626,11 @@ impl Pool {
 
 impl std::fmt::Display for Divergence {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "cycle {}: {} is {:#x} in the RTL, {:#x} in the model", self.cycle, self.signal, self.rtl, self.model)?;
+        write!(
+            f,
+            "cycle {}: {} is {:#x} in the RTL, {:#x} in the model",
+            self.cycle, self.signal, self.rtl, self.model
+        )?;
         if let Some((i, op)) = self.command {
             write!(f, " (command {i}, {op}, at the head of the queue)")?;
         }

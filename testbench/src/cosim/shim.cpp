@@ -20,10 +20,15 @@ struct Sig {
     int type;   // VerilatedVarType
     int width;  // bits
 };
+struct Port {
+    const char* name;
+    Sig sig;
+};
 struct Rtl {
     VerilatedContext* ctx;
     Vtop* top;
     std::vector<Sig> sigs;
+    std::vector<Port> ports;
 #ifdef CDE_TRACE
     VerilatedVcdC* vcd = nullptr;
 #endif
@@ -45,6 +50,19 @@ uint64_t read_sig(const Sig& s) {
 }
 }  // namespace
 
+// The ports reachable without public signals (ports.inc, generated: `PORT(name)` lines).
+static void fill_ports(Rtl* r) {
+#define PORT(n)                                                                              \
+    {                                                                                        \
+        size_t sz = sizeof(r->top->n);                                                       \
+        int type = sz == 1 ? VLVT_UINT8 : sz == 2 ? VLVT_UINT16 : sz == 4 ? VLVT_UINT32     \
+                 : sz == 8 ? VLVT_UINT64 : VLVT_WDATA;                                       \
+        r->ports.push_back(Port{#n, Sig{(void*)&r->top->n, type, static_cast<int>(sz * 8)}}); \
+    }
+#include "ports.inc"
+#undef PORT
+}
+
 extern "C" {
 
 void* cde_rtl_new() {
@@ -56,6 +74,7 @@ void* cde_rtl_new() {
     r->ctx->traceEverOn(true);
 #endif
     r->top = new Vtop{r->ctx, "TOP"};
+    fill_ports(r);
     return r;
 }
 
@@ -77,6 +96,13 @@ void cde_rtl_free(void* h) {
 // width, or -1 if there is no such public signal (or it is an array, which the harness does not read).
 int cde_rtl_find(void* h, const char* scope, const char* name, int* width) {
     Rtl* r = static_cast<Rtl*>(h);
+    if (std::strcmp(scope, "TOP.TOP") == 0)
+        for (const Port& p : r->ports)
+            if (std::strcmp(p.name, name) == 0) {
+                *width = p.sig.width;
+                r->sigs.push_back(p.sig);
+                return static_cast<int>(r->sigs.size() - 1);
+            }
     const VerilatedScope* sc = r->ctx->scopeFind(scope);
     if (!sc) return -1;
     VerilatedVar* v = sc->varFind(name);

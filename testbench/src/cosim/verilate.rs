@@ -30,6 +30,12 @@ pub struct BuildSpec {
     pub defines: Vec<(String, String)>,
     /// Build with VCD tracing (`--trace`).
     pub trace: bool,
+    /// Make every signal public (`--public-flat-rw`) so that probes can be read by name; without it
+    /// only the ports listed in `ports` are reachable (through a generated table), and Verilator
+    /// optimises freely: the build for speed measurements.
+    pub public: bool,
+    /// The top's ports reachable without `public` (their names).
+    pub ports: Vec<String>,
     /// Compile the design's C++ without optimisation: builds in about half the time, simulates a few
     /// times slower (for short runs such as the bug zoo's).
     pub quick: bool,
@@ -100,7 +106,8 @@ fn tool_output(cmd: &mut Command, tool: &str, dir: &Path) -> Result<(), BuildErr
     // The first error lines say most; keep the message one line.
     let lines: Vec<&str> =
         text.lines().filter(|l| l.contains("Error") || l.contains("error")).take(3).collect::<Vec<_>>();
-    let tail = if lines.is_empty() { text.lines().rev().take(3).collect::<Vec<_>>().join(" | ") } else { lines.join(" | ") };
+    let tail =
+        if lines.is_empty() { text.lines().rev().take(3).collect::<Vec<_>>().join(" | ") } else { lines.join(" | ") };
     Err(BuildError::Failed { tool: tool.into(), dir: dir.display().to_string(), tail })
 }
 
@@ -141,14 +148,27 @@ pub fn build(spec: &BuildSpec) -> Result<PathBuf, BuildError> {
             .map_err(|e| BuildError::Design { dir: spec.hdl_dir.display().to_string(), reason: e.to_string() })?
             .hash(&mut h);
     }
-    (&spec.top, &spec.cfg_header, &spec.defines, spec.trace, spec.quick, SHIM, &version, cxx()).hash(&mut h);
+    (
+        &spec.top,
+        &spec.cfg_header,
+        &spec.defines,
+        spec.trace,
+        spec.quick,
+        spec.public,
+        &spec.ports,
+        SHIM,
+        &version,
+        cxx(),
+    )
+        .hash(&mut h);
     let key = format!("{}-{:016x}", spec.top, h.finish());
     let done = spec.cache_dir.join(&key);
     let lib = done.join("libcde_rtl.so");
     if lib.is_file() {
         return Ok(lib);
     }
-    let cache_err = |e: std::io::Error| BuildError::Cache { dir: spec.cache_dir.display().to_string(), reason: e.to_string() };
+    let cache_err =
+        |e: std::io::Error| BuildError::Cache { dir: spec.cache_dir.display().to_string(), reason: e.to_string() };
     std::fs::create_dir_all(&spec.cache_dir).map_err(cache_err)?;
     // Build in a private directory, then rename it into place: concurrent builds of the same key
     // (parallel tests) each finish their own and the first rename wins.
@@ -157,6 +177,7 @@ pub fn build(spec: &BuildSpec) -> Result<PathBuf, BuildError> {
     std::fs::create_dir_all(work.join("inc")).map_err(cache_err)?;
     std::fs::write(work.join("inc/cde_cfg.vh"), &spec.cfg_header).map_err(cache_err)?;
     std::fs::write(work.join("shim.cpp"), SHIM).map_err(cache_err)?;
+    std::fs::write(work.join("ports.inc"), ports_table(spec)).map_err(cache_err)?;
     let result = build_in(spec, &files, &work);
     if let Err(e) = result {
         let _ = std::fs::remove_dir_all(&work);
@@ -175,7 +196,7 @@ pub fn build(spec: &BuildSpec) -> Result<PathBuf, BuildError> {
 fn build_in(spec: &BuildSpec, files: &[PathBuf], work: &Path) -> Result<(), BuildError> {
     let obj = work.join("obj");
     let mut v = Command::new("verilator");
-    v.args(["--cc", "--public-flat-rw", "-O3", "--x-assign", "0", "--x-initial", "0", "--prefix", "Vtop"])
+    v.args(["--cc", "-O3", "--x-assign", "0", "--x-initial", "0", "--prefix", "Vtop"])
         .arg("--top-module")
         .arg(&spec.top)
         .arg("-Mdir")
@@ -187,6 +208,9 @@ fn build_in(spec: &BuildSpec, files: &[PathBuf], work: &Path) -> Result<(), Buil
         .arg("-Wno-style");
     if spec.trace {
         v.arg("--trace");
+    }
+    if spec.public {
+        v.arg("--public-flat-rw");
     }
     for (k, val) in &spec.defines {
         if val.is_empty() {
@@ -210,12 +234,31 @@ fn build_in(spec: &BuildSpec, files: &[PathBuf], work: &Path) -> Result<(), Buil
     sources.push(work.join("shim.cpp"));
     let opt = if spec.quick { "-O0" } else { "-O1" };
     let objects: Vec<PathBuf> = sources.iter().enumerate().map(|(i, _)| obj.join(format!("o{i}.o"))).collect();
-    compile_all(&sources, &objects, &[obj.clone(), inc.clone(), inc.join("vltstd")], opt, spec.trace, &spec.hdl_dir)?;
+    compile_all(
+        &sources,
+        &objects,
+        &[obj.clone(), work.to_path_buf(), inc.clone(), inc.join("vltstd")],
+        opt,
+        spec.trace,
+        &spec.hdl_dir,
+    )?;
     let mut all = objects;
     all.extend(runtime_objects(spec, &inc)?);
     let mut l = Command::new(cxx());
     l.args(["-shared", "-o"]).arg(work.join("libcde_rtl.so")).args(&all).arg("-lpthread");
     tool_output(&mut l, "the linker", &spec.hdl_dir)
+}
+
+/// The C++ table of the ports reachable without public signals: `PORT(name)` lines for shim.cpp
+/// (none in a public build, where every signal is in the symbol table).
+fn ports_table(spec: &BuildSpec) -> String {
+    let mut s = String::from("// generated by cde: the top's ports the harness reaches directly\n");
+    if !spec.public {
+        for p in &spec.ports {
+            s.push_str(&format!("PORT({p})\n"));
+        }
+    }
+    s
 }
 
 /// Compiles `sources` into `objects`, as many at a time as there are cores (up to 4).

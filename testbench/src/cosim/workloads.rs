@@ -48,7 +48,8 @@ pub fn mesh_workloads(path: &Path, seed: u64, configs: &[(String, Config)]) -> R
     let mut v = Vec::new();
     for (ci, (cname, cfg)) in configs.iter().enumerate() {
         let s = seed * 16 + ci as u64;
-        let opts = sw::EncodeOptions { status_bits: true, max_frontier: cfg.frontier.depth as usize, ..Default::default() };
+        let opts =
+            sw::EncodeOptions { status_bits: true, max_frontier: cfg.frontier.depth as usize, ..Default::default() };
         let plain = sw::compress(&mesh, &sw::EncodeOptions { status_bits: false, ..opts.clone() })
             .map_err(|e| format!("{name}: {e}"))?;
         v.push(Workload {
