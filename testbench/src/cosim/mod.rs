@@ -441,22 +441,14 @@ fn read_outputs(rtl: &Rtl, p: &Ports, tri_ready: bool, vtx_ready: bool) -> [u64;
     let mut o = [0u64; 22];
     let tri_fire = rtl.get(p.tri[0]) != 0 && tri_ready;
     let vtx_fire = rtl.get(p.vtx[0]) != 0 && vtx_ready;
-    o[0] = tri_fire as u64;
-    if tri_fire {
-        for k in 1..6 {
-            o[k] = rtl.get(p.tri[k]);
-        }
-    }
-    o[6] = vtx_fire as u64;
-    if vtx_fire {
-        for k in 1..6 {
-            o[6 + k] = rtl.get(p.vtx[k]);
-        }
-    }
-    o[12] = rtl.get(p.sup[0]) & 1;
-    if o[12] != 0 {
-        for k in 1..6 {
-            o[12 + k] = rtl.get(p.sup[k]);
+    let sup = rtl.get(p.sup[0]) & 1 != 0;
+    // Each bundle: its valid at `base`, its payload after it, read only when it transfers.
+    for (base, fire, hs) in [(0, tri_fire, &p.tri), (6, vtx_fire, &p.vtx), (12, sup, &p.sup)] {
+        o[base] = fire as u64;
+        if fire {
+            for (slot, &h) in o[base + 1..base + 6].iter_mut().zip(&hs[1..]) {
+                *slot = rtl.get(h);
+            }
         }
     }
     o[18] = rtl.get(p.ret[0]) & 1;
