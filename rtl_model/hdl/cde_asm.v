@@ -26,10 +26,23 @@ module cde_asm #(
     /* verilator lint_on UNUSEDSIGNAL */
 
     // Assembly::moves: the slot empties this cycle.
+`ifdef CDE_BUG_4
+    // BUG 4: OFIFO's ready (count < depth) ignored on the emit handshake
+    wire moves = slot_q;
+    wire _unused_bug4 = &{1'b0, ofifo_count, OUT_FIFO[0]};
+`else
     wire moves = slot_q & (slot_d[`TRI_DELETED] | ({21'd0, ofifo_count} < OUT_FIFO));
+`endif
 
+`ifdef CDE_BUG_6
+    // BUG 6: the status bit read inverted for CLOSE_LEFT faces
+    wire del = slot_d[`TRI_DELETED] ^ (slot_d[`TRI_OP] == `OP_CLOSE_LEFT);
+    assign emit       = moves & ~del;
+    assign suppress   = moves & del;
+`else
     assign emit       = moves & ~slot_d[`TRI_DELETED];
     assign suppress   = moves & slot_d[`TRI_DELETED];
+`endif
     assign ready      = ~slot_q | moves;
     assign slot_valid = slot_q;
     assign slot       = slot_q ? slot_d : {`TRI_W{1'b0}};

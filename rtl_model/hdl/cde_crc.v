@@ -57,7 +57,12 @@ module cde_crc #(
         reg [31:0] x;
         begin
             x = s;
+`ifdef CDE_BUG_5
+            // BUG 5: the word's bytes enter the CRC last byte first
+            for (i = WORD_BYTES - 1; i >= 0; i = i - 1)
+`else
             for (i = 0; i < WORD_BYTES; i = i + 1)
+`endif
                 if (i >= from && i < to) x = crc_byte(x, d[127 - 8 * i -: 8]);
             upd_word = x;
         end

@@ -204,7 +204,11 @@ module cde_ctl #(
                 done_q  <= n_done;
                 if (set) begin
                     err_code    <= n_code;
+`ifdef CDE_BUG_11
+                    err_cycle   <= cycle + 64'd1;   // BUG 11: stamped with the counter's next value
+`else
                     err_cycle   <= cycle;
+`endif
                     err_command <= n_command;
                     err_bit     <= n_bit;
                     err_detail  <= n_detail;

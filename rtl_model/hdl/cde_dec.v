@@ -237,7 +237,12 @@ module cde_dec #(
                                 rest = x << p;
                                 z = {56'd0, clz128(rest)};
                                 if (z > {55'd0, avail} - p) z = {55'd0, avail} - p;
+`ifdef CDE_BUG_13
+                                // BUG 13: zero-run limit 31 (should be 32)
+                                if (z >= 64'd31) `DEC_FAULT(`ERR_MALFORMED_CODE, z)
+`else
                                 if (z >= 64'd32) `DEC_FAULT(`ERR_MALFORMED_CODE, z)
+`endif
                                 `DEC_NEED(p + (z << 1) + 64'd1)
                                 if (!fin) begin
                                     m = top(rest << z, z + 64'd1);
@@ -339,7 +344,12 @@ module cde_dec #(
                     push_cmd[`CMD_ID2]   = c_id2;
                 end
             end
+`ifdef CDE_BUG_1
+            // BUG 1: refill only while fewer than 128 bits stay (should be at most 128)
+            if (cfifo_valid && (stopped || (nbits - consumed) < 9'd128)) take = 1'b1;
+`else
             if (cfifo_valid && (stopped || (nbits - consumed) <= 9'd128)) take = 1'b1;
+`endif
         end
         left = nbits - consumed;
     end

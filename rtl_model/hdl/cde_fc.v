@@ -688,7 +688,12 @@ module cde_fc #(
                     if (!stop) begin
                         if (n_tl > TKEEP && (n_wp[0] ? !ports_wr1_en : !ports_wr0_en)) begin
                             if (n_wp[0]) begin
+`ifdef CDE_BUG_14
+                                // BUG 14: copy-paste, the odd entry goes to bank 0's write port too
+                                ports_wr0_en = 1'b1; ports_wr0_pos = n_wp; ports_wr0_data = n_tb[{n_th, 5'd0} +: 32];
+`else
                                 ports_wr1_en = 1'b1; ports_wr1_pos = n_wp; ports_wr1_data = n_tb[{n_th, 5'd0} +: 32];
+`endif
                             end else begin
                                 ports_wr0_en = 1'b1; ports_wr0_pos = n_wp; ports_wr0_data = n_tb[{n_th, 5'd0} +: 32];
                             end
@@ -702,10 +707,18 @@ module cde_fc #(
                 end
             end
             // ---- reads (bookkeeping.rs): 6. REF read-ahead from the next state, then refills ----
+`ifdef CDE_BUG_9
+            // BUG 9: the read-ahead looks at the queue head even when it retires this cycle
+            nc_valid = cmd_valid;
+            nc_op    = c_op;
+            nc_kl    = c_kl;
+            nc_d     = c_d;
+`else
             nc_valid = retired ? cmd_next_valid : cmd_valid;
             nc_op    = retired ? cn_op : c_op;
             nc_kl    = retired ? cn_kl : c_kl;
             nc_d     = retired ? cn_d : c_d;
+`endif
             ork = n_rf - n_h;
             owp = n_wp - n_h;
             if (nc_valid && nc_op == `OP_REF) begin
@@ -799,5 +812,8 @@ module cde_fc #(
                         cmd_next[`CMD_FAULT], cmd_next[`CMD_INDEX], cmd_next[11:7], cmd_next[5:4], cmd_next[`CMD_BIT], cmd_next[`CMD_ID0],
                         cmd_next[`CMD_ID1], cmd_next[`CMD_ID2], retire, retire_opcode, stall_cause, steps,
                         rotate, compact};
+`ifdef CDE_BUG_9
+    wire _unused_bug9 = &{1'b0, retired, cmd_next_valid, cn_op, cn_kl, cn_d};
+`endif
 endmodule
 `default_nettype wire

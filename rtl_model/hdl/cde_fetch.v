@@ -55,7 +55,12 @@ module cde_fetch #(
     wire hdr_req = hdr_next < HDR_END;
     wire cmd_ok  = (cmd_next < cmd_end) && (({1'b0, cfifo_count} + {3'b0, in_flight_cmd}) < CMD_WORDS);
     wire vtx_ok  = (vtx_next < vtx_end) && (({1'b0, vfifo_count} + {3'b0, in_flight_vtx}) < VTX_WORDS);
+`ifdef CDE_BUG_8
+    wire pick_vtx = vtx_ok && !cmd_ok;                // BUG 8: the command stream always wins a tie
+    wire _unused_bug8 = &{1'b0, rr_vtx};
+`else
     wire pick_vtx = vtx_ok && (!cmd_ok || !rr_vtx);   // tie: !rr_vtx
+`endif
     assign req_valid = mem_ready && can && (hdr_req || (started && (cmd_ok || vtx_ok)));
     wire [1:0]  sel_stream = hdr_req ? `STREAM_HEADER : (pick_vtx ? `STREAM_VERTEX : `STREAM_COMMAND);
     wire [31:0] sel_addr   = hdr_req ? {25'd0, hdr_next} : (pick_vtx ? vtx_next[31:0] : cmd_next[31:0]);

@@ -48,7 +48,11 @@ module cde_fram_bank #(
             qv_r <= rd_en;
             if (rd_en) begin
                 qpos_r  <= rd_pos;
+`ifdef CDE_BUG_3
+                byp_r   <= 1'b0;        // BUG 3: no read-after-write bypass (READ_FIRST returns the old data)
+`else
                 byp_r   <= wr_en && wa == ra;
+`endif
                 wdata_r <= wr_din;
             end
         end

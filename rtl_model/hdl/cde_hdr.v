@@ -154,7 +154,11 @@ module cde_hdr #(
         else if (f_comp > f_tc)                                 chk_detail = 64'd13;
         else if ({1'b0, f_mf} > {1'b0, f_cc} + 33'd3)           chk_detail = 64'd14;
         else if (expected != stream_len)                        chk_detail = 64'd15;
+`ifdef CDE_BUG_10
+        else if ({32'd0, f_mf} >= DEPTH64) begin         // BUG 10: max_frontier == depth rejected
+`else
         else if ({32'd0, f_mf} > DEPTH64) begin
+`endif
             chk_code = `ERR_FRONTIER_OVERFLOW;
             chk_detail = {f_mf, DEPTH64[31:0]};
         end else begin

@@ -21,6 +21,10 @@ module cde_ofifo #(
     output wire [`TRI_W-1:0]   head           // TriFifo::front, 0 when empty (out.tri_v0..2)
 );
     localparam PW = $clog2(OUT_FIFO);
+`ifdef CDE_BUG_7
+    localparam integer CNT_MASK_I = (1 << PW) - 1;
+    localparam [10:0]  CNT_MASK   = CNT_MASK_I[10:0];   // the count register's bits: $clog2(depth)
+`endif
 
     reg [`TRI_W-1:0] buf_q [0:OUT_FIFO-1];
     reg [PW-1:0]     head_q;
@@ -66,7 +70,11 @@ module cde_ofifo #(
         end else begin
             if (pop) head_q <= head_inc;
             if (do_push) tail_q <= tail_inc;
+`ifdef CDE_BUG_7
+            len_q <= (len_pop + {10'd0, do_push}) & CNT_MASK;   // BUG 7: a $clog2(depth)-bit count
+`else
             len_q <= len_pop + {10'd0, do_push};
+`endif
         end
     end
     // The storage (no reset: an entry is read only after it was written).

@@ -70,7 +70,11 @@ module cde_vtx #(
     wire [15:0] fc = top64[6'd63 - (qb + qb + qb) -: 16];
     wire [15:0] rec_colour = hdr_flags[1] ? fc : 16'd0;
     assign record_valid = rec;
+`ifdef CDE_BUG_12
+    assign record = rec ? {rec_colour, fy, fz, fx, produced} : {`VREC_W{1'b0}};   // BUG 12: y and z swapped
+`else
     assign record = rec ? {rec_colour, fz, fy, fx, produced} : {`VREC_W{1'b0}};
+`endif
     wire [8:0] used = rec ? hdr_record_bits[8:0] : 9'd0;
     // The word is taken while at most 128 bits stay in the aligner after this cycle's record.
     assign take  = active & vfifo_valid & ((unpack_bits - used) <= 9'd128);

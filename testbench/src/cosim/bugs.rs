@@ -26,10 +26,10 @@ pub const BUGS: &[Bug] = &[
     Bug { number: 8, module: "cde_fetch", what: "round-robin lost: the command stream always wins a tie for the memory port" },
     Bug { number: 9, module: "cde_fc", what: "REF read-ahead looks at the queue head instead of the entry behind it when the head retires" },
     Bug { number: 10, module: "cde_hdr", what: "header limit check off by one: max_frontier == depth is rejected" },
-    Bug { number: 11, module: "cde_ctl", what: "error register not sticky: a later error overwrites the first" },
-    Bug { number: 12, module: "cde_vtx", what: "colour unpacked with red and blue swapped" },
+    Bug { number: 11, module: "cde_ctl", what: "error register stamped one late: err_cycle takes the cycle counter's next value (cycle + 1) instead of the cycle of the error" },
+    Bug { number: 12, module: "cde_vtx", what: "vertex record unpacked with y and z swapped" },
     Bug { number: 13, module: "cde_dec", what: "Elias-gamma zero-run limit 31 instead of 32: a long zero run is malformed one bit early" },
-    Bug { number: 14, module: "cde_fc", what: "tail-buffer write-back of two entries sends both to bank 0" },
+    Bug { number: 14, module: "cde_fc", what: "tail-buffer write-back: the odd-position branch drives bank 0's write port (copy-paste), so of two entries written back both go to bank 0" },
 ];
 
 /// The bug numbered `n`.
