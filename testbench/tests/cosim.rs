@@ -171,8 +171,8 @@ fn cosim_soak_runs() {
     eprintln!("{} soak runs, {cycles} cycles in lock-step, 0 divergences", ws.len());
 }
 
-/// The streams the bug zoo runs on, in order, until a bug is caught: a bunny (edited, colourless),
-/// a coloured mesh, and the regression cases.
+/// The streams the bug zoo runs on, in order, until a bug is caught: the bunny (plain, then edited)
+/// on default.ron with random back-pressure, then the regression cases.
 fn zoo_workloads() -> Vec<workloads::Workload> {
     let t = workloads::traces_dir();
     let mut ws = workloads::case_workloads(&t.join("cases"), &t.join("configs")).unwrap();
