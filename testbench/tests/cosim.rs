@@ -167,7 +167,8 @@ fn cosim_soak_runs() {
         w.config = pool_cfgs[(s % 2) as usize].clone();
         ws.push(w);
     }
-    let cycles = run_all(&mut Pool::new(spec()), &ws);
+    // Short runs: quick builds (unoptimised C++) cost less than they slow down.
+    let cycles = run_all(&mut Pool::new(DesignSpec { quick: true, ..spec() }), &ws);
     eprintln!("{} soak runs, {cycles} cycles in lock-step, 0 divergences", ws.len());
 }
 

@@ -98,6 +98,9 @@ pub fn run(a: Args) -> Result<ExitCode> {
         hdl_dir: a.hdl.clone().unwrap_or_else(cosim::verilate::default_hdl_dir),
         top: a.top.clone(),
         bug: a.bug,
+        // A design with a bug of the zoo runs until its first divergence, usually early: build it
+        // quickly (the C++ unoptimised).
+        quick: a.bug.is_some(),
         ..Default::default()
     };
     let lib = with_spinner(format!("building {} with Verilator", spec.top), || cosim::build(&spec, &cfg))

@@ -137,8 +137,13 @@ fn cxx() -> String {
     std::env::var("CXX").unwrap_or_else(|_| "c++".into())
 }
 
+/// One build at a time in a process: parallel callers (tests) that want the same design wait and find
+/// it in the cache instead of building it twice; each build already uses every core.
+static BUILD_LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 /// Builds (or finds in the cache) the shared library of `spec`; returns its path.
 pub fn build(spec: &BuildSpec) -> Result<PathBuf, BuildError> {
+    let _one_at_a_time = BUILD_LOCK.lock().unwrap_or_else(|e| e.into_inner());
     let files = design_files(&spec.hdl_dir)?;
     let version = verilator_version()?;
     let mut h = DefaultHasher::new();
