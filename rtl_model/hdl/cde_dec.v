@@ -88,20 +88,24 @@ module cde_dec #(
         end
     endfunction
 
-    // u128::leading_zeros
+    // u128::leading_zeros, as a log-depth tree (seven halving steps) rather than a 128-step priority
+    // loop: the same function, and the deepest cone of the gamma decode (docs/results-recorded.md).
     function [7:0] clz128;
         input [127:0] v;
-        integer i;
-        reg     found;
+        reg   [127:0] t;
+        reg   [7:0]   n;
         begin
-            clz128 = 8'd128;
-            found = 1'b0;
-            for (i = 127; i >= 0; i = i - 1) begin
-                if (!found && v[i]) begin
-                    clz128 = 8'd127 - i[7:0];
-                    found = 1'b1;
-                end
-            end
+            t = v;
+            n = 8'd0;
+            if (t[127:64] == 64'd0) begin n = n + 8'd64; t = t << 64; end
+            if (t[127:96] == 32'd0) begin n = n + 8'd32; t = t << 32; end
+            if (t[127:112] == 16'd0) begin n = n + 8'd16; t = t << 16; end
+            if (t[127:120] == 8'd0) begin n = n + 8'd8; t = t << 8; end
+            if (t[127:124] == 4'd0) begin n = n + 8'd4; t = t << 4; end
+            if (t[127:126] == 2'd0) begin n = n + 8'd2; t = t << 2; end
+            if (t[127] == 1'b0) n = n + 8'd1;
+            // all zero: the steps add 127 and the last bit is still 0
+            clz128 = (v == 128'd0) ? 8'd128 : n;
         end
     endfunction
 
