@@ -312,11 +312,16 @@ pub struct Outcome {
     pub got: Expect,
 }
 
-/// Runs one case with the configs in `configs` (a directory of `NAME.ron`).
-pub fn run_case(path: &Path, case: &Case, configs: &Path) -> Result<Outcome, CaseError> {
+/// The configuration a case names, from `configs` (a directory of `NAME.ron`).
+pub fn case_config(case: &Case, configs: &Path) -> Result<Config, CaseError> {
     let cfg_path = configs.join(format!("{}.ron", case.config));
     let text = std::fs::read_to_string(&cfg_path).map_err(|e| CaseError::Io { path: cfg_path.clone(), source: e })?;
-    let cfg = Config::from_ron(&text).map_err(|e| invalid(&cfg_path, e))?;
+    Config::from_ron(&text).map_err(|e| invalid(&cfg_path, e))
+}
+
+/// Runs one case with the configs in `configs` (a directory of `NAME.ron`).
+pub fn run_case(path: &Path, case: &Case, configs: &Path) -> Result<Outcome, CaseError> {
+    let cfg = case_config(case, configs)?;
     if case.stimulus.tri_ready == 0 || case.stimulus.vtx_ready == 0 || case.stimulus.mem_ready == 0 {
         return Err(invalid(path, "stimulus: a port that is never ready would stall the run forever"));
     }

@@ -74,7 +74,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
             let w = testbench::cosim::workloads::Workload {
                 name: name.to_string(),
                 config_name: case.config.clone(),
-                config: testbench::files::load_config(Some(&configs.join(format!("{}.ron", case.config))))?,
+                config: testbench::regress::case_config(&case, &configs)?,
                 stream: case.stream().map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?,
                 stimulus: case.stimulus,
             };

@@ -134,6 +134,8 @@ pub struct Design {
     /// (index into `signals()`, handle) of every probe the design has.
     probes: Vec<(usize, Handle)>,
     probe_ids: Vec<std::ffi::c_int>,
+    /// The final signals the design has ([`FINAL_NAMES`] index, handle), resolved once.
+    finals: Vec<(usize, Handle)>,
     /// Probe names the design does not have (skipped, with a note).
     pub missing_probes: Vec<&'static str>,
     top: String,
@@ -184,7 +186,8 @@ impl Design {
             }
         }
         let probe_ids = probes.iter().map(|(_, h)| h.id).collect();
-        Ok(Design { rtl, ports, probes, probe_ids, missing_probes: missing, top: top.to_string() })
+        let finals = (0..FINAL_NAMES.len()).filter_map(|i| Some((i, rtl.find(&base, FINAL_NAMES[i])?))).collect();
+        Ok(Design { rtl, ports, probes, probe_ids, finals, missing_probes: missing, top: top.to_string() })
     }
 
     /// The probes the design has, as names.
@@ -425,7 +428,7 @@ pub fn run(d: &mut Design, cfg: &Config, stream: &[u8], stim: &Stimulus, opts: &
     res.error_code = model.error().map_or(0, |e| e.code as u8);
     if res.first_divergence.is_none() {
         // The final error register and counters, if the design shows them as top-level signals.
-        if let Some(dv) = compare_final(rtl, &d.top, &model, cycle) {
+        if let Some(dv) = compare_final(rtl, &d.finals, &model, cycle) {
             res.first_divergence = Some(dv);
             res.divergences = 1;
         }
@@ -534,53 +537,83 @@ fn compare_outputs(mo: &Outputs, ro: &[u64; 22], done: bool, error: bool) -> Opt
     None
 }
 
-/// After the last cycle: the error register and every performance counter, where the design has
-/// them as top-level signals `err_<field>` / `perf_<field>` (after the last clock edge).
-fn compare_final(rtl: &mut Rtl, top: &str, model: &Model, cycle: u64) -> Option<Divergence> {
-    let base =
-        if rtl.scopes().iter().any(|s| s == &format!("TOP.{top}")) { format!("TOP.{top}") } else { top.to_string() };
+/// The error register's fields and the performance counters compared after the last cycle, where the
+/// design has them as top-level signals (`err_<field>`, `perf_<field>`).
+const FINAL_NAMES: [&str; 24] = [
+    "err_code",
+    "err_cycle",
+    "err_command",
+    "err_bit",
+    "err_detail",
+    "perf_cycles",
+    "perf_commands",
+    "perf_triangles",
+    "perf_suppressed",
+    "perf_stall_input_starvation",
+    "perf_stall_output_backpressure",
+    "perf_stall_frontier_hazard",
+    "perf_stall_implicit_step",
+    "perf_stall_vertex_wait",
+    "perf_stall_other",
+    "perf_implicit_steps",
+    "perf_rotations",
+    "perf_compactions",
+    "perf_ref_ram_reads",
+    "perf_ref_ram_waits",
+    "perf_mem_requests",
+    "perf_vertices",
+    "perf_max_frontier",
+    "perf_vertex_wait_cycles",
+];
+
+/// The model's values of [`FINAL_NAMES`], in order.
+fn final_values(model: &Model) -> [u64; 24] {
     let e = model.error().unwrap_or_default();
     let p = model.perf();
-    let fields: [(&str, u64); 24] = [
-        ("err_code", e.code as u64),
-        ("err_cycle", e.cycle.0),
-        ("err_command", e.command),
-        ("err_bit", e.bit),
-        ("err_detail", e.detail),
-        ("perf_cycles", p.cycles),
-        ("perf_commands", p.commands),
-        ("perf_triangles", p.triangles),
-        ("perf_suppressed", p.suppressed),
-        ("perf_stall_input_starvation", p.stall_input_starvation),
-        ("perf_stall_output_backpressure", p.stall_output_backpressure),
-        ("perf_stall_frontier_hazard", p.stall_frontier_hazard),
-        ("perf_stall_implicit_step", p.stall_implicit_step),
-        ("perf_stall_vertex_wait", p.stall_vertex_wait),
-        ("perf_stall_other", p.stall_other),
-        ("perf_implicit_steps", p.implicit_steps),
-        ("perf_rotations", p.rotations),
-        ("perf_compactions", p.compactions),
-        ("perf_ref_ram_reads", p.ref_ram_reads),
-        ("perf_ref_ram_waits", p.ref_ram_waits),
-        ("perf_mem_requests", p.mem_requests),
-        ("perf_vertices", p.vertices),
-        ("perf_max_frontier", p.max_frontier),
-        ("perf_vertex_wait_cycles", p.vertex_wait_cycles),
-    ];
-    for (name, m) in fields {
-        if let Some(h) = rtl.find(&base, name) {
-            let w = h.width.min(64);
-            let mask = if w >= 64 { u64::MAX } else { (1u64 << w) - 1 };
-            let r = rtl.get(h) & mask;
-            if r != m & mask {
-                return Some(Divergence {
-                    cycle,
-                    signal: format!("final:{name}"),
-                    rtl: r,
-                    model: m & mask,
-                    command: None,
-                });
-            }
+    [
+        e.code as u64,
+        e.cycle.0,
+        e.command,
+        e.bit,
+        e.detail,
+        p.cycles,
+        p.commands,
+        p.triangles,
+        p.suppressed,
+        p.stall_input_starvation,
+        p.stall_output_backpressure,
+        p.stall_frontier_hazard,
+        p.stall_implicit_step,
+        p.stall_vertex_wait,
+        p.stall_other,
+        p.implicit_steps,
+        p.rotations,
+        p.compactions,
+        p.ref_ram_reads,
+        p.ref_ram_waits,
+        p.mem_requests,
+        p.vertices,
+        p.max_frontier,
+        p.vertex_wait_cycles,
+    ]
+}
+
+/// After the last cycle (after its clock edge): the final signals the design has (`finals`: index into
+/// [`FINAL_NAMES`], handle) against the model's.
+fn compare_final(rtl: &Rtl, finals: &[(usize, Handle)], model: &Model, cycle: u64) -> Option<Divergence> {
+    let want = final_values(model);
+    for &(i, h) in finals {
+        let w = h.width.min(64);
+        let mask = if w >= 64 { u64::MAX } else { (1u64 << w) - 1 };
+        let (r, m) = (rtl.get(h) & mask, want[i] & mask);
+        if r != m {
+            return Some(Divergence {
+                cycle,
+                signal: format!("final:{}", FINAL_NAMES[i]),
+                rtl: r,
+                model: m,
+                command: None,
+            });
         }
     }
     None

@@ -7,7 +7,7 @@ use rtl_model::Config;
 use std::path::{Path, PathBuf};
 use sw::edit::{EditOptions, Session};
 
-use crate::regress::{case_files, Case};
+use crate::regress::{case_config, case_files, Case};
 use crate::soak::random_edits;
 use crate::stimulus::Stimulus;
 
@@ -83,9 +83,7 @@ pub fn case_workloads(cases_dir: &Path, configs_dir: &Path) -> Result<Vec<Worklo
     for path in case_files(cases_dir).map_err(|e| e.to_string())? {
         let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
         let case = Case::parse(&path, &text).map_err(|e| e.to_string())?;
-        let cfg_path = configs_dir.join(format!("{}.ron", case.config));
-        let ctext = std::fs::read_to_string(&cfg_path).map_err(|e| format!("{}: {e}", cfg_path.display()))?;
-        let config = Config::from_ron(&ctext).map_err(|e| format!("{}: {e}", cfg_path.display()))?;
+        let config = case_config(&case, configs_dir).map_err(|e| e.to_string())?;
         let stream = case.stream().map_err(|e| format!("{}: {e}", path.display()))?;
         v.push(Workload {
             name: path.file_name().unwrap_or_default().to_string_lossy().into_owned(),
