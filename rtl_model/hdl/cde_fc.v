@@ -127,6 +127,55 @@ module cde_fc #(
     // View::view_end, as an offset from h
     wire [31:0] o_end = (rf == wp) ? len : o_rf;
 
+    // Entry i of a 16-entry x 32-bit register file packed in 512 bits. A case on the index is a 16:1
+    // multiplexer per bit; the equivalent variable part-select (`v[{i, 5'd0} +: 32]`) makes Yosys build a
+    // 512-bit shifter by a 9-bit amount, and a part-select write a shifted mask and data of 512 bits each
+    // (most of FC's gates before these helpers).
+    function [31:0] get16;
+        input [511:0] v;
+        input [3:0]   i;
+        begin
+            case (i)
+                4'd0:  get16 = v[ 31:  0];  4'd1:  get16 = v[ 63: 32];
+                4'd2:  get16 = v[ 95: 64];  4'd3:  get16 = v[127: 96];
+                4'd4:  get16 = v[159:128];  4'd5:  get16 = v[191:160];
+                4'd6:  get16 = v[223:192];  4'd7:  get16 = v[255:224];
+                4'd8:  get16 = v[287:256];  4'd9:  get16 = v[319:288];
+                4'd10: get16 = v[351:320];  4'd11: get16 = v[383:352];
+                4'd12: get16 = v[415:384];  4'd13: get16 = v[447:416];
+                4'd14: get16 = v[479:448];  default: get16 = v[511:480];
+            endcase
+        end
+    endfunction
+    // v rotated down by r entries: entry j of the result is entry (j + r) mod 16 of v (a 4-stage rotator)
+    function [511:0] rot16;
+        input [511:0] v;
+        input [3:0]   r;
+        reg   [511:0] x;
+        begin
+            x = v;
+            if (r[0]) x = {x[ 31:0], x[511: 32]};
+            if (r[1]) x = {x[ 63:0], x[511: 64]};
+            if (r[2]) x = {x[127:0], x[511:128]};
+            if (r[3]) x = {x[255:0], x[511:256]};
+            rot16 = x;
+        end
+    endfunction
+    // v with entry i replaced by x if en: one comparator per entry, constant slices (the enable is
+    // folded into each entry's select, not wrapped around the call as a 512-bit multiplexer)
+    function [511:0] put16;
+        input [511:0] v;
+        input [3:0]   i;
+        input [31:0]  x;
+        input         en;
+        integer j;
+        begin
+            put16 = v;
+            for (j = 0; j < 16; j = j + 1)
+                if (en && i == j[3:0]) put16[32*j +: 32] = x;
+        end
+    endfunction
+
     // View::at(h + i): {visible, entry}. Pure function of its arguments (so that always @* sees them).
     function [32:0] vat;
         input [31:0]  i;
@@ -150,11 +199,11 @@ module cde_fc #(
             p = hh + i;
             j = i[3:0] - owp[3:0];      // (i - owp) mod 16: the tail buffer ring offset
             if (i < {27'd0, v})
-                vat = {1'b1, w[{whh + i[3:0], 5'd0} +: 32]};
+                vat = {1'b1, get16(w, whh + i[3:0])};
             else if (i >= n)
                 vat = 33'd0;
             else if (i >= owp)
-                vat = {1'b1, b[{thh + j, 5'd0} +: 32]};
+                vat = {1'b1, get16(b, thh + j)};
             else if (!p[0] && q0v && q0p == p)
                 vat = {1'b1, q0d};
             else if (p[0] && q1v && q1p == p)
@@ -218,13 +267,24 @@ module cde_fc #(
         end
     endfunction
 
-    wire [32:0] e0 = `CDE_FC_VAT(32'd0);
-    wire [32:0] e1 = `CDE_FC_VAT(32'd1);
-    wire [32:0] e2 = `CDE_FC_VAT(32'd2);
+    // The view at the constant offsets 0 .. MAX_SKIP + 2: F[0..2] for the command, and every entry the
+    // implicit steps can reach (a command pops at most 3, then each step one), so that the step loop
+    // selects among precomputed entries instead of looking the view up at a moving offset.
+    localparam NVIEW = MAX_SKIP + 3;
+    wire [33*NVIEW-1:0] vconst;
+    genvar g;
+    generate
+        for (g = 0; g < NVIEW; g = g + 1) begin : view_at
+            assign vconst[33*g +: 33] = `CDE_FC_VAT(g);
+        end
+    endgenerate
+    wire [32:0] e0 = vconst[32:0];
+    wire [32:0] e1 = vconst[65:33];
+    wire [32:0] e2 = vconst[98:66];
     // View::tail (always in registers when the frontier is not empty)
     wire [3:0]  tail_ti = th + tl[3:0] - 4'd1;
     wire [3:0]  tail_wi = wh + wv[3:0] - 4'd1;
-    wire [31:0] tail_e  = (tl != 5'd0) ? tb[{tail_ti, 5'd0} +: 32] : win[{tail_wi, 5'd0} +: 32];
+    wire [31:0] tail_e  = (tl != 5'd0) ? get16(tb, tail_ti) : get16(win, tail_wi);
 
     // The command X attempts (queue entry 0)
     wire [3:0]  c_op    = cmd[`CMD_OP];
@@ -270,7 +330,7 @@ module cde_fc #(
     // ExecOut
     reg [31:0]  x_live, x_nv;
     reg         x_tri_v, x_start, x_ended, x_tail_dead, x_ref_ram;
-    reg [`TRI_W-1:0] x_tri;
+    reg [31:0]  x_ta, x_tb, x_tc;   // Exec::tri's corners (one face() at the retire)
     // Halt: hk 0 ok, 1 stall (hs), 2 fault (fcode, fdet)
     reg [1:0]   hk;
     reg [2:0]   hs;
@@ -283,12 +343,14 @@ module cde_fc #(
     reg [32:0]  ee, nrk;
     reg [31:0]  qd0, qd1;
     reg [4:0]   dw, dp;
-    reg [3:0]   dt;
+    reg [3:0]   dt, rbase, rr;
+    reg [4:0]   rc;
+    reg [511:0] rot;
     reg         nc_valid;
     reg [3:0]   nc_op;
     reg         nc_kl;
     reg [63:0]  nc_d;
-    integer     s;
+    integer     s, c;
 
     // Exec::room(face)
     task room;
@@ -313,7 +375,11 @@ module cde_fc #(
     task push;
         input [31:0] e;
         begin
-            ex_push[{ex_np[1:0], 5'd0} +: 32] = e;
+            case (ex_np[1:0])
+                2'd0:    ex_push[31:0]  = e;
+                2'd1:    ex_push[63:32] = e;
+                default: ex_push[95:64] = e;  // at most three pushes a cycle
+            endcase
             ex_np = ex_np + 3'd1;
         end
     endtask
@@ -342,16 +408,17 @@ module cde_fc #(
         ex_clear = 1'b0; ex_pops = 32'd0;
         m0_v = 1'b0; m0_off = 32'd0; m0_e = 32'd0; m1_v = 1'b0; m1_off = 32'd0; m1_e = 32'd0;
         ex_push = 96'd0; ex_np = 3'd0; ex_rot = 5'd0; ex_comp = 5'd0;
-        x_live = live; x_nv = nv; x_tri_v = 1'b0; x_tri = {`TRI_W{1'b0}};
+        x_live = live; x_nv = nv; x_tri_v = 1'b0;
         x_start = 1'b0; x_ended = 1'b0; x_tail_dead = 1'b0; x_ref_ram = 1'b0;
         hk = 2'd0; hs = 3'd0; fcode = 4'd0; fdet = 64'd0;
         book = 1'b0; retired = 1'b0; do_skip = 1'b0; sk_td = 1'b0; sk_live = 32'd0; stop = 1'b0;
         hd_valid = 1'b0; hd_dead = 1'b0; sf = 1'b0; snv = 32'd0; sid = 32'd0; sv = 96'd0;
-        off = 32'd0; pos = 32'd0; dt = 4'd0; dp = 5'd0; nlen = 32'd0; nmin3 = 32'd0; p = 32'd0; ork = 32'd0; owp = 32'd0;
+        off = 32'd0; pos = 32'd0; dt = 4'd0; rbase = 4'd0; rr = 4'd0; rc = 5'd0; rot = 512'd0; dp = 5'd0; nlen = 32'd0; nmin3 = 32'd0; p = 32'd0; ork = 32'd0; owp = 32'd0;
         a_e = e0[31:0]; b_e = e1[31:0]; w_e = 32'd0;
+        x_ta = a_e; x_tb = b_e; x_tc = 32'd0;
         ee = 33'd0; nrk = 33'd0; qd0 = ram_q0_data; qd1 = ram_q1_data; dw = 5'd0;
         nc_valid = 1'b0; nc_op = 4'd0; nc_kl = 1'b0; nc_d = 64'd0;
-        s = 0;
+        s = 0; c = 0;
 
         if (hdr_ok && !halted && !ended) begin
             book = 1'b1;
@@ -425,7 +492,7 @@ module cde_fc #(
                                 push(sv[95:64]);
                                 push(sv[63:32]);
                                 x_nv = snv; x_live = 32'd3; x_start = 1'b1;
-                                x_tri_v = 1'b1; x_tri = face(sv[31:0], sv[63:32], sv[95:64], c_op, c_index, c_flags[`FLAG_STATUS]);
+                                x_tri_v = 1'b1; x_ta = sv[31:0]; x_tb = sv[63:32]; x_tc = sv[95:64];
                             end
                         end
                     end
@@ -452,7 +519,7 @@ module cde_fc #(
                                     push(w_e);
                                     x_live = live + 32'd1;
                                     x_nv = (c_op == `OP_NEW) ? nv + 32'd1 : nv;
-                                    x_tri_v = 1'b1; x_tri = face(a_e, b_e, w_e, c_op, c_index, c_flags[`FLAG_STATUS]);
+                                    x_tri_v = 1'b1; x_tc = w_e;
                                 end
                             end
                         end
@@ -467,7 +534,7 @@ module cde_fc #(
                                     ex_pops = 32'd2;
                                     push(a_e & ID);
                                     x_live = live - {31'd0, ~b_e[31]};
-                                    x_tri_v = 1'b1; x_tri = face(a_e, b_e, e2[31:0], c_op, c_index, c_flags[`FLAG_STATUS]);
+                                    x_tri_v = 1'b1; x_tc = e2[31:0];
                                 end
                             end
                         end
@@ -484,7 +551,7 @@ module cde_fc #(
                                         m0_v = 1'b1; m0_off = len - 32'd1; m0_e = tail_e & ID;
                                     end
                                     x_live = live - 32'd1 + {31'd0, tail_e[31]};
-                                    x_tri_v = 1'b1; x_tri = face(a_e, b_e, tail_e, c_op, c_index, c_flags[`FLAG_STATUS]);
+                                    x_tri_v = 1'b1; x_tc = tail_e;
                                 end
                             end
                         end
@@ -498,7 +565,7 @@ module cde_fc #(
                                 if (hk == 2'd0) begin
                                     ex_pops = 32'd3;
                                     x_live = live - 32'd1 - {31'd0, ~b_e[31]} - {31'd0, ~e2[31]};
-                                    x_tri_v = 1'b1; x_tri = face(a_e, b_e, e2[31:0], c_op, c_index, c_flags[`FLAG_STATUS]);
+                                    x_tri_v = 1'b1; x_tc = e2[31:0];
                                 end
                             end
                         end
@@ -532,7 +599,7 @@ module cde_fc #(
                                     push((a_e & ID) | (c_kr ? DEAD : 32'd0));
                                     push((ek[31:0] & ID) | (c_kl ? DEAD : 32'd0));
                                     x_live = x_live + {31'd0, ~c_kr} + {31'd0, ~c_kl};
-                                    x_tri_v = 1'b1; x_tri = face(a_e, b_e, ek[31:0], c_op, c_index, c_flags[`FLAG_STATUS]);
+                                    x_tri_v = 1'b1; x_tc = ek[31:0];
                                     x_tail_dead = c_kl;
                                 end
                             end
@@ -566,7 +633,8 @@ module cde_fc #(
                     stall = `STALL_NONE;
                     pop_cmd = 1'b1;
                     retired_valid = 1'b1; retired_index = c_index; retired_op = c_op;
-                    tri_valid = x_tri_v; tri_face = x_tri;
+                    tri_valid = x_tri_v;
+                    if (x_tri_v) tri_face = face(x_ta, x_tb, x_tc, c_op, c_index, c_flags[`FLAG_STATUS]);
                     ref_ram = x_ref_ram;
                     n_cmds = cmds + 32'd1;
                     n_nv = x_nv;
@@ -593,7 +661,12 @@ module cde_fc #(
                             // Effect::entry: this cycle's flag writes first
                             if (m0_v && m0_off == off)      ee = {1'b1, m0_e};
                             else if (m1_v && m1_off == off) ee = {1'b1, m1_e};
-                            else                            ee = `CDE_FC_VAT(off);
+                            else begin
+                                // off = the exec's pops (0..3) + s: one of four precomputed entries
+                                ee = vconst[33*s +: 33];
+                                for (c = 1; c < 4; c = c + 1)
+                                    if (off == s + c) ee = vconst[33*(s + c) +: 33];
+                            end
                             if (!ee[32] || !ee[31]) begin
                                 stop = 1'b1;
                             end else begin
@@ -620,19 +693,23 @@ module cde_fc #(
                 n_h = t; n_rf = t; n_wp = t; n_wv = 5'd0; n_tl = 5'd0;
             end else begin
                 // 1. flag writes: window, landing read, tail buffer, or the RAM
-                if (m0_v) begin
-                    pos = h + m0_off; dt = m0_off[3:0] - o_wp[3:0];
-                    if (m0_off < {27'd0, wv})  n_win[{wh + m0_off[3:0], 5'd0} +: 32] = m0_e;
-                    else if (m0_off < o_rf)    begin if (pos[0]) qd1 = m0_e; else qd0 = m0_e; end
-                    else if (m0_off >= o_wp)   n_tb[{th + dt, 5'd0} +: 32] = m0_e;
+                pos = h + m0_off; dt = m0_off[3:0] - o_wp[3:0];
+                n_win = put16(n_win, wh + m0_off[3:0], m0_e, m0_v && m0_off < {27'd0, wv});
+                n_tb  = put16(n_tb, th + dt, m0_e,
+                              m0_v && !(m0_off < {27'd0, wv}) && !(m0_off < o_rf) && m0_off >= o_wp);
+                if (m0_v && !(m0_off < {27'd0, wv})) begin
+                    if (m0_off < o_rf)         begin if (pos[0]) qd1 = m0_e; else qd0 = m0_e; end
+                    else if (m0_off >= o_wp)   ;   // the tail buffer, above
                     else if (pos[0])           begin ports_wr1_en = 1'b1; ports_wr1_pos = pos; ports_wr1_data = m0_e; end
                     else                       begin ports_wr0_en = 1'b1; ports_wr0_pos = pos; ports_wr0_data = m0_e; end
                 end
-                if (m1_v) begin
-                    pos = h + m1_off; dt = m1_off[3:0] - o_wp[3:0];
-                    if (m1_off < {27'd0, wv})  n_win[{wh + m1_off[3:0], 5'd0} +: 32] = m1_e;
-                    else if (m1_off < o_rf)    begin if (pos[0]) qd1 = m1_e; else qd0 = m1_e; end
-                    else if (m1_off >= o_wp)   n_tb[{th + dt, 5'd0} +: 32] = m1_e;
+                pos = h + m1_off; dt = m1_off[3:0] - o_wp[3:0];
+                n_win = put16(n_win, wh + m1_off[3:0], m1_e, m1_v && m1_off < {27'd0, wv});
+                n_tb  = put16(n_tb, th + dt, m1_e,
+                              m1_v && !(m1_off < {27'd0, wv}) && !(m1_off < o_rf) && m1_off >= o_wp);
+                if (m1_v && !(m1_off < {27'd0, wv})) begin
+                    if (m1_off < o_rf)         begin if (pos[0]) qd1 = m1_e; else qd0 = m1_e; end
+                    else if (m1_off >= o_wp)   ;   // the tail buffer, above
                     else if (pos[0])           begin ports_wr1_en = 1'b1; ports_wr1_pos = pos; ports_wr1_data = m1_e; end
                     else                       begin ports_wr0_en = 1'b1; ports_wr0_pos = pos; ports_wr0_data = m1_e; end
                 end
@@ -644,11 +721,9 @@ module cde_fc #(
                 //    apply, and reads() advances rf by at most 2)
                 for (s = 0; s < 2; s = s + 1) begin
                     off = {27'd0, wv} + s;
-                    if (off < o_rf && off >= ex_pops) begin
-                        pos = h + off;
-                        n_win[{n_wh + n_wv[3:0], 5'd0} +: 32] = pos[0] ? qd1 : qd0;
-                        n_wv = n_wv + 5'd1;
-                    end
+                    pos = h + off;
+                    n_win = put16(n_win, n_wh + n_wv[3:0], pos[0] ? qd1 : qd0, off < o_rf && off >= ex_pops);
+                    if (off < o_rf && off >= ex_pops) n_wv = n_wv + 5'd1;
                 end
                 n_h = h + ex_pops;
                 if (ex_pops > o_wp) begin
@@ -661,24 +736,27 @@ module cde_fc #(
                 n_rf = (ex_pops > o_rf) ? n_h : rf;
                 if (n_rf == n_wp) begin
                     // nothing in the RAM: the window takes entries straight from the tail buffer
+                    // (the model's one-entry-at-a-time loop in closed form: rc = min(room, entries)
+                    // entries move, window slot base + r taking tail-buffer entry th + r for r < rc,
+                    // i.e. slot j takes entry j + (th - base) of the tail buffer rotated once)
+                    rc = (n_tl < WCAP - n_wv) ? n_tl : WCAP - n_wv;
+                    rbase = n_wh + n_wv[3:0];
+                    rot = rot16(n_tb, n_th - rbase);
                     for (s = 0; s < 16; s = s + 1) begin
-                        if (n_wv < WCAP && n_tl != 5'd0) begin
-                            n_win[{n_wh + n_wv[3:0], 5'd0} +: 32] = n_tb[{n_th, 5'd0} +: 32];
-                            n_wv = n_wv + 5'd1;
-                            n_th = n_th + 4'd1;
-                            n_tl = n_tl - 5'd1;
-                            n_wp = n_wp + 32'd1;
-                        end
+                        rr = s[3:0] - rbase;
+                        if ({1'b0, rr} < rc) n_win[32*s +: 32] = rot[32*s +: 32];
                     end
+                    n_wv = n_wv + rc;
+                    n_th = n_th + rc[3:0];
+                    n_tl = n_tl - rc;
+                    n_wp = n_wp + {27'd0, rc};
                     n_rf = n_wp;
                 end
             end
             // 4. pushes
             for (s = 0; s < 3; s = s + 1) begin
-                if (s < ex_np) begin
-                    n_tb[{n_th + n_tl[3:0], 5'd0} +: 32] = ex_push[32*s +: 32];
-                    n_tl = n_tl + 5'd1;
-                end
+                n_tb = put16(n_tb, n_th + n_tl[3:0], ex_push[32*s +: 32], s < ex_np);
+                if (s < ex_np) n_tl = n_tl + 5'd1;
             end
             n_t = t + {29'd0, ex_np};
             // 5. write-back beyond tail_keep, two a cycle, after the REF flag writes
@@ -690,12 +768,12 @@ module cde_fc #(
                             if (n_wp[0]) begin
 `ifdef CDE_BUG_14
                                 // BUG 14: copy-paste, the odd entry goes to bank 0's write port too
-                                ports_wr0_en = 1'b1; ports_wr0_pos = n_wp; ports_wr0_data = n_tb[{n_th, 5'd0} +: 32];
+                                ports_wr0_en = 1'b1; ports_wr0_pos = n_wp; ports_wr0_data = get16(n_tb, n_th);
 `else
-                                ports_wr1_en = 1'b1; ports_wr1_pos = n_wp; ports_wr1_data = n_tb[{n_th, 5'd0} +: 32];
+                                ports_wr1_en = 1'b1; ports_wr1_pos = n_wp; ports_wr1_data = get16(n_tb, n_th);
 `endif
                             end else begin
-                                ports_wr0_en = 1'b1; ports_wr0_pos = n_wp; ports_wr0_data = n_tb[{n_th, 5'd0} +: 32];
+                                ports_wr0_en = 1'b1; ports_wr0_pos = n_wp; ports_wr0_data = get16(n_tb, n_th);
                             end
                             n_th = n_th + 4'd1;
                             n_tl = n_tl - 5'd1;
