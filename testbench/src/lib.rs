@@ -40,6 +40,7 @@ pub mod scoreboard;
 pub mod soak;
 pub mod stats;
 pub mod stimulus;
+pub mod timing;
 pub mod vcd_check;
 pub mod vcd_out;
 pub mod vectors;

@@ -477,3 +477,49 @@ fn sim_writes_a_vcd_window_and_a_save_file() {
     let o = cde(&[&"sim", &bft, &"--vcd", &whole, &"--from-cycle", &"9", &"--to-cycle", &"3"]);
     assert_eq!(o.status.code(), Some(1));
 }
+
+/// The measurement interface scripts read (issue 12): `compress --json` with `encode_seconds`,
+/// `stats --json --timing` with both decode rates, `sim --json` with `sim_cycles_per_s`.
+#[test]
+fn measurement_keys_in_json() {
+    let dir = TempDir::new("measure");
+    let mesh = sw::generate::torus_with_holes(40, 20, 3, 2);
+    let input = write_obj(&dir, "in.obj", &mesh);
+    let bft = dir.path("out.bft");
+    let o = cde(&[&"compress", &input, &"-o", &bft, &"--json"]);
+    assert_ok(&o);
+    let c: Value = serde_json::from_str(&stdout(&o)).unwrap_or_else(|e| panic!("compress --json: {e}\n{}", stdout(&o)));
+    let secs = c["encode_seconds"].as_f64().expect("encode_seconds");
+    assert!(secs > 0.0 && secs < 60.0, "{c}");
+    let st = stats_json(&bft);
+    assert_eq!(u(&c, "triangles"), u(&st, "triangles"));
+    assert_eq!(u(&c, "bytes"), fs::metadata(&bft).unwrap().len());
+    assert_eq!(u(&c, "connectivity_bits"), u(&st, "connectivity_bits"));
+    assert!(st.get("decode_mtri_per_s").is_none(), "timing keys only with --timing: {st}");
+
+    let o = cde(&[&"stats", &bft, &"--json", &"--timing", &"--runs", &"2"]);
+    assert_ok(&o);
+    let t: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    for k in ["decode_mtri_per_s", "peer_meshopt_decode_mtri_per_s"] {
+        let v = t[k].as_f64().unwrap_or_else(|| panic!("{k} missing: {t}"));
+        assert!(v > 0.0 && v.is_finite(), "{k} = {v}");
+    }
+    assert_eq!(u(&t, "timing_triangles"), u(&st, "triangles"));
+    assert_eq!(u(&t, "timing_runs"), 2);
+    assert_eq!(u(&t, "bytes"), u(&st, "bytes"), "the stream's keys stay with --timing");
+    let o = cde(&[&"stats", &bft, &"--timing"]);
+    assert_ok(&o);
+    assert!(stdout(&o).contains("meshoptimizer"), "{}", stdout(&o));
+
+    let o = cde(&[&"sim", &bft, &"--json"]);
+    assert_ok(&o);
+    let s: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let cps = s["sim_cycles_per_s"].as_f64().expect("sim_cycles_per_s");
+    assert!(cps > 0.0 && cps.is_finite());
+    let vcd = dir.path("run.vcd");
+    let o = cde(&[&"sim", &bft, &"--json", &"--vcd", &vcd]);
+    assert_ok(&o);
+    let s2: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert!(s2["sim_cycles_per_s"].as_f64().unwrap() > 0.0);
+    assert_eq!(u(&s, "cycles"), u(&s2, "cycles"));
+}

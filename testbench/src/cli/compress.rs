@@ -34,6 +34,39 @@ pub struct Args {
     /// Accept a mesh without faces (an empty stream); refused otherwise.
     #[arg(long)]
     allow_empty: bool,
+    /// Print the summary as one JSON object (keys below, a public interface) instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+/// `cde compress --json`: what the text summary says, as one object.
+#[derive(serde::Serialize)]
+struct Summary {
+    input: String,
+    output: String,
+    input_format: String,
+    input_vertices: u64,
+    input_triangles: u64,
+    degenerate_dropped: u64,
+    unreferenced_dropped: u64,
+    vertices: u64,
+    triangles: u64,
+    components: u64,
+    bytes: u64,
+    vertex_array_bytes: u64,
+    command_bytes: u64,
+    commands: u64,
+    connectivity_bits: u64,
+    bits_per_triangle: f64,
+    max_frontier: u64,
+    max_frontier_limit: u64,
+    forced_nulls: u64,
+    quant_bits: u8,
+    status_bits: bool,
+    /// The in-process encode alone (`sw::compress`: no file reading or writing), seconds.
+    encode_seconds: f64,
+    /// triangles / encode_seconds, in M triangles/s.
+    encode_mtri_per_s: f64,
 }
 
 fn format_name(m: &LoadedMesh) -> String {
@@ -83,6 +116,37 @@ pub fn run(a: Args) -> Result<ExitCode> {
     write_stream_and_map(output, &enc.bytes, index_map, || index_map_text(&enc.index_map))?;
 
     let header = Header::parse(&enc.bytes).context("compressor produced an invalid header")?;
+    if a.json {
+        let s = &enc.stats;
+        let secs = encode_time.as_secs_f64();
+        let summary = Summary {
+            input: input.display().to_string(),
+            output: output.display().to_string(),
+            input_format: format_name(&loaded),
+            input_vertices: s.input_vertices as u64,
+            input_triangles: s.input_triangles as u64,
+            degenerate_dropped: s.degenerate_dropped as u64,
+            unreferenced_dropped: s.unreferenced_dropped as u64,
+            vertices: s.vertices as u64,
+            triangles: s.triangles as u64,
+            components: s.components as u64,
+            bytes: enc.bytes.len() as u64,
+            vertex_array_bytes: header.vertex_array_bytes(),
+            command_bytes: header.command_bytes(),
+            commands: s.commands as u64,
+            connectivity_bits: s.connectivity_bits as u64,
+            bits_per_triangle: s.bits_per_triangle(),
+            max_frontier: s.max_frontier as u64,
+            max_frontier_limit: u64::try_from(opts.max_frontier).unwrap_or(u64::MAX),
+            forced_nulls: s.forced_nulls as u64,
+            quant_bits: opts.quant_bits,
+            status_bits: opts.status_bits,
+            encode_seconds: secs,
+            encode_mtri_per_s: if secs > 0.0 { s.triangles as f64 / secs / 1e6 } else { 0.0 },
+        };
+        say!("{}", serde_json::to_string_pretty(&summary)?);
+        return Ok(ExitCode::SUCCESS);
+    }
     say!("compressed {} -> {}", input.display(), output.display());
     print_input(&loaded, &enc);
     print_stream(&enc, &header, &opts, unlimited_components);

@@ -59,6 +59,10 @@ struct SimReport {
     /// The run reached `--max-cycles` before the stream ended.
     stopped_at_max_cycles: bool,
     error: Option<SimError>,
+    /// Wall-clock seconds of the simulation (model and waveform writing; not reading the stream).
+    sim_seconds: f64,
+    /// cycles / sim_seconds: the model's speed in this run, traced or not.
+    sim_cycles_per_s: f64,
 }
 
 #[derive(serde::Serialize)]
@@ -71,7 +75,7 @@ struct SimError {
 }
 
 impl SimReport {
-    fn new(run: &rtl_model::RunResult, unfinished: bool) -> SimReport {
+    fn new(run: &rtl_model::RunResult, unfinished: bool, elapsed: std::time::Duration) -> SimReport {
         let p = &run.perf;
         let stalls = [
             ("input_starvation", p.stall_input_starvation),
@@ -96,6 +100,8 @@ impl SimReport {
             max_frontier: p.max_frontier,
             done: run.done,
             stopped_at_max_cycles: unfinished,
+            sim_seconds: elapsed.as_secs_f64(),
+            sim_cycles_per_s: p.cycles as f64 / elapsed.as_secs_f64().max(1e-9),
             error: run.error.map(|e| SimError {
                 code: e.code.name(),
                 cycle: e.cycle.0,
@@ -157,6 +163,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let cfg = load_config(config)?;
     let bytes = read_stream_lenient(input)?;
     let limit = a.max_cycles.unwrap_or(u64::MAX);
+    let t0 = std::time::Instant::now();
     let run = match &a.vcd {
         None => run_untraced(&cfg, &bytes, input, config, limit)?,
         Some(vcd) => {
@@ -169,7 +176,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         }
     };
     let unfinished = !run.done && run.error.is_none();
-    let report = SimReport::new(&run, unfinished);
+    let report = SimReport::new(&run, unfinished, t0.elapsed());
     let failed = run.error.is_some() || unfinished;
     if a.json {
         say!("{}", serde_json::to_string_pretty(&report)?);
