@@ -28,6 +28,7 @@ pub fn report(o: &ReportOptions, r: &Report) -> String {
         figure7(&mut s, o, r);
     }
     model(&mut s, r);
+    fpga(&mut s, r);
     renders(&mut s, r);
     if let Some(text) = &r.recorded {
         pl!(s, "\n---\n");
@@ -204,6 +205,46 @@ fn model(s: &mut String, r: &Report) {
     }
     if let Some((cycles, t)) = r.model.speed {
         pl!(s, "\nSimulation speed (untraced, dragon_vrip, default.ron, best of 5 in this run): {:.2} M cycles/s. The criterion bench `CDE_BENCH_STREAM=dragon_vrip.bft cargo bench -p rtl_model --bench sim` measures the same with statistics.", cycles as f64 / t / 1e6);
+    }
+}
+
+/// The recorded synthesis of the reference RTL beside the model's cycles: the hardware decode rate is
+/// fmax (nextpnr, placed and routed) x triangles/cycle (this run's model, same configuration).
+fn fpga(s: &mut String, r: &Report) {
+    if r.fpga.is_empty() {
+        return;
+    }
+    pl!(s, "\n### The reference RTL on an FPGA\n");
+    pl!(s, "Recorded synthesis of `rtl_model/hdl` (`rtl_model/hdl/synth.sh traces/configs/CONFIG.ron --json docs/fpga/CONFIG.json`: Yosys `synth_ecp5`, nextpnr-ecp5 on an LFE5U-85F-6, 100 MHz target; the run's details in docs/results-recorded.md), with the hardware decode rate fmax x triangles/cycle of this run's model on the same configuration (the rows above; the RTL is cycle-exact to the model).\n");
+    pl!(s, "| config | LUT4 | FF | DP16KD | fmax (MHz) | target met | critical path | mesh | triangles/cycle | M triangles/s in hardware |\n|---|---:|---:|---:|---:|---|---|---|---:|---:|");
+    let num = |v: &serde_json::Value, k: &str| v.get(k).and_then(|x| x.as_f64());
+    let show = |x: Option<f64>| x.map_or("-".to_string(), |x| format!("{x:.0}"));
+    for (name, v) in &r.fpga {
+        let fmax = num(v, "fmax_mhz");
+        let met = match v.get("met").and_then(|x| x.as_bool()) {
+            Some(true) => "yes",
+            Some(false) => "no",
+            None => "-",
+        };
+        let crit = v.get("critical_path").and_then(|x| x.as_str()).unwrap_or("").replace('|', "/");
+        let rows: Vec<&crate::report::model::SimRow> =
+            r.model.rows.iter().filter(|row| row.config == name.as_str() && row.outcome == "done").collect();
+        let head = format!(
+            "| {name} | {} | {} | {} | {} | {met} | {crit} |",
+            show(num(v, "lut4")),
+            show(num(v, "ff")),
+            show(num(v, "dp16kd")),
+            fmax.map_or("-".to_string(), |f| format!("{f:.2}"))
+        );
+        if rows.is_empty() {
+            pl!(s, "{head} - | - | - |");
+        }
+        for (i, row) in rows.iter().enumerate() {
+            let tpc = if row.perf.cycles == 0 { 0.0 } else { row.perf.triangles as f64 / row.perf.cycles as f64 };
+            let rate = fmax.map_or("-".to_string(), |f| format!("{:.1}", f * tpc));
+            let lead = if i == 0 { head.clone() } else { "| | | | | | | |".to_string() };
+            pl!(s, "{lead} {} | {tpc:.3} | {rate} |", row.mesh);
+        }
     }
 }
 

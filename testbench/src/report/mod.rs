@@ -93,6 +93,9 @@ pub struct Report {
     pub figure7: Vec<figure7::Fig7>,
     pub model: model::ModelTable,
     pub renders: Option<Renders>,
+    /// The recorded FPGA synthesis results (`docs/fpga/CONFIG.json`, written by `rtl_model/hdl/synth.sh
+    /// CONFIG.ron --json`), by configuration name; shown beside the model's cycles.
+    pub fpga: Vec<(String, serde_json::Value)>,
     /// docs/results-recorded.md, appended as it is.
     pub recorded: Option<String>,
 }
@@ -176,6 +179,7 @@ pub fn measure(o: &ReportOptions) -> Result<Report> {
     let model = model::measure(compressed.iter().map(|c| (c.name.as_str(), c.stream.as_slice())), &cfg_dir)?;
     let renders = renders(&compressed)?;
     let recorded = read_text(&o.recorded(), MAX_CONFIG_BYTES).ok();
+    let fpga = model::fpga_records(&o.docs().join("fpga"));
     let conditions = Conditions {
         started_utc,
         cpu: machine::cpu_model(),
@@ -185,7 +189,7 @@ pub fn measure(o: &ReportOptions) -> Result<Report> {
         load_end: machine::uptime(),
         seconds: t_all.elapsed().as_secs_f64(),
     };
-    Ok(Report { conditions, compressed, jumps, addface, paper, figure7: fig7, model, renders, recorded })
+    Ok(Report { conditions, compressed, jumps, addface, paper, figure7: fig7, model, renders, fpga, recorded })
 }
 
 /// Writes the report's markdown to `o.out`, its plots and renders under `img/` beside it.

@@ -60,3 +60,25 @@ pub fn measure<'a>(streams: impl IntoIterator<Item = (&'a str, &'a [u8])>, cfg_d
     }
     Ok(ModelTable { rows, speed })
 }
+
+/// The synthesis records in `dir` (`CONFIG.json` as `synth.sh --json` writes them), sorted by name;
+/// a file that does not parse is left out with a note on stderr (the report still runs).
+pub fn fpga_records(dir: &Path) -> Vec<(String, serde_json::Value)> {
+    let mut out = Vec::new();
+    let Ok(rd) = std::fs::read_dir(dir) else { return out };
+    for e in rd.flatten() {
+        let p = e.path();
+        if p.extension().and_then(|x| x.to_str()) != Some("json") {
+            continue;
+        }
+        let Some(name) = p.file_stem().and_then(|x| x.to_str()).map(str::to_string) else { continue };
+        match read_text(&p, MAX_CONFIG_BYTES).map_err(|e| e.to_string()).and_then(|t| {
+            serde_json::from_str::<serde_json::Value>(&t).map_err(|e| e.to_string())
+        }) {
+            Ok(v) => out.push((name, v)),
+            Err(why) => eprintln!("cde report: leaving out {}: {why}", p.display()),
+        }
+    }
+    out.sort_by(|a, b| a.0.cmp(&b.0));
+    out
+}
