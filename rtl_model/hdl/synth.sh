@@ -11,8 +11,11 @@
 #   --header FILE    use FILE as cde_cfg.vh instead of `cde hdl-params CONFIG.ron` (CONFIG.ron may then be -)
 #   --seed N         nextpnr placer seed (default 1; fmax moved by up to 10% from seed to seed)
 #   --freq MHZ       target clock (default 100)
-#   --timeout SEC    limit for each tool run (default 14400; on the full design, default.ron, YoWASP Yosys
-#                    took 17 min to reach LUT mapping and ABC9 had not finished after 43 more)
+#   --timeout SEC    limit for each tool run (default 14400)
+#   --abc9           map LUTs with ABC9 (Yosys 0.71's synth_ecp5 map_luts step, `abc9 -W 300`) instead of the
+#                    classic ABC LUT4 mapper (`abc -lut 4 -dress`, the default here: the flow synth_ecp5
+#                    -noabc9 ran before Yosys dropped that option); on this design ABC9 ran for over 40
+#                    minutes without finishing, twice, where classic ABC maps it in minutes
 #   --no-wrap        synthesize cde_decoder with its ports on pins (nextpnr offers 365 I/O sites here, the data
 #                    sheet 205 user I/Os; pin placement then weighs on the timing)
 #
@@ -39,7 +42,7 @@ die() { echo "$prog: $*" >&2; exit 1; }
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 root=$(cd "$here/../.." && pwd)
 
-config="" json_out="" keep="" header="" seed=1 freq=100 timeout_s=14400 wrap=1
+config="" json_out="" keep="" header="" seed=1 freq=100 timeout_s=14400 wrap=1 abc9=0
 hdl="${HDL_DIR:-$here}"
 while [[ $# -gt 0 ]]; do
     case "$1" in
@@ -51,6 +54,7 @@ while [[ $# -gt 0 ]]; do
         --freq) freq=${2:?--freq needs MHz}; shift 2 ;;
         --timeout) timeout_s=${2:?--timeout needs seconds}; shift 2 ;;
         --no-wrap) wrap=0; shift ;;
+        --abc9) abc9=1; shift ;;
         -h | --help) sed -n '2,/^set -euo/p' "${BASH_SOURCE[0]}" | sed '$d; s/^# \{0,1\}//'; exit 0 ;;
         -?*) die "unknown option $1 (see --help)" ;;
         *) [[ -z $config ]] || die "one CONFIG.ron only (got $config and $1)"; config=$1; shift ;;
@@ -208,6 +212,15 @@ EOF
 fi
 
 # ---- Yosys ----
+# map_luts: synth_ecp5's own (ABC9), or its steps with the classic mapper in ABC9's place
+if [[ $abc9 == 1 ]]; then
+    map_luts="synth_ecp5 -top $top -run map_luts: -json top.json"
+else
+    map_luts="techmap -map +/lattice/latches_map.v
+abc -lut 4 -dress
+clean
+synth_ecp5 -top $top -run map_cells: -json top.json"
+fi
 # synth_ecp5 in two runs, so that the counts before LUT mapping (FFs, block RAMs, carry cells, DSPs and the
 # gate count ABC is given) are on disk when ABC, by far the longest step on a large design, overruns.
 cat > synth.ys << EOF
@@ -215,7 +228,7 @@ read_verilog -I . -I $hdl_rel ${srcs[*]}
 hierarchy -check -top $top
 synth_ecp5 -top $top -run :map_luts
 tee -q -o stat-premap.json stat -json
-synth_ecp5 -top $top -run map_luts: -json top.json
+$map_luts
 tee -o stat.txt stat
 tee -q -o stat.json stat -json
 EOF
@@ -245,9 +258,9 @@ fi
 # ---- results ----
 # (also after a Yosys or nextpnr failure or timeout: whatever the finished steps measured, then a non-zero exit)
 python3 - "$config" "$freq" "$seed" "$wrap" "$t_yosys" "$t_nextpnr" "$dir" "$json_out" "$keep" "$status" \
-    "$status_msg" << 'EOF' || fail "could not parse the reports in $dir"
+    "$status_msg" "$abc9" << 'EOF' || fail "could not parse the reports in $dir"
 import json, os, re, sys
-config, freq, seed, wrap, t_y, t_n, d, out, keep, status, status_msg = sys.argv[1:]
+config, freq, seed, wrap, t_y, t_n, d, out, keep, status, status_msg, abc9 = sys.argv[1:]
 freq = float(freq); wrap = wrap == "1"
 def load(name):
     # (Yosys runs with -t: what tee writes carries its "[seconds] " line prefixes too)
@@ -335,6 +348,7 @@ res = {
     "met": (achieved >= freq) if achieved is not None else None,   # None: no timing report
     "critical_path": crit,
     "seed": int(seed),
+    "lut_mapper": "abc9" if abc9 == "1" else "abc",   # synth_ecp5 with ABC9, or -noabc9
     "device": "LFE5U-85F-6CABGA381",
     "cells": dict(sorted(dec.items())),
     "nextpnr_utilization": {k: v["used"] for k, v in util.items() if v.get("used")},
@@ -345,7 +359,7 @@ avail = {k: v["available"] for k, v in util.items()}
 avail.setdefault("TRELLIS_COMB", 83640); avail.setdefault("TRELLIS_FF", 83640); avail.setdefault("DP16KD", 208)
 def pct(n, k):
     return " (%.1f%%)" % (100.0 * n / avail[k]) if avail.get(k) else ""
-print("cde_decoder on LFE5U-85F-6 (seed %s), config %s" % (seed, config))
+print("cde_decoder on LFE5U-85F-6 (seed %s, LUT mapping %s), config %s" % (seed, res["lut_mapper"], config))
 if stage == "mapped":
     print("  LUT4 %d%s  FF %d%s  DP16KD %d%s  MULT18 %d  LUTRAM(DPR16X4) %d" % (
         res["lut4"], pct(res["lut4"], "TRELLIS_COMB"), res["ff"], pct(res["ff"], "TRELLIS_FF"),

@@ -78,8 +78,22 @@ fn load_cases() -> Option<Vec<Case>> {
     Some(cases)
 }
 
-/// The decoder's triangle throughput: the step loop, collecting triangles into a preallocated Vec.
+/// The decoder's triangle throughput: its whole-stream loop (`run_with`), collecting triangles into a
+/// preallocated Vec.
 fn decode_connectivity(bytes: &[u8], triangles: usize) -> Vec<[u32; 3]> {
+    let mut d = sw::Decoder::new(bytes).expect("valid stream");
+    let mut out = Vec::with_capacity(triangles);
+    d.run_with(|op, v, _| {
+        if op != sw::Opcode::Null {
+            out.push(v)
+        }
+    })
+    .expect("valid stream");
+    out
+}
+
+/// The same through the per-command API (`step()`, one typed event each).
+fn decode_connectivity_steps(bytes: &[u8], triangles: usize) -> Vec<[u32; 3]> {
     let mut d = sw::Decoder::new(bytes).expect("valid stream");
     let mut out = Vec::with_capacity(triangles);
     loop {
@@ -116,6 +130,9 @@ fn benches(c: &mut Criterion) {
         let n = case.triangles as usize;
         g.bench_function(format!("connectivity/{}", case.name), |b| {
             b.iter(|| black_box(decode_connectivity(black_box(&case.stream), n)))
+        });
+        g.bench_function(format!("connectivity_step/{}", case.name), |b| {
+            b.iter(|| black_box(decode_connectivity_steps(black_box(&case.stream), n)))
         });
         g.bench_function(format!("full/{}", case.name), |b| {
             b.iter(|| black_box(sw::decode_all(black_box(&case.stream)).unwrap()))

@@ -117,6 +117,18 @@ impl<'a> BitReader<'a> {
         self.pos
     }
 
+    /// The bytes, position and limit (the golden decoder's fast loop keeps them in locals).
+    #[inline]
+    pub(crate) fn raw(&self) -> (&'a [u8], u64, u64) {
+        (self.data, self.pos, self.limit)
+    }
+
+    /// Moves to `pos` (at most the limit; the fast loop hands back where it stopped).
+    #[inline]
+    pub(crate) fn set_pos(&mut self, pos: u64) {
+        self.pos = pos.min(self.limit);
+    }
+
     #[inline]
     /// Bits left before the limit.
     pub fn left(&self) -> u64 {

@@ -261,6 +261,201 @@ impl<'a> Decoder<'a> {
         }
     }
 
+    /// Decodes every remaining command to the END, calling `on(op, triangle, deleted)` for each face
+    /// command in stream order (deleted faces included) and `on(Opcode::Null, [0; 3], false)` for each
+    /// NULL; returns the first error as [`Decoder::step`] would. The same transitions as `step`, in a
+    /// loop that keeps the frontier and the bit position in locals for the frequent commands (NEW,
+    /// CLOSE_RIGHT, CLOSE_LEFT, NULL and the short and near REF forms) and hands every other command,
+    /// and every command that would fail, to `step` itself, so errors and rare commands have one
+    /// implementation. A frontier with hooks (an editor's watch, the encoder's tracking) or a dummy
+    /// frontier's bookkeeping always takes `step`.
+    pub fn run_with(&mut self, mut on: impl FnMut(Opcode, [u32; 3], bool)) -> Result<(), CommandError> {
+        use crate::command::{REF_NEAR, REF_SHORT};
+        use crate::frontier::DEAD;
+        // Per leading-ones count: the opcode and its code length (as parse_head's table).
+        const OPS: [Opcode; 9] = Opcode::ALL;
+        let status_bits = self.ctx.status_bits;
+        let traversed = self.header.traversed_vertices();
+        let max_frontier = self.header.max_frontier as u64;
+        loop {
+            if self.halted || self.frontier.hooked || self.frontier.tracks_written() {
+                return self.run_slow(&mut on);
+            }
+            // The locals (written back before every `step` and at the end).
+            let (data, mut pos, limit) = self.reader.raw();
+            let f = &mut self.frontier;
+            let buf = &mut f.buf[..];
+            let cap = buf.len() as u64;
+            let mask = f.mask;
+            let (mut pops, mut pushes, mut live) = (f.pops, f.pushes, f.live);
+            let mut in_component = self.in_component;
+            let mut next_vertex = self.next_vertex;
+            let (mut command, mut triangles, mut deleted) = (self.command, self.triangles, self.deleted);
+            let mut max_len = self.max_frontier as u64;
+            loop {
+                // Implicit steps (Frontier::settle without hooks).
+                while live > 0 && buf[(pops & mask) as usize] & DEAD != 0 {
+                    let head = buf[(pops & mask) as usize];
+                    if buf[(pushes.wrapping_sub(1) & mask) as usize] & DEAD == 0 {
+                        buf[(pushes & mask) as usize] = head;
+                        pushes += 1;
+                    }
+                    pops += 1;
+                }
+                if in_component && live == 0 {
+                    in_component = false;
+                }
+                let byte = (pos >> 3) as usize;
+                if byte + 8 > data.len() || !in_component {
+                    break;
+                }
+                let w = u64::from_be_bytes(data[byte..byte + 8].try_into().unwrap()) << (pos & 7);
+                let rank = (!w).leading_zeros().min(8);
+                let op = OPS[rank as usize];
+                let code_len = if rank == 8 { 8 } else { rank + 1 };
+                let len = pushes - pops;
+                let has_status = status_bits && !matches!(op, Opcode::Null | Opcode::End);
+                let status = has_status && (w << code_len) >> 63 != 0;
+                let head_len = (code_len + has_status as u32) as u64;
+                if pos + head_len > limit || len < 2 {
+                    break;
+                }
+                let a = buf[(pops & mask) as usize];
+                let b = buf[((pops + 1) & mask) as usize] & !DEAD;
+                let third = match op {
+                    Opcode::New => {
+                        if len + 1 > max_frontier || len + 1 > cap || next_vertex >= traversed {
+                            break;
+                        }
+                        max_len = max_len.max(len + 1);
+                        let v = next_vertex;
+                        next_vertex += 1;
+                        // extend: pop a, push a, push v (a is live: the head after the implicit steps)
+                        buf[(pushes & mask) as usize] = a;
+                        buf[((pushes + 1) & mask) as usize] = v;
+                        pushes += 2;
+                        pops += 1;
+                        live += 1;
+                        pos += head_len;
+                        v
+                    }
+                    Opcode::CloseRight => {
+                        if len < 3 {
+                            break;
+                        }
+                        let e1 = buf[((pops + 1) & mask) as usize];
+                        let v = buf[((pops + 2) & mask) as usize] & !DEAD;
+                        // pop a, pop b, push a
+                        live -= (e1 & DEAD == 0) as usize;
+                        buf[(pushes & mask) as usize] = a;
+                        pushes += 1;
+                        pops += 2;
+                        pos += head_len;
+                        v
+                    }
+                    Opcode::CloseLeft => {
+                        if len < 3 {
+                            break;
+                        }
+                        let ti = (pushes - 1) & mask;
+                        let t = buf[ti as usize];
+                        // pop a; the tail's edge becomes live
+                        pops += 1;
+                        live -= 1;
+                        if t & DEAD != 0 {
+                            buf[ti as usize] = t & !DEAD;
+                            live += 1;
+                        }
+                        pos += head_len;
+                        t & !DEAD
+                    }
+                    Opcode::Null => {
+                        // pop a, push a dead
+                        buf[(pushes & mask) as usize] = a | DEAD;
+                        pushes += 1;
+                        pops += 1;
+                        live -= 1;
+                        pos += head_len;
+                        command += 1;
+                        on(Opcode::Null, [0; 3], false);
+                        continue;
+                    }
+                    Opcode::Ref => {
+                        // the short `0s` and near `10nnn` forms; the general one takes `step`
+                        let p = w << head_len;
+                        let (form_len, (offset, kill_right, kill_left)) = if p >> 63 == 0 {
+                            (2, REF_SHORT[((p >> 62) & 1) as usize])
+                        } else if (p >> 62) & 1 == 0 {
+                            (5, REF_NEAR[((p >> 59) & 7) as usize])
+                        } else {
+                            break;
+                        };
+                        if pos + head_len + form_len > limit {
+                            break;
+                        }
+                        let Some(k) = offset_from_signed(offset, len as usize) else { break };
+                        if len + 1 > max_frontier || len + 1 > cap {
+                            break;
+                        }
+                        max_len = max_len.max(len + 1);
+                        let k = k as u64;
+                        let sk = ((pops + k) & mask) as usize;
+                        let v = buf[sk] & !DEAD;
+                        if kill_right && buf[sk] & DEAD == 0 {
+                            buf[sk] |= DEAD;
+                            live -= 1;
+                        }
+                        let sk1 = ((pops + k - 1) & mask) as usize;
+                        if kill_left && buf[sk1] & DEAD == 0 {
+                            buf[sk1] |= DEAD;
+                            live -= 1;
+                        }
+                        // pop a (live), push a (dead if kill_right), push v (dead if kill_left)
+                        buf[(pushes & mask) as usize] = a | if kill_right { DEAD } else { 0 };
+                        buf[((pushes + 1) & mask) as usize] = v | if kill_left { DEAD } else { 0 };
+                        pushes += 2;
+                        pops += 1;
+                        live = live - 1 + !kill_right as usize + !kill_left as usize;
+                        pos += head_len + form_len;
+                        v
+                    }
+                    _ => break,
+                };
+                command += 1;
+                triangles += 1;
+                deleted += status as u64;
+                on(op, [a, b, third], status);
+            }
+            // Hand the state back, then one command through `step`.
+            f.pops = pops;
+            f.pushes = pushes;
+            f.live = live;
+            self.reader.set_pos(pos);
+            self.in_component = in_component;
+            self.next_vertex = next_vertex;
+            self.command = command;
+            self.triangles = triangles;
+            self.deleted = deleted;
+            self.max_frontier = max_len as u32;
+            match self.step()? {
+                Event::Triangle { v, deleted, op, .. } => on(op, v, deleted),
+                Event::NullEdge { .. } => on(Opcode::Null, [0; 3], false),
+                Event::Finished => return Ok(()),
+            }
+        }
+    }
+
+    /// [`Decoder::run_with`] through `step` alone.
+    fn run_slow(&mut self, on: &mut impl FnMut(Opcode, [u32; 3], bool)) -> Result<(), CommandError> {
+        loop {
+            match self.step()? {
+                Event::Triangle { v, deleted, op, .. } => on(op, v, deleted),
+                Event::NullEdge { .. } => on(Opcode::Null, [0; 3], false),
+                Event::Finished => return Ok(()),
+            }
+        }
+    }
+
     #[inline(always)]
     fn new_vertex(&mut self) -> Result<u32, CommandErrorKind> {
         if self.next_vertex >= self.header.traversed_vertices() {
@@ -556,20 +751,16 @@ pub fn decode_all(bytes: &[u8]) -> Result<Decoded, StreamError> {
     let mut stats = DecodeStats { connectivity_bits: h.command_bits, ..Default::default() };
     let mut hist = [0u64; 9];
     let mut del_hist = [0u64; 9];
-    loop {
-        match d.step()? {
-            Event::Triangle { v, deleted, op, .. } => {
-                faces.push((v, deleted));
-                if !deleted {
-                    triangles.push(v);
-                }
-                hist[op as usize] += 1;
-                del_hist[op as usize] += deleted as u64;
+    d.run_with(|op, v, deleted| {
+        hist[op as usize] += 1;
+        if op != Opcode::Null {
+            faces.push((v, deleted));
+            if !deleted {
+                triangles.push(v);
             }
-            Event::NullEdge { .. } => hist[Opcode::Null as usize] += 1,
-            Event::Finished => break,
+            del_hist[op as usize] += deleted as u64;
         }
-    }
+    })?;
     hist[Opcode::End as usize] += 1;
     let (positions, colors) = decode_vertices(&h, d.vertex_bytes);
     stats.vertices = h.vertex_count as u64;

@@ -1,6 +1,6 @@
-//! In-process decode timing for `cde stats --timing`: the golden decoder's connectivity decode (the
-//! `step()` loop, every face command's triangle collected into a preallocated Vec, as the criterion
-//! bench `sw/benches/codec.rs` measures it) and, as its peer in the same run, meshoptimizer's index
+//! In-process decode timing for `cde stats --timing`: the golden decoder's connectivity decode (its
+//! whole-stream loop `Decoder::run_with`, every face command's triangle collected into a preallocated
+//! Vec, as the criterion bench `sw/benches/codec.rs` measures it) and, as its peer in the same run, meshoptimizer's index
 //! codec (`meshopt::decode_index_buffer`) on the same triangles, vertex-cache then vertex-fetch
 //! optimised as meshoptimizer's users feed it. Each is the best of `runs` timed runs, so a time slice
 //! lost to another process does not count against either. The JSON keys are a public interface.
@@ -9,7 +9,7 @@ use serde::Serialize;
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
-use sw::{Decoder, Event};
+use sw::{Decoder, Opcode};
 
 /// What `--timing` adds to `cde stats --json`.
 #[derive(Clone, Debug, Serialize)]
@@ -45,13 +45,12 @@ pub enum TimingError {
 fn decode_connectivity(bytes: &[u8], triangles: usize) -> Result<Vec<[u32; 3]>, TimingError> {
     let mut d = Decoder::new(bytes)?;
     let mut out = Vec::with_capacity(triangles);
-    loop {
-        match d.step()? {
-            Event::Triangle { v, .. } => out.push(v),
-            Event::NullEdge { .. } => {}
-            Event::Finished => return Ok(out),
+    d.run_with(|op, v, _| {
+        if op != Opcode::Null {
+            out.push(v)
         }
-    }
+    })?;
+    Ok(out)
 }
 
 fn best_of<T>(runs: u32, mut f: impl FnMut() -> T) -> Duration {

@@ -6,7 +6,7 @@
 
 /// An entry whose vertex is unknown (the paper's dummy frontier, -1).
 pub const UNKNOWN: u32 = 0x7fff_ffff;
-const DEAD: u32 = 0x8000_0000;
+pub(crate) const DEAD: u32 = 0x8000_0000;
 /// No entry holds this value as its vertex (vertices are entries without the dead flag).
 const NO_VERTEX: u32 = u32::MAX;
 
@@ -24,11 +24,11 @@ pub use watch::Watch;
 /// entry's position is `push_number - pops`, exactly as in hardware with free-running pointers.
 #[derive(Clone, Debug)]
 pub struct Frontier {
-    buf: Vec<u32>,
-    mask: u64,
-    live: usize,
-    pushes: u64,
-    pops: u64,
+    pub(crate) buf: Vec<u32>,
+    pub(crate) mask: u64,
+    pub(crate) live: usize,
+    pub(crate) pushes: u64,
+    pub(crate) pops: u64,
     max_len: usize,
     track: Option<Occurrences>,
     /// When set, the dead flag of every popped entry, indexed by push number from `pop_log_base`.
@@ -36,7 +36,7 @@ pub struct Frontier {
     pop_log_base: u64,
     watch: Option<Watch>,
     /// Any of the hooks above is set: the hot path tests one flag.
-    hooked: bool,
+    pub(crate) hooked: bool,
     /// Every push and pop goes through the hooks (tracking, pop log, a watch of several vertices);
     /// otherwise only those of `watch_v`, the one watched vertex (the editor's windows).
     hook_all: bool,
@@ -118,6 +118,11 @@ impl Frontier {
     /// golden decoder keeps its own maximum.
     pub fn max_len(&self) -> usize {
         self.max_len
+    }
+    /// Whether a dummy frontier's slot bookkeeping is on (the golden decoder's fast loop then steps).
+    #[inline]
+    pub(crate) fn tracks_written(&self) -> bool {
+        self.written.is_some()
     }
     /// The encoder's occurrence table, when tracking (see [`Self::with_tracking`]).
     pub fn occurrences(&self) -> Option<&Occurrences> {

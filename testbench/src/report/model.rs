@@ -72,9 +72,10 @@ pub fn fpga_records(dir: &Path) -> Vec<(String, serde_json::Value)> {
             continue;
         }
         let Some(name) = p.file_stem().and_then(|x| x.to_str()).map(str::to_string) else { continue };
-        match read_text(&p, MAX_CONFIG_BYTES).map_err(|e| e.to_string()).and_then(|t| {
-            serde_json::from_str::<serde_json::Value>(&t).map_err(|e| e.to_string())
-        }) {
+        match read_text(&p, MAX_CONFIG_BYTES)
+            .map_err(|e| e.to_string())
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).map_err(|e| e.to_string()))
+        {
             Ok(v) => out.push((name, v)),
             Err(why) => eprintln!("cde report: leaving out {}: {why}", p.display()),
         }
