@@ -1,5 +1,5 @@
-//! VCD output of the cycle model's probe signals (docs/rtl.md section 8), for GTKWave and other
-//! waveform viewers.
+//! VCD (and FST) output of the cycle model's probe signals (docs/rtl.md section 8), for GTKWave and
+//! other waveform viewers.
 //!
 //! # What the file looks like
 //!
@@ -29,16 +29,33 @@
 //!
 //! The writer streams: it keeps one sample (the previous cycle's values), whatever the run's length.
 //!
+//! # FST
+//!
+//! [`FstWaveWriter`] writes the same waveform as FST (GTKWave's compressed binary format, through the
+//! `fst-writer` crate): the same scopes, names, widths, times, clock edges, reset prologue and window,
+//! but no `string` name variables (FST has none; [`crate::gtkw`]'s translate filters name the
+//! enumerated buses) and no `$comment`. It keeps at most one value-change block in memory (see
+//! [`DEFAULT_FLUSH_BOUND`]). Its header's version and date are fixed strings: the same samples give
+//! the same bytes.
+//!
 //! # Entry points
 //!
 //! * [`VcdWriter`]: the pure writer: header from a signal list, then one [`VcdWriter::sample`] per cycle.
 //! * [`write_vcd`]: samples from an iterator.
 //! * [`run_with_vcd`] / [`write_run_vcd`]: run a [`Model`] to the end on a stream while writing the VCD.
+//! * [`FstWaveWriter`], [`write_fst`], [`run_with_fst`]: the same for FST.
+//! * [`WaveSink`], [`run_with_sink`]: the run loop over any writer, or a pair of them (one run writing
+//!   a VCD and an FST).
 
+mod fst;
 mod run;
 mod writer;
 
-pub use run::{run_with_vcd, write_run_vcd, write_run_vcd_bounded, Record, Recorded, RunOptions, VcdRun};
+pub use fst::{write_fst, FstWaveWriter, DEFAULT_FLUSH_BOUND, FST_DATE, FST_VERSION, MAX_FLUSH_BOUND};
+pub use run::{
+    run_with_fst, run_with_sink, run_with_vcd, write_run_vcd, write_run_vcd_bounded, Record, Recorded, RunOptions,
+    VcdRun, WaveSink,
+};
 pub use writer::{write_vcd, VarInfo, VcdStats, VcdWriter};
 
 use rtl_model::{ConfigError, ErrorCode, Op, Stall};
@@ -56,7 +73,32 @@ pub const RST: &str = "rst";
 /// The value of a name variable when the value it names is not valid (and during reset).
 pub const NO_NAME: &str = "-";
 
-/// How the VCD is laid out. [`Default`] gives `1 ns`, 10 units a cycle, one reset cycle, the whole run,
+/// A waveform file format.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum WaveFormat {
+    /// Value change dump, text ([`VcdWriter`]).
+    #[default]
+    Vcd,
+    /// GTKWave's fast signal trace, compressed binary ([`FstWaveWriter`]).
+    Fst,
+}
+
+impl WaveFormat {
+    /// The file name extension, without the dot: `vcd` or `fst`.
+    pub fn extension(self) -> &'static str {
+        match self {
+            WaveFormat::Vcd => "vcd",
+            WaveFormat::Fst => "fst",
+        }
+    }
+
+    /// Whether the format has the `string` name variables of [`DERIVED`] (only VCD).
+    pub fn has_names(self) -> bool {
+        self == WaveFormat::Vcd
+    }
+}
+
+/// How the VCD (or the FST: the same layout, [`VcdOptions::names`] aside) is laid out. [`Default`] gives `1 ns`, 10 units a cycle, one reset cycle, the whole run,
 /// name variables on.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct VcdOptions {
@@ -161,6 +203,9 @@ pub enum VcdError {
     CycleOrder { prev: u64, got: u64 },
     #[error("cycle {0}: its time overflows 64 bits")]
     TimeOverflow(u64),
+    /// An error of the FST writer other than I/O.
+    #[error("cannot write the FST: {0}")]
+    Fst(String),
 }
 
 impl From<VcdError> for io::Error {

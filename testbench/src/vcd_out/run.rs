@@ -2,9 +2,9 @@
 //! full speed; optionally some signals kept in memory.
 
 use rtl_model::{Config, Inputs, Model, RunResult};
-use std::io::{self, Write};
+use std::io::{self, Seek, Write};
 
-use super::{VcdError, VcdOptions, VcdStats, VcdWriter};
+use super::{FstWaveWriter, VcdError, VcdOptions, VcdStats, VcdWriter};
 
 /// Which model signals a run also keeps in memory, per cycle of the window (for tests: the
 /// model's own record to compare a VCD reader's values with).
@@ -68,6 +68,82 @@ pub struct VcdRun {
     pub recorded: Recorded,
 }
 
+/// What the run loop drives: a waveform writer ([`VcdWriter`], [`FstWaveWriter`]), or several at once
+/// (`(A, B)`: both; `Option<S>`: `None` writes nothing), with the writers' cycle protocol.
+pub trait WaveSink {
+    /// Whether cycle `c` is sampled (the run probes the model only then).
+    fn wants(&self, c: u64) -> bool;
+    /// Cycle `c` ran unsampled (called only when `wants(c)` is false).
+    fn skip(&mut self, c: u64) -> Result<(), VcdError>;
+    /// Cycle `c`'s sample; returns whether it was written.
+    fn sample(&mut self, c: u64, values: &[u64]) -> Result<bool, VcdError>;
+}
+
+impl<W: Write> WaveSink for VcdWriter<W> {
+    fn wants(&self, c: u64) -> bool {
+        VcdWriter::wants(self, c)
+    }
+    fn skip(&mut self, c: u64) -> Result<(), VcdError> {
+        VcdWriter::skip(self, c)
+    }
+    fn sample(&mut self, c: u64, values: &[u64]) -> Result<bool, VcdError> {
+        VcdWriter::sample(self, c, values)
+    }
+}
+
+impl<W: Write + Seek> WaveSink for FstWaveWriter<W> {
+    fn wants(&self, c: u64) -> bool {
+        FstWaveWriter::wants(self, c)
+    }
+    fn skip(&mut self, c: u64) -> Result<(), VcdError> {
+        FstWaveWriter::skip(self, c)
+    }
+    fn sample(&mut self, c: u64, values: &[u64]) -> Result<bool, VcdError> {
+        FstWaveWriter::sample(self, c, values)
+    }
+}
+
+impl<S: WaveSink + ?Sized> WaveSink for &mut S {
+    fn wants(&self, c: u64) -> bool {
+        (**self).wants(c)
+    }
+    fn skip(&mut self, c: u64) -> Result<(), VcdError> {
+        (**self).skip(c)
+    }
+    fn sample(&mut self, c: u64, values: &[u64]) -> Result<bool, VcdError> {
+        (**self).sample(c, values)
+    }
+}
+
+impl<S: WaveSink> WaveSink for Option<S> {
+    fn wants(&self, c: u64) -> bool {
+        self.as_ref().is_some_and(|s| s.wants(c))
+    }
+    fn skip(&mut self, c: u64) -> Result<(), VcdError> {
+        self.as_mut().map_or(Ok(()), |s| s.skip(c))
+    }
+    fn sample(&mut self, c: u64, values: &[u64]) -> Result<bool, VcdError> {
+        self.as_mut().map_or(Ok(false), |s| s.sample(c, values))
+    }
+}
+
+/// Both writers: a cycle either wants is sampled by both (the other ignores it if it is outside its
+/// window, as a writer does), the others skipped by both.
+impl<A: WaveSink, B: WaveSink> WaveSink for (A, B) {
+    fn wants(&self, c: u64) -> bool {
+        self.0.wants(c) || self.1.wants(c)
+    }
+    fn skip(&mut self, c: u64) -> Result<(), VcdError> {
+        self.0.skip(c)?;
+        self.1.skip(c)
+    }
+    fn sample(&mut self, c: u64, values: &[u64]) -> Result<bool, VcdError> {
+        let a = self.0.sample(c, values)?;
+        let b = self.1.sample(c, values)?;
+        Ok(a || b)
+    }
+}
+
 /// Runs a model with configuration `cfg` on `stream` from reset until `done` or `error` (the
 /// watchdog bounds every run), with the downstream's readiness `ready(cycle) -> (tri_ready,
 /// vtx_ready)` or `(tri_ready, vtx_ready, mem_ready)` (anything that converts into [`Inputs`]; reset
@@ -78,13 +154,54 @@ pub struct VcdRun {
 pub fn run_with_vcd<W: Write, I: Into<Inputs>>(
     cfg: &Config,
     stream: &[u8],
-    mut ready: impl FnMut(u64) -> I,
+    ready: impl FnMut(u64) -> I,
     opts: &RunOptions,
     out: W,
 ) -> Result<VcdRun, VcdError> {
-    let sigs = rtl_model::signals();
     let mut m = Model::new(cfg, stream)?;
-    let mut w = VcdWriter::new(out, sigs, &opts.vcd)?;
+    let mut w = VcdWriter::new(out, rtl_model::signals(), &opts.vcd)?;
+    let (result, recorded) = drive(&mut m, ready, opts, &mut w)?;
+    let stats = w.finish()?;
+    Ok(VcdRun { result, stats, recorded })
+}
+
+/// [`run_with_vcd`] writing FST ([`FstWaveWriter`], default flush bound) to `out`, which must be at
+/// position 0 (a new file, an empty [`std::io::Cursor`]).
+pub fn run_with_fst<W: Write + Seek, I: Into<Inputs>>(
+    cfg: &Config,
+    stream: &[u8],
+    ready: impl FnMut(u64) -> I,
+    opts: &RunOptions,
+    out: W,
+) -> Result<VcdRun, VcdError> {
+    let mut m = Model::new(cfg, stream)?;
+    let mut w = FstWaveWriter::new(out, rtl_model::signals(), &opts.vcd)?;
+    let (result, recorded) = drive(&mut m, ready, opts, &mut w)?;
+    let stats = w.finish()?;
+    Ok(VcdRun { result, stats, recorded })
+}
+
+/// The run loop of [`run_with_vcd`] over any [`WaveSink`] made for [`rtl_model::signals`] (its own
+/// options decide the window; `opts.vcd` is not used): returns the model's result and the recorded
+/// samples. The caller finishes its writers.
+pub fn run_with_sink<S: WaveSink + ?Sized, I: Into<Inputs>>(
+    cfg: &Config,
+    stream: &[u8],
+    ready: impl FnMut(u64) -> I,
+    opts: &RunOptions,
+    sink: &mut S,
+) -> Result<(RunResult, Recorded), VcdError> {
+    let mut m = Model::new(cfg, stream)?;
+    drive(&mut m, ready, opts, sink)
+}
+
+fn drive<S: WaveSink + ?Sized, I: Into<Inputs>>(
+    m: &mut Model,
+    mut ready: impl FnMut(u64) -> I,
+    opts: &RunOptions,
+    w: &mut S,
+) -> Result<(RunResult, Recorded), VcdError> {
+    let sigs = rtl_model::signals();
     let mut rec = Recorded::default();
     match &opts.record {
         Record::None => {}
@@ -145,8 +262,7 @@ pub fn run_with_vcd<W: Write, I: Into<Inputs>>(
     res.perf = *m.perf();
     res.error = m.error();
     res.done = m.done();
-    let stats = w.finish()?;
-    Ok(VcdRun { result: res, stats, recorded: rec })
+    Ok((res, rec))
 }
 
 /// [`run_with_vcd`] with the default layout ([`VcdOptions::default`]: `1 ns`, 10 ns a cycle, one reset

@@ -10,7 +10,7 @@ use super::{time_of, valid_name, NameTable, VcdError, VcdOptions, CLK, DERIVED, 
 
 /// One variable of the file (besides `clk` and `rst`).
 #[derive(Clone, Debug)]
-enum ColKind {
+pub(super) enum ColKind {
     /// The model signal at this index of the sample.
     Wire { src: usize },
     /// A name variable.
@@ -18,11 +18,11 @@ enum ColKind {
 }
 
 #[derive(Clone, Debug)]
-struct Column {
+pub(super) struct Column {
     /// Full dotted name under the top scope.
-    name: String,
-    width: u8,
-    kind: ColKind,
+    pub(super) name: String,
+    pub(super) width: u8,
+    pub(super) kind: ColKind,
     id: IdCode,
 }
 
@@ -43,12 +43,12 @@ pub struct VarInfo {
 
 /// The scope tree, in first-appearance order.
 #[derive(Default)]
-struct Node {
-    name: String,
-    items: Vec<Item>,
+pub(super) struct Node {
+    pub(super) name: String,
+    pub(super) items: Vec<Item>,
 }
 
-enum Item {
+pub(super) enum Item {
     Var(usize),
     Scope(Node),
 }
@@ -72,6 +72,64 @@ impl Node {
             }
         }
     }
+}
+
+/// The variables of a file for `signals` (validated: names as [`rtl_model::signals`] gives them,
+/// widths 1..=64, no duplicates, no `clk` or `rst`), each signal followed by its name variables when
+/// `names`, and their scope tree (leaves: indices into the columns).
+pub(super) fn layout(signals: &[Signal], names: bool) -> Result<(Vec<Column>, Node), VcdError> {
+    let find = |n: &str| signals.iter().position(|s| s.name == n);
+    let mut cols = Vec::new();
+    for (i, s) in signals.iter().enumerate() {
+        if !valid_name(s.name) {
+            return Err(VcdError::BadName(s.name.to_string()));
+        }
+        if !(1..=64).contains(&s.width) {
+            return Err(VcdError::BadWidth { name: s.name.to_string(), width: s.width });
+        }
+        cols.push(Column {
+            name: s.name.to_string(),
+            width: s.width,
+            kind: ColKind::Wire { src: i },
+            id: IdCode::FIRST,
+        });
+        if names {
+            for d in DERIVED.iter().filter(|d| d.source == s.name) {
+                let gate = match d.gate {
+                    Some(g) => match find(g) {
+                        Some(gi) => Some(gi),
+                        None => continue,
+                    },
+                    None => None,
+                };
+                cols.push(Column {
+                    name: d.name.to_string(),
+                    width: 1,
+                    kind: ColKind::Name { src: i, gate, table: d.table },
+                    id: IdCode::FIRST,
+                });
+            }
+        }
+    }
+    {
+        let mut seen = std::collections::HashSet::new();
+        for c in &cols {
+            if c.name == CLK || c.name == RST || !seen.insert(c.name.as_str()) {
+                return Err(VcdError::Duplicate(c.name.clone()));
+            }
+        }
+    }
+    // Identifier codes: clk (0), rst (1), then the columns in signal order.
+    for (i, c) in cols.iter_mut().enumerate() {
+        c.id = IdCode::from(i as u64 + 2);
+    }
+    let mut root = Node::default();
+    for (i, c) in cols.iter().enumerate() {
+        let parts: Vec<&str> = c.name.split('.').collect();
+        // Every part but the last is a scope (split yields at least one part).
+        root.insert(&parts[..parts.len() - 1], i);
+    }
+    Ok((cols, root))
 }
 
 /// Counters of what a [`VcdWriter`] wrote.
@@ -109,59 +167,8 @@ impl<W: Write> VcdWriter<W> {
     /// 1..=64, no duplicates) and writes the header up to `$enddefinitions`.
     pub fn new(out: W, signals: &[Signal], opts: &VcdOptions) -> Result<VcdWriter<W>, VcdError> {
         opts.validate()?;
-        let find = |n: &str| signals.iter().position(|s| s.name == n);
-        let mut cols = Vec::new();
-        for (i, s) in signals.iter().enumerate() {
-            if !valid_name(s.name) {
-                return Err(VcdError::BadName(s.name.to_string()));
-            }
-            if !(1..=64).contains(&s.width) {
-                return Err(VcdError::BadWidth { name: s.name.to_string(), width: s.width });
-            }
-            cols.push(Column {
-                name: s.name.to_string(),
-                width: s.width,
-                kind: ColKind::Wire { src: i },
-                id: IdCode::FIRST,
-            });
-            if opts.names {
-                for d in DERIVED.iter().filter(|d| d.source == s.name) {
-                    let gate = match d.gate {
-                        Some(g) => match find(g) {
-                            Some(gi) => Some(gi),
-                            None => continue,
-                        },
-                        None => None,
-                    };
-                    cols.push(Column {
-                        name: d.name.to_string(),
-                        width: 1,
-                        kind: ColKind::Name { src: i, gate, table: d.table },
-                        id: IdCode::FIRST,
-                    });
-                }
-            }
-        }
-        {
-            let mut seen = std::collections::HashSet::new();
-            for c in &cols {
-                if c.name == CLK || c.name == RST || !seen.insert(c.name.as_str()) {
-                    return Err(VcdError::Duplicate(c.name.clone()));
-                }
-            }
-        }
-        // Identifier codes: clk, rst, then the columns in signal order.
-        let clk = IdCode::from(0u64);
-        let rst = IdCode::from(1u64);
-        for (i, c) in cols.iter_mut().enumerate() {
-            c.id = IdCode::from(i as u64 + 2);
-        }
-        let mut root = Node::default();
-        for (i, c) in cols.iter().enumerate() {
-            let parts: Vec<&str> = c.name.split('.').collect();
-            // Every part but the last is a scope (split yields at least one part).
-            root.insert(&parts[..parts.len() - 1], i);
-        }
+        let (cols, root) = layout(signals, opts.names)?;
+        let (clk, rst) = (IdCode::from(0u64), IdCode::from(1u64));
         let mut w = vcd::Writer::new(BufWriter::with_capacity(1 << 16, out));
         let window = match opts.window {
             Some((a, b)) => format!("cycles {a} to {b}"),
