@@ -56,7 +56,7 @@ enum Cmd {
     Finalize(cli::finalize::Args),
     /// The product end to end on one mesh (a generated torus with holes by default): compress, edit in
     /// the compressed domain, run the cycle model against the golden decoder, and write the streams, a
-    /// VCD with its GTKWave save file, renders before and after, and a summary to DIR.
+    /// VCD (FST with --fst) with its GTKWave save file, renders before and after, and a summary to DIR.
     Demo(cli::demo::Args),
     /// Draw the triangles a stream decodes to (deleted faces absent), from the golden decoder or from
     /// the cycle model, with a small software rasterizer.

@@ -25,18 +25,9 @@ pub struct Staged {
 impl Staged {
     /// Writes a temporary file next to `dest` with `fill`, flushed and synced to disk.
     pub fn create(dest: &Path, fill: impl FnOnce(&mut BufWriter<File>) -> io::Result<()>) -> io::Result<Staged> {
-        refuse_special(dest)?;
-        remove_stale_temps(dest);
-        let tmp = temp_path(dest, "tmp")?;
-        let file = fs::OpenOptions::new().write(true).create_new(true).open(&tmp)?;
-        // From here on the temporary exists: `staged` removes it on every early return.
-        let staged = Staged { tmp, dest: dest.to_path_buf(), committed: false };
-        let mut out = BufWriter::new(file);
-        fill(&mut out)?;
-        out.flush()?;
-        let file = out.into_inner().map_err(|e| e.into_error())?;
-        file.sync_all()?;
-        Ok(staged)
+        let mut w = StagedWriter::open(dest)?;
+        fill(w.writer())?;
+        w.close()
     }
 
     /// Renames the temporary onto the destination.
@@ -44,6 +35,43 @@ impl Staged {
         fs::rename(&self.tmp, &self.dest)?;
         self.committed = true;
         Ok(())
+    }
+}
+
+/// A temporary next to its destination, open for writing: for outputs filled together by one
+/// producer (a run writing a VCD and an FST), where [`Staged::create`]'s single closure does not fit.
+/// Write through [`StagedWriter::writer`] (a fresh file at position 0: `Write + Seek`), then
+/// [`StagedWriter::close`] to flush and sync it into a [`Staged`]. Dropping it removes the temporary.
+#[derive(Debug)]
+pub struct StagedWriter {
+    staged: Staged,
+    out: BufWriter<File>,
+}
+
+impl StagedWriter {
+    /// Creates the temporary for `dest` (refusing special files, cleaning stale temporaries).
+    pub fn open(dest: &Path) -> io::Result<StagedWriter> {
+        refuse_special(dest)?;
+        remove_stale_temps(dest);
+        let tmp = temp_path(dest, "tmp")?;
+        let file = fs::OpenOptions::new().write(true).create_new(true).open(&tmp)?;
+        // From here on the temporary exists: `staged` removes it on every early return.
+        let staged = Staged { tmp, dest: dest.to_path_buf(), committed: false };
+        Ok(StagedWriter { staged, out: BufWriter::new(file) })
+    }
+
+    /// The temporary, buffered.
+    pub fn writer(&mut self) -> &mut BufWriter<File> {
+        &mut self.out
+    }
+
+    /// Flushes and syncs the temporary: the file is complete, waiting for [`Staged::commit`].
+    pub fn close(self) -> io::Result<Staged> {
+        let StagedWriter { staged, mut out } = self;
+        out.flush()?;
+        let file = out.into_inner().map_err(|e| e.into_error())?;
+        file.sync_all()?;
+        Ok(staged)
     }
 }
 

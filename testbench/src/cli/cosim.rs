@@ -9,6 +9,7 @@ use testbench::cosim::{self, bugs, CosimOptions, DesignSpec};
 use testbench::files::{cannot, load_config, read_stream_lenient};
 use testbench::progress::with_spinner;
 use testbench::stimulus::Stimulus;
+use testbench::vcd_out::WaveFormat;
 
 use super::say;
 
@@ -30,6 +31,9 @@ pub struct Args {
     /// On a divergence, write waveforms of both simulators around it (VCDs and a .gtkw) to DIR.
     #[arg(long, value_name = "DIR")]
     vcd_on_fail: Option<PathBuf>,
+    /// With --vcd-on-fail: write the waveforms as FST (model.fst, rtl.fst, cosim.fst) instead of VCD.
+    #[arg(long, requires = "vcd_on_fail")]
+    fst: bool,
     /// Build the RTL with bug N of the zoo (`--list-bugs`).
     #[arg(long, value_name = "N")]
     bug: Option<u32>,
@@ -133,7 +137,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
     });
     let mut waveforms = Vec::new();
     if let (Some(dir), Some(_)) = (&a.vcd_on_fail, &res.first_divergence) {
-        waveforms = cosim::wave::write_failure(dir, &res, &design.probe_names())?
+        let format = if a.fst { WaveFormat::Fst } else { WaveFormat::Vcd };
+        waveforms = cosim::wave::write_failure_as(dir, &res, &design.probe_names(), format)?
             .into_iter()
             .map(|p| p.display().to_string())
             .collect();

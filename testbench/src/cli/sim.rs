@@ -1,5 +1,5 @@
 //! `cde sim`: the cycle model on a stream, with its counters (table or JSON) and optionally its
-//! waveform (VCD, GTKWave save file).
+//! waveform (VCD and/or FST, GTKWave save file).
 
 use anyhow::Result;
 use std::collections::BTreeMap;
@@ -9,10 +9,12 @@ use std::process::ExitCode;
 use testbench::files::{cannot, check_paths, load_config, read_stream_lenient};
 use testbench::progress::{with_spinner, SimProgress};
 use testbench::stimulus::Stimulus;
+use testbench::wave::WaveFiles;
 
 use super::say;
 
 #[derive(clap::Args, Debug)]
+#[command(group(clap::ArgGroup::new("wave").args(["vcd", "fst"]).multiple(true)))]
 pub struct Args {
     /// Input stream (.bft).
     input: PathBuf,
@@ -25,14 +27,19 @@ pub struct Args {
     /// Write the run's waveform (VCD, for GTKWave).
     #[arg(long, value_name = "OUT.vcd")]
     vcd: Option<PathBuf>,
-    /// Write a GTKWave save file for the VCD (signals grouped per stage, opcode names).
-    #[arg(long, value_name = "OUT.gtkw", requires = "vcd")]
+    /// Write the run's waveform as FST (GTKWave's compressed format; no string name variables). With
+    /// --vcd too, one run writes both.
+    #[arg(long, value_name = "OUT.fst")]
+    fst: Option<PathBuf>,
+    /// Write a GTKWave save file for the VCD, or for the FST without --vcd (signals grouped per stage,
+    /// opcode names).
+    #[arg(long, value_name = "OUT.gtkw", requires = "wave")]
     gtkw: Option<PathBuf>,
-    /// First cycle the VCD holds.
-    #[arg(long, value_name = "A", requires = "vcd")]
+    /// First cycle the VCD (FST) holds.
+    #[arg(long, value_name = "A", requires = "wave")]
     from_cycle: Option<u64>,
-    /// Last cycle the VCD holds.
-    #[arg(long, value_name = "B", requires = "vcd")]
+    /// Last cycle the VCD (FST) holds.
+    #[arg(long, value_name = "B", requires = "wave")]
     to_cycle: Option<u64>,
     /// Give up after N cycles (an error: the run did not finish).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
@@ -154,8 +161,9 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let (input, config) = (a.input.as_path(), a.config.as_deref());
     let filters: Vec<PathBuf> = a.gtkw.as_deref().map(testbench::wave::filter_paths).unwrap_or_default();
     let mut outputs: Vec<(Option<&Path>, &str)> = Vec::new();
-    if a.vcd.is_some() {
+    if a.vcd.is_some() || a.fst.is_some() {
         outputs.push((a.vcd.as_deref(), "the --vcd output"));
+        outputs.push((a.fst.as_deref(), "the --fst output"));
         outputs.push((a.gtkw.as_deref(), "the --gtkw output"));
     }
     outputs.extend(filters.iter().map(|p| (Some(p.as_path()), "a GTKWave filter file")));
@@ -164,16 +172,17 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let bytes = read_stream_lenient(input)?;
     let limit = a.max_cycles.unwrap_or(u64::MAX);
     let t0 = std::time::Instant::now();
-    let run = match &a.vcd {
-        None => run_untraced(&cfg, &bytes, input, config, limit)?,
-        Some(vcd) => {
-            let window = window(&a)?;
-            let stim = Stimulus::ALWAYS_READY;
-            let r = with_spinner(format!("simulating {} into {}", input.display(), vcd.display()), || {
-                testbench::wave::write_vcd_files(&cfg, &bytes, &stim, window, a.max_cycles, vcd, a.gtkw.as_deref())
-            })?;
-            r.result
-        }
+    let files = WaveFiles { vcd: a.vcd.as_deref(), fst: a.fst.as_deref(), gtkw: a.gtkw.as_deref() };
+    let run = if files.dump().is_none() {
+        run_untraced(&cfg, &bytes, input, config, limit)?
+    } else {
+        let window = window(&a)?;
+        let stim = Stimulus::ALWAYS_READY;
+        let into: Vec<String> = [files.vcd, files.fst].into_iter().flatten().map(|p| p.display().to_string()).collect();
+        let r = with_spinner(format!("simulating {} into {}", input.display(), into.join(" and ")), || {
+            testbench::wave::write_wave_files(&cfg, &bytes, &stim, window, a.max_cycles, &files)
+        })?;
+        r.result
     };
     let unfinished = !run.done && run.error.is_none();
     let report = SimReport::new(&run, unfinished, t0.elapsed());

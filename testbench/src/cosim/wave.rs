@@ -1,7 +1,8 @@
 //! Waveforms of a divergence (`cde cosim --vcd-on-fail DIR`): the probe values of both simulators
 //! over the cycles around it, as `model.vcd`, `rtl.vcd` (the same probes, the design's values) and
 //! `cosim.vcd` holding both side by side, with `cosim.gtkw` showing the diverging signal of each first,
-//! then every probe pair.
+//! then every probe pair. With `--fst`, the same as `model.fst`, `rtl.fst` and `cosim.fst` (these
+//! files have no name variables either way).
 
 use anyhow::Result;
 use rtl_model::{signals, Signal};
@@ -12,20 +13,37 @@ use super::CosimResult;
 use crate::files::cannot;
 use crate::gtkw::fac_name;
 use crate::output::{write_atomic, write_bytes_atomic};
-use crate::vcd_out::{VcdOptions, VcdWriter};
+use crate::vcd_out::{FstWaveWriter, VcdOptions, VcdWriter, WaveFormat};
 
 fn leak(s: String) -> &'static str {
     // A failure's waveform is written once per process: the names live as long as it anyway.
     Box::leak(s.into_boxed_str())
 }
 
-fn write_vcd(path: &Path, sigs: &[Signal], rows: &[(u64, Vec<u64>)], opts: &VcdOptions) -> Result<()> {
+fn write_wave(
+    path: &Path,
+    sigs: &[Signal],
+    rows: &[(u64, Vec<u64>)],
+    opts: &VcdOptions,
+    format: WaveFormat,
+) -> Result<()> {
     write_atomic(path, |w| {
-        let mut vw = VcdWriter::new(w, sigs, opts).map_err(std::io::Error::from)?;
-        for (c, v) in rows {
-            vw.sample(*c, v).map_err(std::io::Error::from)?;
+        match format {
+            WaveFormat::Vcd => {
+                let mut vw = VcdWriter::new(w, sigs, opts).map_err(std::io::Error::from)?;
+                for (c, v) in rows {
+                    vw.sample(*c, v).map_err(std::io::Error::from)?;
+                }
+                vw.finish().map_err(std::io::Error::from)?;
+            }
+            WaveFormat::Fst => {
+                let mut fw = FstWaveWriter::new(w, sigs, opts).map_err(std::io::Error::from)?;
+                for (c, v) in rows {
+                    fw.sample(*c, v).map_err(std::io::Error::from)?;
+                }
+                fw.finish().map_err(std::io::Error::from)?;
+            }
         }
-        vw.finish().map_err(std::io::Error::from)?;
         Ok(())
     })
     .map_err(|e| cannot("write", path, e))
@@ -42,6 +60,17 @@ fn pair(g: &mut String, s: &Signal) {
 /// Writes the failure's waveforms into `dir`; returns the paths written. `present` names the probes
 /// the design has (in the order of `res.window`'s design rows).
 pub fn write_failure(dir: &Path, res: &CosimResult, present: &[&'static str]) -> Result<Vec<PathBuf>> {
+    write_failure_as(dir, res, present, WaveFormat::Vcd)
+}
+
+/// [`write_failure`] in `format` (`model.fst`, `rtl.fst`, `cosim.fst` and a `cosim.gtkw` naming
+/// `cosim.fst` with FST).
+pub fn write_failure_as(
+    dir: &Path,
+    res: &CosimResult,
+    present: &[&'static str],
+    format: WaveFormat,
+) -> Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir).map_err(|e| cannot("create", dir, e))?;
     let all = signals();
     let (Some(first), Some(last)) = (res.window.first(), res.window.last()) else { return Ok(vec![]) };
@@ -50,13 +79,14 @@ pub fn write_failure(dir: &Path, res: &CosimResult, present: &[&'static str]) ->
     let present_sigs: Vec<Signal> = idx.iter().map(|&i| all[i]).collect();
     let model_rows: Vec<(u64, Vec<u64>)> = res.window.iter().map(|(c, m, _)| (*c, m.clone())).collect();
     let rtl_rows: Vec<(u64, Vec<u64>)> = res.window.iter().map(|(c, _, r)| (*c, r.clone())).collect();
-    let model_vcd = dir.join("model.vcd");
-    let rtl_vcd = dir.join("rtl.vcd");
-    let both_vcd = dir.join("cosim.vcd");
+    let ext = format.extension();
+    let model_vcd = dir.join(format!("model.{ext}"));
+    let rtl_vcd = dir.join(format!("rtl.{ext}"));
+    let both_vcd = dir.join(format!("cosim.{ext}"));
     let gtkw = dir.join("cosim.gtkw");
     let opts = |top: &str| VcdOptions { top: top.into(), window, names: false, ..Default::default() };
-    write_vcd(&model_vcd, all, &model_rows, &opts("model"))?;
-    write_vcd(&rtl_vcd, &present_sigs, &rtl_rows, &opts("rtl"))?;
+    write_wave(&model_vcd, all, &model_rows, &opts("model"), format)?;
+    write_wave(&rtl_vcd, &present_sigs, &rtl_rows, &opts("rtl"), format)?;
     // Both: every present probe twice, `model.<name>` then `rtl.<name>`.
     let mut both = Vec::new();
     for s in &present_sigs {
@@ -75,7 +105,7 @@ pub fn write_failure(dir: &Path, res: &CosimResult, present: &[&'static str]) ->
             (*c, v)
         })
         .collect();
-    write_vcd(&both_vcd, &both, &both_rows, &opts("cosim"))?;
+    write_wave(&both_vcd, &both, &both_rows, &opts("cosim"), format)?;
     // The save file: the diverging signal's pair first (when it is a probe), then every pair.
     let abs = std::path::absolute(&both_vcd).unwrap_or(both_vcd.clone());
     let mut g = String::new();

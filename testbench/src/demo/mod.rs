@@ -1,8 +1,9 @@
 //! `cde demo`: the product end to end on one mesh — compress and check the round trip, open the stream
 //! for editing and apply the built-in script ([`script`]), then undo its last step; check the edit
 //! against the plain indexed-mesh editor; run the cycle model on the edited stream under random
-//! back-pressure against the golden decoder; and write the streams, a VCD with its GTKWave save file,
-//! renders before and after, and a summary to the output directory.
+//! back-pressure against the golden decoder; and write the streams, a VCD (an FST with
+//! [`DemoOptions::wave`]) with its GTKWave save file, renders before and after, and a summary to the
+//! output directory.
 
 pub mod script;
 
@@ -24,6 +25,8 @@ use crate::render::{stream_png, Source};
 use crate::scoreboard::verify;
 use crate::stats::StreamReport;
 use crate::stimulus::Stimulus;
+use crate::vcd_out::WaveFormat;
+use crate::wave::WaveFiles;
 
 /// Seed of the demo's back-pressure (printed; the same seed replays the run with `cde verify`).
 pub const DEMO_SEED: u64 = 2026;
@@ -44,7 +47,29 @@ pub fn demo_mesh() -> (String, Mesh) {
 
 /// Every path the demo writes under `out`.
 pub fn output_paths(out: &Path) -> Vec<PathBuf> {
-    OUTPUTS.iter().map(|n| out.join(n)).chain(crate::wave::filter_paths(&out.join("edited.gtkw"))).collect()
+    output_paths_with(out, &DemoOptions::default())
+}
+
+/// How the demo writes its outputs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct DemoOptions {
+    /// The waveform's format: `edited.vcd` (default) or `edited.fst` (`cde demo --fst`).
+    pub wave: WaveFormat,
+}
+
+/// Every path the demo writes under `out` with `opts` (with FST, `edited.fst` instead of `edited.vcd`).
+pub fn output_paths_with(out: &Path, opts: &DemoOptions) -> Vec<PathBuf> {
+    let wave = wave_name(opts.wave);
+    OUTPUTS
+        .iter()
+        .map(|&n| if n == "edited.vcd" { wave.as_str() } else { n })
+        .map(|n| out.join(n))
+        .chain(crate::wave::filter_paths(&out.join("edited.gtkw")))
+        .collect()
+}
+
+fn wave_name(f: WaveFormat) -> String {
+    format!("edited.{}", f.extension())
 }
 
 /// How the demo went.
@@ -88,6 +113,17 @@ fn us(d: Duration) -> f64 {
 /// Runs the demo on `mesh` (named `name` in the summary), writing into `out`; `print` gets each line of
 /// the summary as it is made.
 pub fn run(name: &str, mesh: &Mesh, out: &Path, print: &mut dyn FnMut(&str)) -> Result<DemoOutcome> {
+    run_with(name, mesh, out, &DemoOptions::default(), print)
+}
+
+/// [`run`] with output options.
+pub fn run_with(
+    name: &str,
+    mesh: &Mesh,
+    out: &Path,
+    opts: &DemoOptions,
+    print: &mut dyn FnMut(&str),
+) -> Result<DemoOutcome> {
     let total = Instant::now();
     std::fs::create_dir_all(out).map_err(|e| cannot("create", out, e))?;
     let mut n = Notes { lines: Vec::new(), print };
@@ -96,7 +132,7 @@ pub fn run(name: &str, mesh: &Mesh, out: &Path, print: &mut dyn FnMut(&str)) -> 
     let (edited, edit_ok) = edit_step(name, &enc, &dec, &mut n)?;
     write_file(&out.join("edited.bft"), &edited)?;
     pass &= edit_ok;
-    pass &= model_step(&edited, out, &mut n)?;
+    pass &= model_step(&edited, out, opts.wave, &mut n)?;
     let (before, after) = (out.join("before.png"), out.join("after.png"));
     with_spinner("6/6 rendering", || -> Result<()> {
         for (bytes, source, p) in [(&enc.bytes, Source::Golden, &before), (&edited, Source::Model, &after)] {
@@ -233,7 +269,7 @@ fn edit_step(name: &str, enc: &Encoded, dec: &sw::Decoded, n: &mut Notes) -> Res
 
 /// Steps 4 and 5: the cycle model under random back-pressure against the golden decoder, and the
 /// waveform around the first deleted face. Returns whether the scoreboard passed.
-fn model_step(edited: &[u8], out: &Path, n: &mut Notes) -> Result<bool> {
+fn model_step(edited: &[u8], out: &Path, format: WaveFormat, n: &mut Notes) -> Result<bool> {
     let cfg = rtl_model::Config::default();
     let stim = Stimulus::random(DEMO_SEED);
     let golden = Golden::decode(edited);
@@ -254,15 +290,19 @@ fn model_step(edited: &[u8], out: &Path, n: &mut Notes) -> Result<bool> {
         }
     ));
     let first_cut = golden.suppressed.first().map(|t| t.command).unwrap_or(0);
-    let (vcd, gtkw) = (out.join("edited.vcd"), out.join("edited.gtkw"));
+    let (wave, gtkw) = (out.join(wave_name(format)), out.join("edited.gtkw"));
     let from = first_cut.saturating_sub(VCD_LEAD);
     let window = Some((from, from + VCD_CYCLES));
+    let files = match format {
+        WaveFormat::Vcd => WaveFiles { vcd: Some(&wave), fst: None, gtkw: Some(&gtkw) },
+        WaveFormat::Fst => WaveFiles { vcd: None, fst: Some(&wave), gtkw: Some(&gtkw) },
+    };
     with_spinner("5/6 writing the waveform", || {
-        crate::wave::write_vcd_files(&cfg, edited, &stim, window, None, &vcd, Some(&gtkw))
+        crate::wave::write_wave_files(&cfg, edited, &stim, window, None, &files)
     })?;
     n.note(format!(
         "  waveform       {} (cycles {}..{}), save file {}",
-        vcd.display(),
+        wave.display(),
         from,
         from + VCD_CYCLES,
         gtkw.display()
