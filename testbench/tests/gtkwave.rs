@@ -1,4 +1,4 @@
-//! GTKWave itself reads the model's VCDs (`xvfb-run -a gtkwave -S tests/gtkwave/probe.tcl`): the values
+//! GTKWave itself reads the model's VCDs and FSTs (`xvfb-run -a gtkwave -S tests/gtkwave/probe.tcl`): the values
 //! at marker times, and the save file with its groups, formats and translate filters (opcodes by name).
 //! Without `gtkwave` or `xvfb-run` the test is skipped with a reason, except under `CI=true`. The save
 //! files' text is checked here too.
@@ -206,6 +206,113 @@ fn gtkwave_reads_the_model_values() {
             v.sort();
             v
         }
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// GTKWave on the FST of the same runs: every facility and value without a save file, then a window
+/// with the save file made for an FST (no name variables; the translate filters name the buses).
+#[test]
+fn gtkwave_reads_the_fst_and_its_save_file() {
+    if !gtkwave_or_skip("gtkwave_reads_the_fst_and_its_save_file") {
+        return;
+    }
+    let sigs = signals();
+    let o = VcdOptions::default();
+    let dir = scratch("gtkwave-fst");
+    let s = ref_ram();
+    let fst_run = |opts: &RunOptions| {
+        let mut out = Vec::new();
+        let r =
+            run_with_fst(&rtl_model::Config::default(), &s, pressure, opts, std::io::Cursor::new(&mut out)).unwrap();
+        (out, r)
+    };
+    // 1. The whole run, every facility, values at mid-cycle markers.
+    let (bytes, r) = fst_run(&RunOptions { record: Record::All, ..RunOptions::default() });
+    let fst = dir.join("ref_ram.fst");
+    std::fs::write(&fst, &bytes).unwrap();
+    let rec = &r.recorded;
+    let cycles: Vec<u64> = rec.cycles.iter().copied().step_by(7).chain(rec.cycles.last().copied()).collect();
+    let mut times: Vec<u64> = cycles.iter().map(|&c| time_of(&o, c).unwrap() + o.period / 2).collect();
+    times.push(o.period / 2);
+    let p = gtkwave_probe(&fst, None, &times, None);
+    assert_eq!(p.facs.len(), sigs.len() + 2, "GTKWave sees every signal, clk and rst: {:?}", p.facs);
+    let mut compared = 0;
+    for &c in &cycles {
+        let want = expected(sigs, rec.row(rec.cycles.binary_search(&c).unwrap()));
+        let t = time_of(&o, c).unwrap() + o.period / 2;
+        for fac in &p.facs {
+            let got = p.vals.get(&(t, fac.clone())).unwrap_or_else(|| panic!("no value of {fac} at {t}"));
+            let Some(Val::Num(w)) = want.get(strip_range(fac)) else { panic!("unexpected facility {fac}") };
+            let g = u64::from_str_radix(got, 16).unwrap_or_else(|_| panic!("{fac} at {t}: {got:?}"));
+            assert_eq!(g, *w, "{fac} in cycle {c} (GTKWave shows {got})");
+            compared += 1;
+        }
+    }
+    assert!(compared > 1000, "{compared} values compared");
+    let t = o.period / 2;
+    assert_eq!(p.vals[&(t, "cde_decoder.rst".to_string())], "1");
+    assert!(p.vals[&(t, "cde_decoder.frontier.head[23:0]".to_string())].chars().all(|c| c == 'x'));
+    eprintln!(
+        "gtkwave fst: {} facilities, {} markers, {compared} values equal to the model's",
+        p.facs.len(),
+        cycles.len()
+    );
+
+    // 2. A window with the FST's save file and translate filters.
+    let (from, to) = (40, 130);
+    let (wbytes, wr) = fst_run(&windowed(from, to, Record::All));
+    let wfst = dir.join("window.fst");
+    std::fs::write(&wfst, &wbytes).unwrap();
+    let gpath = dir.join("window.gtkw");
+    let vopts = VcdOptions { names: false, ..windowed(from, to, Record::None).vcd };
+    let files = gtkw_files(&wfst, &gpath, sigs, &vopts);
+    std::fs::write(&gpath, &files.gtkw).unwrap();
+    for (fp, text) in &files.filters {
+        std::fs::write(fp, text).unwrap();
+    }
+    let names: Vec<String> =
+        [("dec.opcode", 4), ("cmdq.head_opcode", 4), ("err.code", 4), ("fc.stall_cause", 3), ("frontier.len", 25)]
+            .iter()
+            .map(|(n, w)| fac_name(&format!("{TOP_SCOPE}.{n}"), *w))
+            .collect();
+    let rec = &wr.recorded;
+    let wcycles: Vec<u64> = rec.cycles.iter().copied().step_by(3).collect();
+    let times: Vec<u64> = wcycles.iter().map(|&c| time_of(&o, c).unwrap() + o.period / 2).collect();
+    let p = gtkwave_probe(&wfst, Some(&gpath), &times, Some(&names));
+    assert_eq!(p.start, time_of(&o, from).unwrap(), "[timestart] is the window's first cycle");
+    // Traces: one per signal (no name variables), clk, rst, two blank traces per stage group. GTKWave
+    // 3.3.118 does not restore `cde_decoder.clk.cycle` from a save file on an FST (a scope and a
+    // variable both named `clk` under the top scope; it also fails on a save file it wrote itself),
+    // though the facility is there (part 1 reads it).
+    let stages: std::collections::BTreeSet<&str> =
+        sigs.iter().filter(|x| x.name != "clk.cycle").map(|x| x.name.split('.').next().unwrap()).collect();
+    let want = sigs.len() + 2 + 2 * stages.len();
+    // clk.cycle's trace comes right after clk and rst (err.cycle shows by the same name in its group).
+    let has_cycle = p.traces.get(2).is_some_and(|(n, _)| n == "cycle[63:0]");
+    assert_eq!(p.traces.len() + usize::from(!has_cycle), want, "{:?}", p.traces);
+    let flags: HashMap<&str, u64> = p.traces.iter().map(|(n, f)| (n.as_str(), *f)).collect();
+    assert_eq!(flags.get("opcode[3:0]"), Some(&0x2022), "dec.opcode through the translate filter");
+    assert!(!p.traces.iter().any(|(n, _)| n.ends_with("_name")), "no name variables");
+    let idx = |n: &str| sigs.iter().position(|x| x.name == n).unwrap();
+    let mut seen = std::collections::BTreeSet::new();
+    for (&c, &t) in wcycles.iter().zip(&times) {
+        let row = rec.row(rec.cycles.binary_search(&c).unwrap());
+        let get = |n: &str, w: u32| p.vals[&(t, fac_name(&format!("{TOP_SCOPE}.{n}"), w))].clone();
+        for n in ["dec.opcode", "cmdq.head_opcode"] {
+            let want = op_name(row[idx(n)]).unwrap();
+            assert_eq!(get(n, 4), want, "{n} by name in cycle {c}");
+            seen.insert(want);
+        }
+        assert_eq!(get("err.code", 4), error_name(row[idx("err.code")]).unwrap());
+        assert_eq!(get("fc.stall_cause", 3), stall_name(row[idx("fc.stall_cause")]).unwrap());
+        assert_eq!(get("frontier.len", 25), row[idx("frontier.len")].to_string(), "decimal");
+    }
+    assert!(seen.contains("NEW") && seen.len() >= 2, "{seen:?}");
+    eprintln!(
+        "gtkwave fst save file: {} traces{}, opcode names seen on the buses: {seen:?}",
+        p.traces.len(),
+        if has_cycle { "" } else { " (clk.cycle not restored by this GTKWave)" }
     );
     let _ = std::fs::remove_dir_all(&dir);
 }

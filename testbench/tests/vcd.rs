@@ -11,7 +11,7 @@
 
 use rtl_model::{signals, Config, Signal};
 use std::collections::HashMap;
-use std::io::{Cursor, Write};
+use std::io::Write;
 use testbench::vcd_check::{check_bytes, check_file, CheckErrorKind};
 use testbench::vcd_out::*;
 
@@ -133,42 +133,6 @@ fn a_window_holds_only_its_cycles() {
 
 // ---------------------------------------------------------------------------------------------------
 // Read back by an independent parser (wellen)
-
-/// A VCD loaded by wellen, every signal.
-struct WaveValues {
-    wave: wellen::simple::Waveform,
-    vars: HashMap<String, wellen::SignalRef>,
-}
-
-impl WaveValues {
-    fn read(bytes: Vec<u8>) -> WaveValues {
-        let mut wave = wellen::simple::read_from_reader(Cursor::new(bytes)).expect("wellen reads the VCD");
-        let h = wave.hierarchy();
-        let vars: HashMap<String, wellen::SignalRef> =
-            h.all_vars().map(|r| (h[r].full_name(h), h[r].signal_ref())).collect();
-        let refs: Vec<wellen::SignalRef> = vars.values().copied().collect();
-        wave.load_signals(&refs);
-        WaveValues { wave, vars }
-    }
-
-    /// The value of `path` at time `t` as text: a bit string for bit vectors, the text for strings.
-    fn at(&self, path: &str, t: u64) -> Option<String> {
-        let r = *self.vars.get(path)?;
-        let tt = self.wave.time_table();
-        let idx = tt.partition_point(|&x| x <= t).checked_sub(1)?;
-        let sig = self.wave.get_signal(r)?;
-        let off = sig.get_offset(idx as wellen::TimeTableIdx)?;
-        match sig.get_value_at(&off, off.elements - 1) {
-            wellen::SignalValueRef::BitVec(b) => Some(b.bit_string()),
-            wellen::SignalValueRef::String(s) => Some(s.to_string()),
-            other => Some(format!("{other:?}")),
-        }
-    }
-
-    fn num_at(&self, path: &str, t: u64) -> Option<u64> {
-        u64::from_str_radix(&self.at(path, t)?, 2).ok()
-    }
-}
 
 #[test]
 fn wellen_reads_back_the_model_samples() {
