@@ -4,7 +4,7 @@
 use rtl_model::Signal;
 use std::borrow::Cow;
 use std::io::{self, BufWriter, Write};
-use vcd::{IdCode, SimulationCommand, Value, VarType};
+use vcd::{IdCode, SimulationCommand, VarType};
 
 use super::{time_of, valid_name, NameTable, VcdError, VcdOptions, CLK, DERIVED, NO_NAME, RST};
 
@@ -159,7 +159,12 @@ pub struct VcdWriter<W: Write> {
     started: bool,
     last_seen: Option<u64>,
     stats: VcdStats,
-    bits: Vec<Value>,
+    /// The identifier code of each column, and of clk and rst, as text (formatted once).
+    ids: Vec<Box<[u8]>>,
+    clk_id: Box<[u8]>,
+    rst_id: Box<[u8]>,
+    /// One value-change line being built.
+    line: Vec<u8>,
 }
 
 impl<W: Write> VcdWriter<W> {
@@ -188,6 +193,7 @@ impl<W: Write> VcdWriter<W> {
         w.upscope()?;
         w.enddefinitions()?;
         let n = cols.len();
+        let ids = cols.iter().map(|c| c.id.to_string().into_bytes().into()).collect();
         Ok(VcdWriter {
             w,
             opts: opts.clone(),
@@ -199,7 +205,10 @@ impl<W: Write> VcdWriter<W> {
             started: false,
             last_seen: None,
             stats: VcdStats::default(),
-            bits: Vec::with_capacity(64),
+            ids,
+            clk_id: clk.to_string().into_bytes().into(),
+            rst_id: rst.to_string().into_bytes().into(),
+            line: Vec::with_capacity(128),
         })
     }
 
@@ -293,43 +302,47 @@ impl<W: Write> VcdWriter<W> {
             self.stats.first = Some(cycle);
             if cycle == 0 && self.opts.reset_cycles > 0 {
                 // Reset prologue from time 0: rst high, every signal unknown.
-                self.w.timestamp(0)?;
+                self.ts(0)?;
+                self.spill()?;
                 self.w.begin(SimulationCommand::Dumpvars)?;
-                self.w.change_scalar(self.clk, Value::V1)?;
-                self.w.change_scalar(self.rst, Value::V1)?;
+                self.scalar_clk(b'1')?;
+                self.scalar_rst(b'1')?;
                 for i in 0..self.cols.len() {
                     self.write_unknown(i)?;
                 }
+                self.spill()?;
                 self.w.end()?;
                 for r in 0..self.opts.reset_cycles {
                     if r > 0 {
-                        self.w.timestamp(r * self.opts.period)?;
-                        self.w.change_scalar(self.clk, Value::V1)?;
+                        self.ts(r * self.opts.period)?;
+                        self.scalar_clk(b'1')?;
                     }
-                    self.w.timestamp(r * self.opts.period + half)?;
-                    self.w.change_scalar(self.clk, Value::V0)?;
+                    self.ts(r * self.opts.period + half)?;
+                    self.scalar_clk(b'0')?;
                 }
-                self.w.timestamp(t)?;
-                self.w.change_scalar(self.clk, Value::V1)?;
-                self.w.change_scalar(self.rst, Value::V0)?;
+                self.ts(t)?;
+                self.scalar_clk(b'1')?;
+                self.scalar_rst(b'0')?;
                 for i in 0..self.cols.len() {
                     self.cur[i] = self.col_value(i, values);
                     self.write_col(i)?;
                 }
             } else {
-                self.w.timestamp(t)?;
+                self.ts(t)?;
+                self.spill()?;
                 self.w.begin(SimulationCommand::Dumpvars)?;
-                self.w.change_scalar(self.clk, Value::V1)?;
-                self.w.change_scalar(self.rst, Value::V0)?;
+                self.scalar_clk(b'1')?;
+                self.scalar_rst(b'0')?;
                 for i in 0..self.cols.len() {
                     self.cur[i] = self.col_value(i, values);
                     self.write_col(i)?;
                 }
+                self.spill()?;
                 self.w.end()?;
             }
         } else {
-            self.w.timestamp(t)?;
-            self.w.change_scalar(self.clk, Value::V1)?;
+            self.ts(t)?;
+            self.scalar_clk(b'1')?;
             for i in 0..self.cols.len() {
                 let v = self.col_value(i, values);
                 if v != self.cur[i] {
@@ -339,10 +352,11 @@ impl<W: Write> VcdWriter<W> {
                 }
             }
         }
-        self.w.timestamp(th)?;
-        self.w.change_scalar(self.clk, Value::V0)?;
+        self.ts(th)?;
+        self.scalar_clk(b'0')?;
         self.stats.cycles += 1;
         self.stats.last = Some(cycle);
+        self.spill()?;
         Ok(true)
     }
 
@@ -354,8 +368,8 @@ impl<W: Write> VcdWriter<W> {
         match self.stats.last {
             Some(last) => {
                 let t = time_of(&self.opts, last + 1).ok_or(VcdError::TimeOverflow(last + 1))?;
-                self.w.timestamp(t)?;
-                self.w.change_scalar(self.clk, Value::V1)?;
+                self.ts(t)?;
+                self.scalar_clk(b'1')?;
             }
             None => {
                 let from = self.opts.window.map_or(0, |(a, _)| a);
@@ -364,17 +378,21 @@ impl<W: Write> VcdWriter<W> {
                     Some(c) => format!("no cycle in the window: the run ended at cycle {c}"),
                     None => "no cycle in the window: nothing was sampled".to_string(),
                 };
+                self.spill()?;
                 self.w.comment(&msg)?;
-                self.w.timestamp(t)?;
+                self.ts(t)?;
+                self.spill()?;
                 self.w.begin(SimulationCommand::Dumpvars)?;
-                self.w.change_scalar(self.clk, Value::V0)?;
-                self.w.change_scalar(self.rst, Value::V0)?;
+                self.scalar_clk(b'0')?;
+                self.scalar_rst(b'0')?;
                 for i in 0..self.cols.len() {
                     self.write_unknown(i)?;
                 }
+                self.spill()?;
                 self.w.end()?;
             }
         }
+        self.spill()?;
         self.w.flush()?;
         Ok(self.stats)
     }
@@ -392,18 +410,65 @@ impl<W: Write> VcdWriter<W> {
         }
     }
 
+    // The value-change body is built here byte by byte, a cycle at a time, in exactly the text the `vcd` crate's
+    // `timestamp`/`change_*` write (`#T`, `vID`, `bBITS ID`, `sTEXT ID`, one per line): its
+    // `fmt`-based writer was 80% of the time of a traced run (every probe, every cycle). The header,
+    // `$dumpvars`/`$end` and comments still go through the crate.
+
+    /// `#t`
+    fn ts(&mut self, t: u64) -> io::Result<()> {
+        let mut digits = [0u8; 20];
+        let mut i = digits.len();
+        let mut x = t;
+        loop {
+            i -= 1;
+            digits[i] = b'0' + (x % 10) as u8;
+            x /= 10;
+            if x == 0 {
+                break;
+            }
+        }
+        self.line.push(b'#');
+        self.line.extend_from_slice(&digits[i..]);
+        self.line.push(b'\n');
+        Ok(())
+    }
+
+    fn scalar_clk(&mut self, v: u8) -> io::Result<()> {
+        self.line.push(v);
+        self.line.extend_from_slice(&self.clk_id);
+        self.line.push(b'\n');
+        Ok(())
+    }
+
+    fn scalar_rst(&mut self, v: u8) -> io::Result<()> {
+        self.line.push(v);
+        self.line.extend_from_slice(&self.rst_id);
+        self.line.push(b'\n');
+        Ok(())
+    }
+
     fn write_col(&mut self, i: usize) -> io::Result<()> {
         let c = &self.cols[i];
         let v = self.cur[i];
+        let id = &self.ids[i];
+        let line = &mut self.line;
         match c.kind {
             ColKind::Wire { .. } if c.width == 1 => {
-                self.w.change_scalar(c.id, if v & 1 == 1 { Value::V1 } else { Value::V0 })
+                line.push(if v & 1 == 1 { b'1' } else { b'0' });
+                line.extend_from_slice(id);
             }
             ColKind::Wire { .. } => {
-                let n = (64 - v.leading_zeros()).max(1);
-                self.bits.clear();
-                self.bits.extend((0..n).rev().map(|b| if (v >> b) & 1 == 1 { Value::V1 } else { Value::V0 }));
-                self.w.change_vector(c.id, self.bits.iter().copied())
+                // binary without leading zeros (at least one digit)
+                let n = (64 - v.leading_zeros()).max(1) as usize;
+                let mut digits = [0u8; 64];
+                for (k, chunk) in digits.chunks_exact_mut(8).enumerate() {
+                    chunk.copy_from_slice(&BINARY[(v >> (56 - 8 * k)) as u8 as usize]);
+                }
+                line.push(b'b');
+                line.extend_from_slice(&digits[64 - n..]);
+                line.push(b' ');
+                line.extend_from_slice(id);
             }
             ColKind::Name { table, .. } => {
                 let s: Cow<'static, str> = if v == u64::MAX {
@@ -414,18 +479,41 @@ impl<W: Write> VcdWriter<W> {
                         None => Cow::Owned(format!("?{v}")),
                     }
                 };
-                self.w.change_string(c.id, &s)
+                line.push(b's');
+                line.extend_from_slice(s.as_bytes());
+                line.push(b' ');
+                line.extend_from_slice(id);
             }
         }
+        line.push(b'\n');
+        Ok(())
     }
 
     fn write_unknown(&mut self, i: usize) -> io::Result<()> {
         let c = &self.cols[i];
+        let id = &self.ids[i];
+        let line = &mut self.line;
         match c.kind {
-            ColKind::Wire { .. } if c.width == 1 => self.w.change_scalar(c.id, Value::X),
-            ColKind::Wire { .. } => self.w.change_vector(c.id, [Value::X]),
-            ColKind::Name { .. } => self.w.change_string(c.id, NO_NAME),
+            ColKind::Wire { .. } if c.width == 1 => line.push(b'x'),
+            ColKind::Wire { .. } => line.extend_from_slice(b"bx "),
+            ColKind::Name { .. } => {
+                line.push(b's');
+                line.extend_from_slice(NO_NAME.as_bytes());
+                line.push(b' ');
+            }
         }
+        line.extend_from_slice(id);
+        line.push(b'\n');
+        Ok(())
+    }
+
+    /// Writes out what the emitters above built (before anything else writes, and after each cycle).
+    fn spill(&mut self) -> io::Result<()> {
+        if !self.line.is_empty() {
+            self.w.writer().write_all(&self.line)?;
+            self.line.clear();
+        }
+        Ok(())
     }
 }
 
@@ -463,3 +551,20 @@ pub fn write_vcd<'a, W: Write>(
     }
     w.finish()
 }
+
+/// Each byte as its eight binary digits, MSB first.
+static BINARY: [[u8; 8]; 256] = {
+    let mut t = [[b'0'; 8]; 256];
+    let mut i = 0;
+    while i < 256 {
+        let mut b = 0;
+        while b < 8 {
+            if (i >> (7 - b)) & 1 == 1 {
+                t[i][b] = b'1';
+            }
+            b += 1;
+        }
+        i += 1;
+    }
+    t
+};
