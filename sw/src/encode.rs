@@ -381,10 +381,11 @@ fn traverse(nv: usize, tris: &[[u32; 3]], max_frontier: usize, stats: &mut Encod
     let mut commands = Vec::with_capacity(tris.len() + tris.len() / 8 + 2);
     let mut fr = Frontier::with_tracking(nv);
     let mut next_seed = 0usize;
-    let mut hist: BTreeMap<Opcode, u64> = BTreeMap::new();
+    // Per opcode (an array: a map lookup per command showed in the encoder's profile).
+    let mut hist = [0u64; 9];
 
     let mut emit = |commands: &mut Vec<Command>, c: Command| {
-        *hist.entry(c.opcode()).or_default() += 1;
+        hist[c.opcode() as usize] += 1;
         commands.push(c);
     };
 
@@ -486,6 +487,7 @@ fn traverse(nv: usize, tris: &[[u32; 3]], max_frontier: usize, stats: &mut Encod
     emit(&mut commands, Command::End);
     stats.max_frontier = stats.max_frontier.max(fr.max_len());
     // Decoder-side vertex ids: the encoder's frontier held input ids; commands carry stream ids already.
-    stats.histogram = hist;
+    stats.histogram =
+        Opcode::ALL.iter().filter(|op| hist[**op as usize] > 0).map(|op| (*op, hist[*op as usize])).collect();
     Traversal { commands, order }
 }
