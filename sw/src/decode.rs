@@ -681,13 +681,42 @@ pub fn read_vertex_record(h: &Header, bytes: &[u8], i: u32) -> Option<([u32; 3],
 
 /// Every vertex's decoded position (and colour), in stream order.
 pub fn decode_vertices(h: &Header, bytes: &[u8]) -> (Vec<[f64; 3]>, Option<Vec<[u8; 3]>>) {
+    decode_vertices_with(h, bytes, true)
+}
+
+/// [`decode_vertices`], with the 128-bit window (`fast`) or bit by bit throughout (the reference the
+/// tests compare it with).
+fn decode_vertices_with(h: &Header, bytes: &[u8], fast: bool) -> (Vec<[f64; 3]>, Option<Vec<[u8; 3]>>) {
     let n = h.vertex_count as usize;
     let step = h.step();
     let mut positions = Vec::with_capacity(n);
     let mut colors = h.colours().then(|| Vec::with_capacity(n));
-    let mut r = BitReader::new(bytes, bytes.len() as u64 * 8);
     let q = h.quant_bits as u32;
-    for _ in 0..n {
+    let rb = h.vertex_record_bits();
+    // Whole records from one 128-bit big-endian window while 16 bytes remain (every record is at most
+    // 64 bits, so it fits after the window's bit shift of at most 7); the rest bit by bit below.
+    let mut i = 0usize;
+    let qmask = (1u128 << q) - 1;
+    while fast && i < n {
+        let bit = i as u64 * rb;
+        let byte = (bit >> 3) as usize;
+        if byte + 16 > bytes.len() {
+            break;
+        }
+        let w = u128::from_be_bytes(bytes[byte..byte + 16].try_into().unwrap()) << (bit & 7);
+        let mut p = [0.0; 3];
+        for (k, slot) in p.iter_mut().enumerate() {
+            let v = ((w >> (128 - q * (k as u32 + 1))) & qmask) as u32;
+            *slot = format::dequantize(v, h.bbox_min[k], step);
+        }
+        positions.push(p);
+        if let Some(cs) = &mut colors {
+            cs.push(format::unpack_colour((w >> (128 - 3 * q - 16)) as u16));
+        }
+        i += 1;
+    }
+    let mut r = BitReader::at(bytes, bytes.len() as u64 * 8, i as u64 * rb);
+    for _ in i..n {
         // The array's length was validated against the header, so these reads cannot run out.
         let mut p = [0.0; 3];
         for (k, slot) in p.iter_mut().enumerate() {
@@ -781,4 +810,41 @@ pub fn decode_all(bytes: &[u8]) -> Result<Decoded, StreamError> {
         }
     }
     Ok(Decoded { mesh: Mesh { positions, colors, triangles }, faces, stats })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The windowed vertex decode against the bit-by-bit one, every quantization, with and without
+    /// colours, on random bytes (every record value occurs) of every length near the window's end.
+    #[test]
+    fn windowed_vertex_decode_matches_bit_by_bit() {
+        let mesh = crate::generate::torus(6, 5);
+        let mut rng = crate::generate::SplitMix64(11);
+        for colours in [false, true] {
+            for q in 1..=16u8 {
+                let mut m = mesh.clone();
+                if colours {
+                    m.colors = Some((0..m.positions.len()).map(|i| [i as u8, 7, 200]).collect());
+                }
+                let opts = crate::EncodeOptions { quant_bits: q, ..Default::default() };
+                let enc = crate::compress(&m, &opts).unwrap();
+                let h = Header::parse(&enc.bytes).unwrap();
+                let len = h.vertex_array_bytes() as usize;
+                let mut bytes: Vec<u8> = (0..len).map(|_| rng.next_u64() as u8).collect();
+                for cut in [0usize, 1, 7, 15, 16, 17] {
+                    let mut hh = h;
+                    let keep = len.saturating_sub(cut);
+                    hh.vertex_count = ((keep as u64 * 8) / h.vertex_record_bits()) as u32;
+                    bytes.truncate(keep);
+                    assert_eq!(
+                        decode_vertices_with(&hh, &bytes, true),
+                        decode_vertices_with(&hh, &bytes, false),
+                        "q {q}, colours {colours}, cut {cut}"
+                    );
+                }
+            }
+        }
+    }
 }
