@@ -379,7 +379,12 @@ fn max_cycles_ends_a_run() {
     // A limit the run does not reach changes nothing.
     let o = cde(&[&"sim", &bft, &"--json", &"--max-cycles", &"100000000"]);
     assert_ok(&o);
-    let full: Value = serde_json::from_str(&stdout(&cde(&[&"sim", &bft, &"--json"]))).unwrap();
-    let lim: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let mut full: Value = serde_json::from_str(&stdout(&cde(&[&"sim", &bft, &"--json"]))).unwrap();
+    let mut lim: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    // (the wall-clock keys differ from run to run)
+    for v in [&mut full, &mut lim] {
+        let m = v.as_object_mut().unwrap();
+        assert!(m.remove("sim_seconds").is_some() && m.remove("sim_cycles_per_s").is_some());
+    }
     assert_eq!(full, lim);
 }
