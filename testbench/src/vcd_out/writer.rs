@@ -435,16 +435,12 @@ impl<W: Write> VcdWriter<W> {
     }
 
     fn scalar_clk(&mut self, v: u8) -> io::Result<()> {
-        self.line.push(v);
-        self.line.extend_from_slice(&self.clk_id);
-        self.line.push(b'\n');
+        scalar_line(&mut self.line, v, &self.clk_id);
         Ok(())
     }
 
     fn scalar_rst(&mut self, v: u8) -> io::Result<()> {
-        self.line.push(v);
-        self.line.extend_from_slice(&self.rst_id);
-        self.line.push(b'\n');
+        scalar_line(&mut self.line, v, &self.rst_id);
         Ok(())
     }
 
@@ -550,6 +546,13 @@ pub fn write_vcd<'a, W: Write>(
         w.sample(c, v)?;
     }
     w.finish()
+}
+
+/// `vID` and a newline: a 1-bit value change.
+fn scalar_line(line: &mut Vec<u8>, v: u8, id: &[u8]) {
+    line.push(v);
+    line.extend_from_slice(id);
+    line.push(b'\n');
 }
 
 /// Each byte as its eight binary digits, MSB first.
