@@ -16,6 +16,9 @@
 #                    classic ABC LUT4 mapper (`abc -lut 4 -dress`, the default here: the flow synth_ecp5
 #                    -noabc9 ran before Yosys dropped that option); on this design ABC9 ran for over 40
 #                    minutes without finishing, twice, where classic ABC maps it in minutes
+#   --router NAME    nextpnr's router: router1 (nextpnr-ecp5's default) or router2
+#   --reuse-netlist  skip Yosys and place and route the netlist (top.json, stat.json) an earlier run left in
+#                    --keep DIR; the Yosys run time reported is that run's, from its time-stamped yosys.log
 #   --no-wrap        synthesize cde_decoder with its ports on pins (nextpnr offers 365 I/O sites here, the data
 #                    sheet 205 user I/Os; pin placement then weighs on the timing)
 #
@@ -42,7 +45,7 @@ die() { echo "$prog: $*" >&2; exit 1; }
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 root=$(cd "$here/../.." && pwd)
 
-config="" json_out="" keep="" header="" seed=1 freq=100 timeout_s=14400 wrap=1 abc9=0
+config="" json_out="" keep="" header="" seed=1 freq=100 timeout_s=14400 wrap=1 abc9=0 router=router1 reuse=0
 hdl="${HDL_DIR:-$here}"
 while [[ $# -gt 0 ]]; do
     case "$1" in
@@ -55,6 +58,8 @@ while [[ $# -gt 0 ]]; do
         --timeout) timeout_s=${2:?--timeout needs seconds}; shift 2 ;;
         --no-wrap) wrap=0; shift ;;
         --abc9) abc9=1; shift ;;
+        --router) router=${2:?--router needs router1 or router2}; shift 2 ;;
+        --reuse-netlist) reuse=1; shift ;;
         -h | --help) sed -n '2,/^set -euo/p' "${BASH_SOURCE[0]}" | sed '$d; s/^# \{0,1\}//'; exit 0 ;;
         -?*) die "unknown option $1 (see --help)" ;;
         *) [[ -z $config ]] || die "one CONFIG.ron only (got $config and $1)"; config=$1; shift ;;
@@ -65,6 +70,13 @@ done
 [[ $timeout_s =~ ^[0-9]+$ ]] || die "--timeout must be a number of seconds"
 [[ $freq =~ ^[0-9]+([.][0-9]+)?$ ]] || die "--freq must be a number of MHz"
 [[ $config == - || -f $config ]] || die "no such config: $config"
+[[ $router == router1 || $router == router2 ]] || die "--router must be router1 or router2 (got $router)"
+if [[ $reuse == 1 ]]; then
+    [[ -n $keep ]] || die "--reuse-netlist needs --keep DIR (the directory of the run whose netlist is reused)"
+    for f in top.json stat.json yosys.log cde_cfg.vh; do
+        [[ -s $keep/$f ]] || die "--reuse-netlist: no $keep/$f (run synth.sh with --keep $keep first)"
+    done
+fi
 [[ $config == - && -z $header ]] && die "CONFIG.ron - needs --header FILE"
 [[ -z $header || -f $header ]] || die "no such header: $header"
 [[ -d $hdl ]] || die "no such HDL directory: $hdl"
@@ -107,14 +119,17 @@ if [[ -n $json_out ]]; then
 fi
 
 # ---- parameter header ----
-rm -f "$dir/cde_cfg.vh"
-if [[ -n $header ]]; then
+if [[ $reuse == 1 ]]; then
+    :  # the reused netlist's header stays: it is the one Yosys read
+elif [[ -n $header ]]; then
+    rm -f "$dir/cde_cfg.vh"
     cp "$header" "$dir/cde_cfg.vh"
 else
     if [[ -n ${CDE:-} ]]; then cde=("$CDE")
     elif [[ -x $root/target/release/cde ]]; then cde=("$root/target/release/cde")
     else cde=(cargo run --release -q --manifest-path "$root/Cargo.toml" -p testbench --bin cde --)
     fi
+    rm -f "$dir/cde_cfg.vh"
     "${cde[@]}" hdl-params "$config" -o "$dir/cde_cfg.vh" > "$dir/hdl-params.log" 2>&1 \
         || fail "cde hdl-params failed; see $dir/hdl-params.log"
 fi
@@ -155,7 +170,9 @@ note() { echo "$prog: $(date +%H:%M:%S) $*" >&2; }
 
 # ---- the top's ports, then the I/O wrapper ----
 top=cde_decoder
-if [[ $wrap -eq 1 ]]; then
+if [[ $wrap -eq 1 && $reuse == 1 ]]; then
+    top=cde_synth_wrap  # its wrap_map.json (the port bits) is the reused run's
+elif [[ $wrap -eq 1 ]]; then
     run_tool yosys-ports yosys-ports.log "$yosys" -q -l yosys-ports.log -p \
         "read_verilog -I . -I $hdl_rel ${srcs[*]}; hierarchy -top cde_decoder; blackbox cde_decoder; hierarchy -top cde_decoder; write_json ports.json"
     python3 - ports.json cde_synth_wrap.v << 'EOF' || fail "could not generate the wrapper from $dir/ports.json"
@@ -232,14 +249,22 @@ $map_luts
 tee -o stat.txt stat
 tee -q -o stat.json stat -json
 EOF
-rm -f stat-premap.json stat.json stat.txt top.json report.json
 status=ok status_msg=""
-note "yosys (timeout ${timeout_s}s; log $dir/yosys.log, time-stamped)"
-t0=$SECONDS
-if ! tool_try yosys yosys.log "$yosys" -q -t -l yosys.log -s synth.ys; then
-    status=yosys status_msg=$tool_err
+if [[ $reuse == 1 ]]; then
+    rm -f report.json
+    # the reused run's Yosys time: the last time stamp in its yosys.log (-t: "[seconds] " line prefixes)
+    t_yosys=$(grep -oE '^\[[0-9.]+\]' yosys.log | tail -1 | tr -d '[]' | cut -d. -f1)
+    note "reusing $dir/top.json (Yosys took $((10#${t_yosys:-0}))s in the run that wrote it)"
+    t_yosys=$((10#${t_yosys:-0}))
+else
+    rm -f stat-premap.json stat.json stat.txt top.json report.json
+    note "yosys (timeout ${timeout_s}s; log $dir/yosys.log, time-stamped)"
+    t0=$SECONDS
+    if ! tool_try yosys yosys.log "$yosys" -q -t -l yosys.log -s synth.ys; then
+        status=yosys status_msg=$tool_err
+    fi
+    t_yosys=$((SECONDS - t0))
 fi
-t_yosys=$((SECONDS - t0))
 
 # ---- nextpnr ----
 t_nextpnr=0
@@ -247,7 +272,7 @@ if [[ $status == ok ]]; then
     note "yosys took ${t_yosys}s; nextpnr (timeout ${timeout_s}s; log $dir/nextpnr.log)"
     t0=$SECONDS
     if ! tool_try nextpnr nextpnr.log "$nextpnr" --85k --package CABGA381 --speed 6 --json top.json \
-        --lpf-allow-unconstrained --freq "$freq" --seed "$seed" --timing-allow-fail \
+        --lpf-allow-unconstrained --freq "$freq" --seed "$seed" --router "$router" --timing-allow-fail \
         --report report.json --log nextpnr.log; then
         status=nextpnr status_msg=$tool_err
     fi
@@ -258,9 +283,9 @@ fi
 # ---- results ----
 # (also after a Yosys or nextpnr failure or timeout: whatever the finished steps measured, then a non-zero exit)
 python3 - "$config" "$freq" "$seed" "$wrap" "$t_yosys" "$t_nextpnr" "$dir" "$json_out" "$keep" "$status" \
-    "$status_msg" "$abc9" << 'EOF' || fail "could not parse the reports in $dir"
+    "$status_msg" "$abc9" "$router" << 'EOF' || fail "could not parse the reports in $dir"
 import json, os, re, sys
-config, freq, seed, wrap, t_y, t_n, d, out, keep, status, status_msg, abc9 = sys.argv[1:]
+config, freq, seed, wrap, t_y, t_n, d, out, keep, status, status_msg, abc9, router = sys.argv[1:]
 freq = float(freq); wrap = wrap == "1"
 def load(name):
     # (Yosys runs with -t: what tee writes carries its "[seconds] " line prefixes too)
@@ -349,6 +374,7 @@ res = {
     "critical_path": crit,
     "seed": int(seed),
     "lut_mapper": "abc9" if abc9 == "1" else "abc",   # synth_ecp5 with ABC9, or -noabc9
+    "router": router,               # nextpnr's router1 or router2
     "device": "LFE5U-85F-6CABGA381",
     "cells": dict(sorted(dec.items())),
     "nextpnr_utilization": {k: v["used"] for k, v in util.items() if v.get("used")},
@@ -359,7 +385,7 @@ avail = {k: v["available"] for k, v in util.items()}
 avail.setdefault("TRELLIS_COMB", 83640); avail.setdefault("TRELLIS_FF", 83640); avail.setdefault("DP16KD", 208)
 def pct(n, k):
     return " (%.1f%%)" % (100.0 * n / avail[k]) if avail.get(k) else ""
-print("cde_decoder on LFE5U-85F-6 (seed %s, LUT mapping %s), config %s" % (seed, res["lut_mapper"], config))
+print("cde_decoder on LFE5U-85F-6 (seed %s, LUT mapping %s, %s), config %s" % (seed, res["lut_mapper"], router, config))
 if stage == "mapped":
     print("  LUT4 %d%s  FF %d%s  DP16KD %d%s  MULT18 %d  LUTRAM(DPR16X4) %d" % (
         res["lut4"], pct(res["lut4"], "TRELLIS_COMB"), res["ff"], pct(res["ff"], "TRELLIS_FF"),
