@@ -21,6 +21,8 @@ pub(super) struct JumpScratch {
     ref_done: Vec<u64>,
     /// Known entries none of whose REFs is pending any more.
     ref_clean: Vec<u64>,
+    /// The REFs of one entry, from the side index.
+    refs_of: Vec<u64>,
     /// Instances in appended components (START command indices).
     appended: Vec<u64>,
     planted: Vec<u64>,
@@ -104,8 +106,8 @@ impl Session {
                 if js.ref_clean.contains(&e) {
                     continue;
                 }
-                let lo = self.refs.partition_point(|&(t, _)| t < e);
-                for &(_, c) in self.refs[lo..].iter().take_while(|&&(t, _)| t == e) {
+                self.refs.of(e, || self.checkpoint_before_head(e).point.command, &mut js.refs_of);
+                for &c in &js.refs_of {
                     if !js.ref_done.contains(&c) && !js.spans.iter().any(|&(x, a, b)| x == e && a <= c && c < b) {
                         pending = Some(c);
                         break 'find;

@@ -2,6 +2,7 @@
 //! also records every frontier entry's exit dead flag, the vertex instance table and the REF side
 //! index; plus the jump method's finer resume points, and the lookups and resumes that use them.
 
+use super::packed::{LocationMapBuilder, RefIndex};
 use super::{AppendedRegion, EditError, InstanceTable, Session};
 use crate::bits::BitWriter;
 use crate::command::{parse_command, write_command, CodeContext, Command, Corner, Opcode};
@@ -20,45 +21,6 @@ pub struct MapEntry {
     /// The tail entry's dead flag at that point (the only flag of a dummy frontier that is not the
     /// entry's flag when it reaches the head).
     pub tail_dead: bool,
-}
-
-/// A fine resume point of the jump method: the decoder's state before a command between two
-/// location-map entries, as deltas from the entry before it (8 bytes instead of a full entry, so a
-/// 4x finer grid costs less than half the location map).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(super) struct FineEntry {
-    bit: u16,
-    pops: u16,
-    frontier_len: i16,
-    vertices: u8,
-    /// FINE_* flags.
-    flags: u8,
-}
-
-pub(super) const FINE_IN_COMPONENT: u8 = 1;
-pub(super) const FINE_TAIL_DEAD: u8 = 2;
-/// The deltas did not fit: resume at an earlier point.
-pub(super) const FINE_ABSENT: u8 = 0x80;
-
-impl FineEntry {
-    pub(super) fn new(base: &ResumePoint, p: &ResumePoint, tail_dead: bool) -> FineEntry {
-        let fields = (
-            u16::try_from(p.bit - base.bit),
-            u16::try_from(p.pops - base.pops),
-            i16::try_from(p.frontier_len as i64 - base.frontier_len as i64),
-            u8::try_from(p.next_vertex - base.next_vertex),
-        );
-        match fields {
-            (Ok(bit), Ok(pops), Ok(frontier_len), Ok(vertices)) => FineEntry {
-                bit,
-                pops,
-                frontier_len,
-                vertices,
-                flags: if p.in_component { FINE_IN_COMPONENT } else { 0 } | if tail_dead { FINE_TAIL_DEAD } else { 0 },
-            },
-            _ => FineEntry { bit: 0, pops: 0, frontier_len: 0, vertices: 0, flags: FINE_ABSENT },
-        }
-    }
 }
 
 /// Where a window resumes: a location-map entry or a fine point.
@@ -113,13 +75,11 @@ impl Session {
         let fine_interval = if jf > 0 && jf < k && k.is_multiple_of(jf) { jf } else { k };
         let mut d = Decoder::new(&self.bytes)?;
         d.frontier_mut().log_pops();
-        let mut map: Vec<MapEntry> = Vec::new();
-        let mut fine = Vec::new();
+        let mut map = LocationMapBuilder::new(k, fine_interval);
         let mut instances = Vec::new();
         let mut deleted = 0;
         let end_bit;
         let end_state;
-        let mut component_start = 0;
         let mut refs = Vec::new();
         let ctx = CodeContext { status_bits: true, vertex_id_bits: self.header.vertex_id_bits() };
         loop {
@@ -128,19 +88,14 @@ impl Session {
             if p.command % fine_interval == 0 {
                 let f = d.frontier();
                 let tail_dead = !f.is_empty() && f.tail_dead();
-                if p.command % k == 0 {
-                    map.push(MapEntry { point: p, component_start, tail_dead });
-                } else {
-                    let base = &map.last().expect("command 0 has an entry").point;
-                    fine.push(FineEntry::new(base, &p, tail_dead));
-                }
+                map.push(&p, tail_dead);
             }
             let ev = d.step()?;
             match ev {
                 Event::Triangle { deleted: del, op, bit, command, .. } => {
                     deleted += del as u64;
                     if op == Opcode::Start {
-                        component_start = command;
+                        map.start(command);
                     }
                     if matches!(op, Opcode::Old | Opcode::Start | Opcode::Ref) {
                         let cmds = self.command_bytes();
@@ -179,15 +134,26 @@ impl Session {
         }
         let (base, log) = f.take_pop_log().expect("pop log enabled above");
         debug_assert_eq!(base, 0);
-        refs.sort_unstable();
-        self.refs = refs;
-        self.map = map;
-        self.fine = fine;
-        self.fine_interval = fine_interval;
-        self.fine_per = (k / fine_interval) as usize - 1;
+        self.map = map.finish();
         self.exit_dead = log;
         self.instances = InstanceTable::indexed(instances);
         self.tail = AppendedRegion::new(end_state.0, end_state.1);
+        // The jump method decodes every entry's turn at the head from `checkpoint_before_head(e)` on,
+        // knowing e all the way to its pop, so a REF at or after that checkpoint is always decoded
+        // anyway: only the REFs before it need the side index (on the paper meshes, about half).
+        // An entry still on the frontier at END reaches the head in the appended region, whose
+        // checkpoints add-face moves: its REFs are kept as they are.
+        let end_pops = end_state.0.pops;
+        let (late, early): (Vec<_>, Vec<_>) = refs.into_iter().partition(|&(e, _)| e >= end_pops);
+        let mut early: Vec<(u64, u64)> = early
+            .into_iter()
+            .filter_map(|(e, c)| {
+                let h = self.checkpoint_before_head(e).point.command;
+                (c < h).then(|| (e, h - c))
+            })
+            .collect();
+        early.sort_unstable();
+        self.refs = RefIndex::new(&early, late);
         self.deleted_faces = deleted;
         self.end_bit = end_bit;
         self.prefix_len = self.header.command_offset() + (end_bit / 8) as usize;
@@ -211,7 +177,7 @@ impl Session {
     /// Location entry `j` (see [`Self::entries`]).
     pub(super) fn entry(&self, j: usize) -> MapEntry {
         match j.checked_sub(self.map.len()) {
-            None => self.map[j],
+            None => self.map.get(j),
             Some(i) => self.tail.entry(i as u64),
         }
     }
@@ -221,7 +187,7 @@ impl Session {
     pub(super) fn last_entry_where(&self, pred: impl Fn(&MapEntry) -> bool) -> usize {
         match self.tail.last_where(&pred) {
             Some(i) => self.map.len() + i as usize,
-            None => self.map.partition_point(|e| pred(e)).saturating_sub(1),
+            None => self.map.partition(|e| pred(e)).saturating_sub(1),
         }
     }
 
@@ -247,40 +213,12 @@ impl Session {
         Decoder::resume(&self.bytes, &p, f).map_err(|e| EditError::Stream(e.into()))
     }
 
-    /// Fine point `i` (1-based) after location-map entry `j`, if stored (never in the appended region).
-    pub(super) fn fine_point(&self, j: usize, i: usize) -> Option<Checkpoint> {
-        if j >= self.map.len() {
-            return None;
-        }
-        let f = *self.fine.get(j * self.fine_per + i - 1)?;
-        if f.flags & FINE_ABSENT != 0 {
-            return None;
-        }
-        let b = self.map[j].point;
-        Some(Checkpoint {
-            point: ResumePoint {
-                bit: b.bit + f.bit as u64,
-                command: b.command + i as u64 * self.fine_interval,
-                frontier_len: (b.frontier_len as i64 + f.frontier_len as i64) as u32,
-                pops: b.pops + f.pops as u64,
-                next_vertex: b.next_vertex + f.vertices as u32,
-                in_component: f.flags & FINE_IN_COMPONENT != 0,
-            },
-            tail_dead: f.flags & FINE_TAIL_DEAD != 0,
-        })
-    }
-
     /// The latest checkpoint at or after location entry `j` (and before entry `j + 1`) that `ok`
     /// accepts, the entry itself when no fine point does.
     pub(super) fn latest_checkpoint(&self, j: usize, ok: impl Fn(&ResumePoint) -> bool) -> Checkpoint {
         if j < self.map.len() {
-            for i in (1..=self.fine_per).rev() {
-                if let Some(cp) = self.fine_point(j, i) {
-                    if ok(&cp.point) {
-                        return cp;
-                    }
-                }
-            }
+            let (point, tail_dead) = self.map.latest(j, ok);
+            return Checkpoint { point, tail_dead };
         }
         let e = self.entry(j);
         Checkpoint { point: e.point, tail_dead: e.tail_dead }
@@ -306,7 +244,7 @@ impl Session {
     /// Location-map entry of the substream holding stream vertex `s`'s first appearance (`s` below
     /// the traversed vertices, so never in the appended region, which introduces no vertex).
     pub(super) fn entry_of_vertex(&self, s: u32) -> usize {
-        self.map.partition_point(|e| e.point.next_vertex <= s).saturating_sub(1)
+        self.map.partition_by_vertex(|v| v <= s).saturating_sub(1)
     }
 
     /// Location entry of the substream (or appended component) holding command `c`.

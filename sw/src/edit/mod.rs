@@ -19,6 +19,7 @@ mod instances;
 mod jump;
 mod locate;
 mod location_map;
+mod packed;
 mod paper;
 mod recompress;
 pub mod script;
@@ -29,8 +30,10 @@ use bitvec::vec::BitVec;
 use change::Undo;
 use instances::{AppendedRegion, InstanceTable};
 use jump::JumpScratch;
+use location_map::with_status_bits;
 pub use location_map::MapEntry;
-use location_map::{with_status_bits, FineEntry};
+pub use packed::LocationMap;
+use packed::RefIndex;
 pub use script::EditOp;
 use thiserror::Error;
 
@@ -132,20 +135,17 @@ pub struct Session {
     bytes: Vec<u8>,
     header: Header,
     opts: EditOptions,
-    map: Vec<MapEntry>,
-    /// Fine resume points, `fine_per` between two location-map entries (see [`FineEntry`]).
-    fine: Vec<FineEntry>,
-    fine_interval: u64,
-    fine_per: usize,
+    /// The location map, with the jump method's fine resume points.
+    map: LocationMap,
     /// Bit p: dead flag of the frontier entry with push number p when it left the frontier.
     exit_dead: BitVec<u64>,
     /// Vertex instance table: every explicit instance of a vertex beyond its first.
     instances: InstanceTable,
     /// The components appended since the indexing pass, with their (computed) location entries.
     tail: AppendedRegion,
-    /// Side index of the targets positions cannot foresee: (push number of the entry a REF names,
-    /// command index of the REF), sorted.
-    refs: Vec<(u64, u64)>,
+    /// Side index of the targets positions cannot foresee: the REF commands that name an entry before
+    /// its head checkpoint.
+    refs: RefIndex,
     /// CRC-32 of the bytes before `prefix_len` (everything up to the byte where END starts).
     prefix_crc: u32,
     prefix_len: usize,
@@ -187,14 +187,11 @@ impl Session {
             bytes,
             header,
             opts,
-            map: Vec::new(),
-            fine: Vec::new(),
-            fine_interval: 0,
-            fine_per: 0,
+            map: LocationMap::default(),
             exit_dead: BitVec::new(),
             instances: InstanceTable::default(),
             tail: AppendedRegion::default(),
-            refs: Vec::new(),
+            refs: RefIndex::default(),
             prefix_crc: 0,
             prefix_len: 0,
             tail_crc: 0,
@@ -222,7 +219,7 @@ impl Session {
         &self.header
     }
     /// The location map of the indexed stream.
-    pub fn location_map(&self) -> &[MapEntry] {
+    pub fn location_map(&self) -> &LocationMap {
         &self.map
     }
     /// Vertices of the session (faceless ones included).
@@ -244,13 +241,20 @@ impl Session {
 
     /// Bytes of editor data beyond the stream: location map, exit flags, instance table, id maps.
     pub fn auxiliary_bytes(&self) -> usize {
-        self.map.len() * std::mem::size_of::<MapEntry>()
-            + self.fine.len() * std::mem::size_of::<FineEntry>()
-            + self.spare.bytes()
-            + self.exit_dead.as_raw_slice().len() * 8
-            + self.instances.bytes()
-            + self.refs.len() * std::mem::size_of::<(u64, u64)>()
-            + self.to_stream.as_ref().map_or(0, |m| m.len() * 8)
+        self.auxiliary_breakdown().iter().map(|&(_, n)| n).sum()
+    }
+
+    /// [`Session::auxiliary_bytes`] part by part: (name, bytes), in a fixed order.
+    pub fn auxiliary_breakdown(&self) -> [(&'static str, usize); 7] {
+        [
+            ("location_map", self.map.bytes().0),
+            ("fine_points", self.map.bytes().1),
+            ("frontier_buffer", self.spare.bytes()),
+            ("exit_flags", self.exit_dead.as_raw_slice().len() * 8),
+            ("instance_table", self.instances.bytes()),
+            ("ref_index", self.refs.bytes()),
+            ("id_maps", self.to_stream.as_ref().map_or(0, |m| m.len() * 8)),
+        ]
     }
 
     /// Share of face commands that are deleted or appended.

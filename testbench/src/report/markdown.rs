@@ -309,7 +309,9 @@ fn editing_table2(s: &mut String, t: &Tables) {
     pl!(s, "  aux = everything but the positions, the origin fields (the indexed triangle list, 12 B per face) and the live flags.");
     pl!(s, "- Adj.: 12 B per vertex (f32 positions), 12 B per triangle, 1 B per triangle (live flag), per vertex a Vec (24 B) of 4-B face ids;");
     pl!(s, "  aux = the adjacency lists (Vec headers included).");
-    pl!(s, "- CDE: aux = location map + exit flags + vertex instance table + id maps (`Session::auxiliary_bytes`); peak = aux + the stream");
+    pl!(s, "- CDE: aux = location map and the jump method's fine resume points (bit-packed, each field at the width of its largest value)");
+    pl!(s, "  + exit flags (a bit per frontier push) + the REF side index (the REFs before their entry's head checkpoint, packed in blocks)");
+    pl!(s, "  + vertex instance table + id maps (`Session::auxiliary_breakdown`); peak = aux + the stream");
     pl!(s, "  (header, vertex array of quantized records, commands with status bits, CRC).");
 }
 

@@ -1,0 +1,439 @@
+//! Bit-packed storage of the editor's index: the location map, the jump method's fine resume points and
+//! the REF side index. Every field is stored at the width of its largest value (frame of reference), so
+//! the auxiliary data stays a small share of what an uncompressed editor holds (the paper's Table 2).
+
+use super::MapEntry;
+use crate::decode::ResumePoint;
+use bitvec::field::BitField;
+use bitvec::vec::BitVec;
+
+/// `w` bits (`w <= 64`) from bit `at` of `words`, least significant first, as bitvec's `load_le` reads
+/// them; `words` holds one word past the last bit (see [`padded`]) so the second word always exists.
+/// (bitvec's general load is three times slower here, and the index is read on every resume.)
+#[inline]
+fn read(words: &[u64], at: usize, w: u32) -> u64 {
+    if w == 0 {
+        return 0;
+    }
+    let (i, o) = (at / 64, (at % 64) as u32);
+    let lo = words[i] >> o;
+    let v = if o + w > 64 { lo | (words[i + 1] << (64 - o)) } else { lo };
+    if w == 64 {
+        v
+    } else {
+        v & ((1u64 << w) - 1)
+    }
+}
+
+/// The words of `bits` and one zero word more (for [`read`]).
+fn padded(bits: BitVec<u64>) -> Box<[u64]> {
+    let mut words = bits.into_vec();
+    words.push(0);
+    words.into_boxed_slice()
+}
+
+/// Records of `F` unsigned fields, record `i`'s fields side by side from bit `i * stride`.
+#[derive(Clone, Debug)]
+pub(super) struct Packed<const F: usize> {
+    words: Box<[u64]>,
+    width: [u8; F],
+    /// Bit offset of each field inside a record.
+    offset: [u16; F],
+    stride: usize,
+    len: usize,
+}
+
+impl<const F: usize> Default for Packed<F> {
+    fn default() -> Self {
+        Packed { words: Box::new([0]), width: [0; F], offset: [0; F], stride: 0, len: 0 }
+    }
+}
+
+impl<const F: usize> Packed<F> {
+    pub(super) fn new(records: &[[u64; F]]) -> Self {
+        let mut width = [0u8; F];
+        for r in records {
+            for (w, &v) in width.iter_mut().zip(r) {
+                *w = (*w).max((u64::BITS - v.leading_zeros()) as u8);
+            }
+        }
+        let mut offset = [0u16; F];
+        let mut stride = 0usize;
+        for (o, &w) in offset.iter_mut().zip(&width) {
+            *o = stride as u16;
+            stride += w as usize;
+        }
+        let mut bits: BitVec<u64> = BitVec::repeat(false, stride * records.len());
+        for (i, r) in records.iter().enumerate() {
+            for f in 0..F {
+                let (at, w) = (i * stride + offset[f] as usize, width[f] as usize);
+                if w > 0 {
+                    bits[at..at + w].store_le(r[f]);
+                }
+            }
+        }
+        Packed { words: padded(bits), width, offset, stride, len: records.len() }
+    }
+
+    pub(super) fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Field `f` of record `i`.
+    #[inline]
+    pub(super) fn field(&self, i: usize, f: usize) -> u64 {
+        read(&self.words, i * self.stride + self.offset[f] as usize, self.width[f] as u32)
+    }
+
+    pub(super) fn get(&self, i: usize) -> [u64; F] {
+        std::array::from_fn(|f| self.field(i, f))
+    }
+
+    pub(super) fn bytes(&self) -> usize {
+        self.words.len() * 8
+    }
+}
+
+fn zigzag(v: i64) -> u64 {
+    ((v << 1) ^ (v >> 63)) as u64
+}
+fn unzigzag(u: u64) -> i64 {
+    (u >> 1) as i64 ^ -((u & 1) as i64)
+}
+
+const IN_COMPONENT: u64 = 1;
+const TAIL_DEAD: u64 = 2;
+
+fn flags(in_component: bool, tail_dead: bool) -> u64 {
+    (in_component as u64 * IN_COMPONENT) | (tail_dead as u64 * TAIL_DEAD)
+}
+
+// Fields of a location-map entry (its command is `j * interval`, so not stored).
+const E_BIT: usize = 0;
+const E_POPS: usize = 1;
+const E_LEN: usize = 2;
+const E_VERTEX: usize = 3;
+const E_FLAGS: usize = 4;
+
+/// The location map of the indexed stream (paper §4.1): the decoder's state every `interval` commands,
+/// and between two entries `fine_per` fine resume points of the jump method, every `fine_interval`
+/// commands, each stored as deltas from the checkpoint before it.
+#[derive(Clone, Debug, Default)]
+pub struct LocationMap {
+    interval: u64,
+    entries: Packed<5>,
+    /// Command index of every START of the indexed stream (an entry's component start is the last one
+    /// before it: a few per mesh, where a field per entry would cost 20 bits each).
+    starts: Vec<u64>,
+    fine_interval: u64,
+    fine_per: usize,
+    /// bit, pops, zigzag(frontier_len), vertices, flags: deltas from the checkpoint before.
+    fine: Packed<5>,
+}
+
+/// Collects the checkpoints of one indexing pass, in command order, into a [`LocationMap`].
+#[derive(Debug, Default)]
+pub(super) struct LocationMapBuilder {
+    interval: u64,
+    fine_interval: u64,
+    entries: Vec<[u64; 5]>,
+    starts: Vec<u64>,
+    last: Option<ResumePoint>,
+    fine: Vec<[u64; 5]>,
+}
+
+impl LocationMapBuilder {
+    /// `fine_interval` divides `interval` (equal: no fine points).
+    pub(super) fn new(interval: u64, fine_interval: u64) -> Self {
+        LocationMapBuilder { interval, fine_interval, ..Default::default() }
+    }
+    /// A START at command `c` (called in order).
+    pub(super) fn start(&mut self, c: u64) {
+        self.starts.push(c);
+    }
+    /// The checkpoint before command `p.command`, a multiple of `fine_interval`, called in order.
+    pub(super) fn push(&mut self, p: &ResumePoint, tail_dead: bool) {
+        debug_assert_eq!(p.command % self.fine_interval, 0);
+        let last = self.last.replace(*p);
+        if p.command.is_multiple_of(self.interval) {
+            debug_assert_eq!(p.command, self.entries.len() as u64 * self.interval);
+            self.entries.push([
+                p.bit,
+                p.pops,
+                p.frontier_len as u64,
+                p.next_vertex as u64,
+                flags(p.in_component, tail_dead),
+            ]);
+        } else {
+            let b = last.expect("command 0 has an entry");
+            self.fine.push([
+                p.bit - b.bit,
+                p.pops - b.pops,
+                zigzag(p.frontier_len as i64 - b.frontier_len as i64),
+                (p.next_vertex - b.next_vertex) as u64,
+                flags(p.in_component, tail_dead),
+            ]);
+        }
+    }
+    pub(super) fn finish(self) -> LocationMap {
+        let fine_per = (self.interval / self.fine_interval) as usize - 1;
+        LocationMap {
+            interval: self.interval,
+            entries: Packed::new(&self.entries),
+            starts: {
+                let mut s = self.starts;
+                s.shrink_to_fit();
+                s
+            },
+            fine_interval: self.fine_interval,
+            fine_per,
+            fine: Packed::new(&self.fine),
+        }
+    }
+}
+
+impl LocationMap {
+    /// Entries (one per `interval` commands).
+    pub fn len(&self) -> usize {
+        self.entries.len()
+    }
+    /// No entries (a session before its indexing pass).
+    pub fn is_empty(&self) -> bool {
+        self.entries.len() == 0
+    }
+    /// Entry `j` (`j < len()`).
+    pub fn get(&self, j: usize) -> MapEntry {
+        let r = self.entries.get(j);
+        let command = j as u64 * self.interval;
+        MapEntry {
+            point: ResumePoint {
+                bit: r[E_BIT],
+                command,
+                frontier_len: r[E_LEN] as u32,
+                pops: r[E_POPS],
+                next_vertex: r[E_VERTEX] as u32,
+                in_component: r[E_FLAGS] & IN_COMPONENT != 0,
+            },
+            component_start: self.component_start(command),
+            tail_dead: r[E_FLAGS] & TAIL_DEAD != 0,
+        }
+    }
+    /// The START of the component that command `c` lies in: the last START before `c`, else 0.
+    fn component_start(&self, c: u64) -> u64 {
+        let i = self.starts.partition_point(|&s| s < c);
+        i.checked_sub(1).map_or(0, |i| self.starts[i])
+    }
+    /// Every entry, in order.
+    pub fn iter(&self) -> impl Iterator<Item = MapEntry> + '_ {
+        (0..self.len()).map(|j| self.get(j))
+    }
+    /// Bytes held (entries with the component starts, and fine points).
+    pub fn bytes(&self) -> (usize, usize) {
+        (self.entries.bytes() + self.starts.capacity() * 8, self.fine.bytes())
+    }
+    /// The number of leading entries that `pred` accepts (`pred` true up to some entry, false after).
+    pub(super) fn partition(&self, pred: impl Fn(&MapEntry) -> bool) -> usize {
+        partition(self.len(), |j| pred(&self.get(j)))
+    }
+    /// As [`Self::partition`] on the entries' `next_vertex` alone (decoding no other field).
+    pub(super) fn partition_by_vertex(&self, ok: impl Fn(u32) -> bool) -> usize {
+        partition(self.len(), |j| ok(self.entries.field(j, E_VERTEX) as u32))
+    }
+    /// The latest of entry `j` and its fine points that `ok` accepts (the entry when none does):
+    /// its point and tail flag.
+    pub(super) fn latest(&self, j: usize, ok: impl Fn(&ResumePoint) -> bool) -> (ResumePoint, bool) {
+        let e = self.get(j);
+        let mut best = (e.point, e.tail_dead);
+        if (j + 1) * self.fine_per > self.fine.len() {
+            return best;
+        }
+        let mut p = e.point;
+        for k in j * self.fine_per..(j + 1) * self.fine_per {
+            p = self.fine_step(&p, k);
+            if !ok(&p) {
+                break; // ok is monotone over the checkpoints
+            }
+            best = (p, self.fine.field(k, 4) & TAIL_DEAD != 0);
+        }
+        best
+    }
+
+    fn fine_step(&self, p: &ResumePoint, k: usize) -> ResumePoint {
+        let f = self.fine.get(k);
+        ResumePoint {
+            bit: p.bit + f[0],
+            command: p.command + self.fine_interval,
+            frontier_len: (p.frontier_len as i64 + unzigzag(f[2])) as u32,
+            pops: p.pops + f[1],
+            next_vertex: p.next_vertex + f[3] as u32,
+            in_component: f[4] & IN_COMPONENT != 0,
+        }
+    }
+}
+
+/// The number of leading indices in `0..n` that `pred` accepts (`pred` true up to some index, false
+/// after it).
+fn partition(n: usize, pred: impl Fn(usize) -> bool) -> usize {
+    let (mut lo, mut hi) = (0, n);
+    while lo < hi {
+        let mid = lo + (hi - lo) / 2;
+        if pred(mid) {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
+const REF_BLOCK: usize = 64;
+
+/// The REF side index of the jump method: for a frontier entry (by push number), the REF commands that
+/// name it before its head checkpoint. Sorted by entry, in blocks of `REF_BLOCK` REFs; per REF its
+/// entry as an offset from the block's first and its distance `head - command` back from the entry's
+/// head checkpoint (`head`, which the caller computes), both at the block's widths, so a lookup is two
+/// binary searches. REFs of entries that reach the head only in the appended region, whose
+/// checkpoints add-face moves, are kept whole in `late`.
+#[derive(Clone, Debug, Default)]
+pub(super) struct RefIndex {
+    blocks: Vec<RefBlock>,
+    words: Box<[u64]>,
+    late: Vec<(u64, u64)>,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct RefBlock {
+    first: u64,
+    at: u64,
+    len: u8,
+    off_w: u8,
+    back_w: u8,
+}
+
+impl RefBlock {
+    fn stride(&self) -> usize {
+        self.off_w as usize + self.back_w as usize
+    }
+}
+
+impl RefIndex {
+    /// `early`: (entry, head - command), sorted; `late`: (entry, command).
+    pub(super) fn new(early: &[(u64, u64)], mut late: Vec<(u64, u64)>) -> Self {
+        debug_assert!(early.windows(2).all(|w| w[0] <= w[1]));
+        let width = |v: u64| (u64::BITS - v.leading_zeros()) as u8;
+        let mut blocks = Vec::with_capacity(early.len().div_ceil(REF_BLOCK));
+        let mut bits: BitVec<u64> = BitVec::new();
+        for chunk in early.chunks(REF_BLOCK) {
+            let first = chunk[0].0;
+            let off_w = width(chunk[chunk.len() - 1].0 - first);
+            let back_w = chunk.iter().map(|&(_, b)| width(b)).max().unwrap_or(0);
+            let at = bits.len() as u64;
+            for &(e, back) in chunk {
+                for (v, w) in [(e - first, off_w), (back, back_w)] {
+                    let n = bits.len();
+                    bits.resize(n + w as usize, false);
+                    if w > 0 {
+                        bits[n..].store_le(v);
+                    }
+                }
+            }
+            blocks.push(RefBlock { first, at, len: chunk.len() as u8, off_w, back_w });
+        }
+        blocks.shrink_to_fit();
+        late.sort_unstable();
+        late.shrink_to_fit();
+        RefIndex { blocks, words: padded(bits), late }
+    }
+
+    /// REFs stored.
+    #[cfg(test)]
+    fn len(&self) -> usize {
+        self.blocks.iter().map(|b| b.len as usize).sum::<usize>() + self.late.len()
+    }
+
+    pub(super) fn bytes(&self) -> usize {
+        self.blocks.len() * std::mem::size_of::<RefBlock>()
+            + self.words.len() * 8
+            + self.late.len() * std::mem::size_of::<(u64, u64)>()
+    }
+
+    /// The REF commands naming entry `e` into `out` (cleared first), in index order; `head()` is the
+    /// command of `e`'s head checkpoint (called at most once, and only if an early REF names `e`).
+    pub(super) fn of(&self, e: u64, head: impl FnOnce() -> u64, out: &mut Vec<u64>) {
+        out.clear();
+        let mut head = Some(head);
+        let mut h = 0;
+        // A run of e's REFs may begin in the last block that starts before e.
+        let mut b = self.blocks.partition_point(|b| b.first < e).saturating_sub(1);
+        while let Some(blk) = self.blocks.get(b).filter(|blk| blk.first <= e) {
+            let off = e - blk.first;
+            let entry = |i: usize| blk.at as usize + i * blk.stride();
+            let mut i = partition(blk.len as usize, |i| self.load(entry(i), blk.off_w) < off);
+            while i < blk.len as usize && self.load(entry(i), blk.off_w) == off {
+                if let Some(f) = head.take() {
+                    h = f();
+                }
+                out.push(h - self.load(entry(i) + blk.off_w as usize, blk.back_w));
+                i += 1;
+            }
+            if i < blk.len as usize {
+                break; // the block goes on past e
+            }
+            b += 1;
+        }
+        let lo = self.late.partition_point(|&(t, _)| t < e);
+        out.extend(self.late[lo..].iter().take_while(|&&(t, _)| t == e).map(|&(_, c)| c));
+    }
+
+    fn load(&self, at: usize, w: u8) -> u64 {
+        read(&self.words, at, w as u32)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn packed_round_trips_at_every_width() {
+        let recs: Vec<[u64; 4]> =
+            (0..300u64).map(|i| [i, i.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> (i % 64), 0, u64::MAX - i]).collect();
+        let p = Packed::new(&recs);
+        for (i, r) in recs.iter().enumerate() {
+            assert_eq!(p.get(i), *r);
+        }
+        assert_eq!(Packed::<3>::new(&[]).len(), 0);
+    }
+
+    #[test]
+    fn zigzag_round_trips() {
+        for v in [0i64, 1, -1, 2, -2, i64::MAX, i64::MIN, 12345, -98765] {
+            assert_eq!(unzigzag(zigzag(v)), v);
+        }
+    }
+
+    #[test]
+    fn ref_index_finds_every_ref_and_no_other() {
+        // entries with runs across block boundaries, large gaps and distances
+        let mut early = Vec::new();
+        let mut e = 5u64;
+        for i in 0..500u64 {
+            e += [0, 0, 1, 3, 700, 0, 2][(i % 7) as usize];
+            early.push((e, 1 + (i * 37) % 5000));
+        }
+        early.sort_unstable();
+        let late = vec![(e + 10, 77), (3, 9), (e + 10, 78)];
+        let idx = RefIndex::new(&early, late.clone());
+        assert_eq!(idx.len(), early.len() + late.len());
+        let head = |e: u64| 1_000_000 + e;
+        let mut out = Vec::new();
+        for t in 0..e + 20 {
+            idx.of(t, || head(t), &mut out);
+            let mut want: Vec<u64> = early.iter().filter(|r| r.0 == t).map(|r| head(t) - r.1).collect();
+            let mut l: Vec<u64> = late.iter().filter(|r| r.0 == t).map(|r| r.1).collect();
+            l.sort_unstable();
+            want.extend(l);
+            assert_eq!(out, want, "entry {t}");
+        }
+    }
+}
