@@ -182,15 +182,6 @@ impl Session {
         }
     }
 
-    /// The last location entry that `pred` accepts (`pred` monotone over the entries: true up to some
-    /// entry, false after it), entry 0 when none does.
-    pub(super) fn last_entry_where(&self, pred: impl Fn(&MapEntry) -> bool) -> usize {
-        match self.tail.last_where(&pred) {
-            Some(i) => self.map.len() + i as usize,
-            None => self.map.partition(|e| pred(e)).saturating_sub(1),
-        }
-    }
-
     /// A decoder resumed at location entry `j` on a dummy frontier with the right dead flags.
     pub(super) fn resume_at(&self, j: usize, buf: DummyBuffer) -> Result<Decoder<'_>, EditError> {
         let e = self.entry(j);
@@ -237,7 +228,10 @@ impl Session {
     /// The latest checkpoint from which the entry with push number `e` and the two before it all reach
     /// the head (pops + 2 <= e).
     pub(super) fn checkpoint_before_head(&self, e: u64) -> Checkpoint {
-        let j = self.last_entry_where(|m| m.point.pops + 2 <= e);
+        let j = match self.tail.last_where(|m| m.point.pops + 2 <= e) {
+            Some(i) => self.map.len() + i as usize,
+            None => self.map.partition_by_pops(|pops| pops + 2 <= e).saturating_sub(1),
+        };
         self.latest_checkpoint(j, |p| p.pops + 2 <= e)
     }
 
@@ -249,6 +243,9 @@ impl Session {
 
     /// Location entry of the substream (or appended component) holding command `c`.
     pub(super) fn entry_of_command(&self, c: u64) -> usize {
-        self.last_entry_where(|e| e.point.command <= c)
+        match self.tail.last_where(|e| e.point.command <= c) {
+            Some(i) => self.map.len() + i as usize,
+            None => self.map.partition_by_command(|x| x <= c).saturating_sub(1),
+        }
     }
 }

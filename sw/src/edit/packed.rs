@@ -203,20 +203,21 @@ impl LocationMap {
     }
     /// Entry `j` (`j < len()`).
     pub fn get(&self, j: usize) -> MapEntry {
+        let (point, tail_dead) = self.point(j);
+        MapEntry { point, component_start: self.component_start(point.command), tail_dead }
+    }
+    /// Entry `j`'s point and tail flag (no component start: a search less).
+    fn point(&self, j: usize) -> (ResumePoint, bool) {
         let r = self.entries.get(j);
-        let command = j as u64 * self.interval;
-        MapEntry {
-            point: ResumePoint {
-                bit: r[E_BIT],
-                command,
-                frontier_len: r[E_LEN] as u32,
-                pops: r[E_POPS],
-                next_vertex: r[E_VERTEX] as u32,
-                in_component: r[E_FLAGS] & IN_COMPONENT != 0,
-            },
-            component_start: self.component_start(command),
-            tail_dead: r[E_FLAGS] & TAIL_DEAD != 0,
-        }
+        let point = ResumePoint {
+            bit: r[E_BIT],
+            command: j as u64 * self.interval,
+            frontier_len: r[E_LEN] as u32,
+            pops: r[E_POPS],
+            next_vertex: r[E_VERTEX] as u32,
+            in_component: r[E_FLAGS] & IN_COMPONENT != 0,
+        };
+        (point, r[E_FLAGS] & TAIL_DEAD != 0)
     }
     /// The START of the component that command `c` lies in: the last START before `c`, else 0.
     fn component_start(&self, c: u64) -> u64 {
@@ -231,23 +232,26 @@ impl LocationMap {
     pub fn bytes(&self) -> (usize, usize) {
         (self.entries.bytes() + self.starts.capacity() * 8, self.fine.bytes())
     }
-    /// The number of leading entries that `pred` accepts (`pred` true up to some entry, false after).
-    pub(super) fn partition(&self, pred: impl Fn(&MapEntry) -> bool) -> usize {
-        partition(self.len(), |j| pred(&self.get(j)))
+    /// The number of leading entries whose pops `ok` accepts (`ok` true up to some entry, false after).
+    pub(super) fn partition_by_pops(&self, ok: impl Fn(u64) -> bool) -> usize {
+        partition(self.len(), |j| ok(self.entries.field(j, E_POPS)))
     }
-    /// As [`Self::partition`] on the entries' `next_vertex` alone (decoding no other field).
+    /// The same on the entries' commands (`j * interval`, nothing decoded).
+    pub(super) fn partition_by_command(&self, ok: impl Fn(u64) -> bool) -> usize {
+        partition(self.len(), |j| ok(j as u64 * self.interval))
+    }
+    /// The same on the entries' `next_vertex`.
     pub(super) fn partition_by_vertex(&self, ok: impl Fn(u32) -> bool) -> usize {
         partition(self.len(), |j| ok(self.entries.field(j, E_VERTEX) as u32))
     }
     /// The latest of entry `j` and its fine points that `ok` accepts (the entry when none does):
     /// its point and tail flag.
     pub(super) fn latest(&self, j: usize, ok: impl Fn(&ResumePoint) -> bool) -> (ResumePoint, bool) {
-        let e = self.get(j);
-        let mut best = (e.point, e.tail_dead);
+        let mut best = self.point(j);
         if (j + 1) * self.fine_per > self.fine.len() {
             return best;
         }
-        let mut p = e.point;
+        let mut p = best.0;
         for k in j * self.fine_per..(j + 1) * self.fine_per {
             p = self.fine_step(&p, k);
             if !ok(&p) {
