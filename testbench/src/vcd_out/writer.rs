@@ -159,12 +159,47 @@ pub struct VcdWriter<W: Write> {
     started: bool,
     last_seen: Option<u64>,
     stats: VcdStats,
-    /// The identifier code of each column, and of clk and rst, as text (formatted once).
-    ids: Vec<Box<[u8]>>,
-    clk_id: Box<[u8]>,
-    rst_id: Box<[u8]>,
-    /// One value-change line being built.
-    line: Vec<u8>,
+    /// The identifier code of each column, and of clk and rst, as text and a newline in 8 bytes (see
+    /// [`IdLine`]; formatted once).
+    ids: Vec<IdLine>,
+    clk_id: IdLine,
+    rst_id: IdLine,
+    /// The value-change text being built (`buf[..pos]`), written out in large pieces; `buf` is kept
+    /// at least [`MAX_CHANGE`] bytes longer than `pos` before each change, so each change is written
+    /// with fixed-size copies.
+    buf: Vec<u8>,
+    pos: usize,
+}
+
+/// The longest text one wire change takes (`b`, 64 digits, a space, an identifier of up to 7
+/// characters and its newline), plus the 8-byte stores' overhang.
+const MAX_CHANGE: usize = 1 + 64 + 1 + 8 + 8;
+
+/// Value-change text is written out once this much has been built (and before anything else writes).
+const SPILL_AT: usize = 1 << 18;
+
+/// An identifier code followed by a newline, zero-padded to 8 bytes, and the length of the two; a
+/// code too long for that (never, below 94^7 signals) has `len` 0 and is written from `text`.
+#[derive(Clone, Debug)]
+struct IdLine {
+    bytes: [u8; 8],
+    len: usize,
+    text: Box<[u8]>,
+}
+
+impl IdLine {
+    fn new(id: IdCode) -> IdLine {
+        let text: Box<[u8]> = id.to_string().into_bytes().into();
+        let mut bytes = [0u8; 8];
+        let len = if text.len() < 8 {
+            bytes[..text.len()].copy_from_slice(&text);
+            bytes[text.len()] = b'\n';
+            text.len() + 1
+        } else {
+            0
+        };
+        IdLine { bytes, len, text }
+    }
 }
 
 impl<W: Write> VcdWriter<W> {
@@ -193,7 +228,7 @@ impl<W: Write> VcdWriter<W> {
         w.upscope()?;
         w.enddefinitions()?;
         let n = cols.len();
-        let ids = cols.iter().map(|c| c.id.to_string().into_bytes().into()).collect();
+        let ids = cols.iter().map(|c| IdLine::new(c.id)).collect();
         Ok(VcdWriter {
             w,
             opts: opts.clone(),
@@ -206,9 +241,10 @@ impl<W: Write> VcdWriter<W> {
             last_seen: None,
             stats: VcdStats::default(),
             ids,
-            clk_id: clk.to_string().into_bytes().into(),
-            rst_id: rst.to_string().into_bytes().into(),
-            line: Vec::with_capacity(128),
+            clk_id: IdLine::new(clk),
+            rst_id: IdLine::new(rst),
+            buf: vec![0; SPILL_AT + 4 * MAX_CHANGE],
+            pos: 0,
         })
     }
 
@@ -356,7 +392,9 @@ impl<W: Write> VcdWriter<W> {
         self.scalar_clk(b'0')?;
         self.stats.cycles += 1;
         self.stats.last = Some(cycle);
-        self.spill()?;
+        if self.pos >= SPILL_AT {
+            self.spill()?;
+        }
         Ok(true)
     }
 
@@ -415,10 +453,17 @@ impl<W: Write> VcdWriter<W> {
     // `fmt`-based writer was 80% of the time of a traced run (every probe, every cycle). The header,
     // `$dumpvars`/`$end` and comments still go through the crate.
 
+    /// Appends `bytes` (variable length: the rare and the long texts).
+    fn put(&mut self, bytes: &[u8]) {
+        put(&mut self.buf, &mut self.pos, bytes);
+    }
+
     /// `#t`
     fn ts(&mut self, t: u64) -> io::Result<()> {
-        let mut digits = [0u8; 20];
+        let mut digits = [0u8; 21];
         let mut i = digits.len();
+        digits[i - 1] = b'\n';
+        i -= 1;
         let mut x = t;
         loop {
             i -= 1;
@@ -428,43 +473,64 @@ impl<W: Write> VcdWriter<W> {
                 break;
             }
         }
-        self.line.push(b'#');
-        self.line.extend_from_slice(&digits[i..]);
-        self.line.push(b'\n');
+        i -= 1;
+        digits[i] = b'#';
+        self.put(&digits[i..]);
         Ok(())
     }
 
     fn scalar_clk(&mut self, v: u8) -> io::Result<()> {
-        scalar_line(&mut self.line, v, &self.clk_id);
+        scalar_line(&mut self.buf, &mut self.pos, v, &self.clk_id);
         Ok(())
     }
 
     fn scalar_rst(&mut self, v: u8) -> io::Result<()> {
-        scalar_line(&mut self.line, v, &self.rst_id);
+        scalar_line(&mut self.buf, &mut self.pos, v, &self.rst_id);
         Ok(())
     }
 
     fn write_col(&mut self, i: usize) -> io::Result<()> {
         let c = &self.cols[i];
         let v = self.cur[i];
-        let id = &self.ids[i];
-        let line = &mut self.line;
         match c.kind {
             ColKind::Wire { .. } if c.width == 1 => {
-                line.push(if v & 1 == 1 { b'1' } else { b'0' });
-                line.extend_from_slice(id);
+                scalar_line(&mut self.buf, &mut self.pos, if v & 1 == 1 { b'1' } else { b'0' }, &self.ids[i]);
+            }
+            ColKind::Wire { .. } if self.ids[i].len > 0 => {
+                // `b`, the binary digits without leading zeros (at least one), ` `, the id, `\n`, each
+                // piece an 8-byte store: the top byte's digits shifted down to its `r` significant ones
+                // (the stores overhang into what the next one overwrites).
+                room(&mut self.buf, self.pos, MAX_CHANGE);
+                let n = (64 - v.leading_zeros()).max(1) as usize;
+                let k = n.div_ceil(8);
+                let r = n - 8 * (k - 1);
+                let buf = &mut self.buf;
+                let mut p = self.pos;
+                buf[p] = b'b';
+                p += 1;
+                let top = u64::from_le_bytes(BINARY[(v >> (8 * (k - 1))) as u8 as usize]) >> (8 * (8 - r));
+                buf[p..p + 8].copy_from_slice(&top.to_le_bytes());
+                p += r;
+                for j in (0..k - 1).rev() {
+                    buf[p..p + 8].copy_from_slice(&BINARY[(v >> (8 * j)) as u8 as usize]);
+                    p += 8;
+                }
+                buf[p] = b' ';
+                p += 1;
+                let id = &self.ids[i];
+                buf[p..p + 8].copy_from_slice(&id.bytes);
+                self.pos = p + id.len;
             }
             ColKind::Wire { .. } => {
-                // binary without leading zeros (at least one digit)
                 let n = (64 - v.leading_zeros()).max(1) as usize;
                 let mut digits = [0u8; 64];
                 for (k, chunk) in digits.chunks_exact_mut(8).enumerate() {
                     chunk.copy_from_slice(&BINARY[(v >> (56 - 8 * k)) as u8 as usize]);
                 }
-                line.push(b'b');
-                line.extend_from_slice(&digits[64 - n..]);
-                line.push(b' ');
-                line.extend_from_slice(id);
+                self.put(b"b");
+                self.put(&digits[64 - n..]);
+                self.put(b" ");
+                put_id(&mut self.buf, &mut self.pos, &self.ids[i]);
             }
             ColKind::Name { table, .. } => {
                 let s: Cow<'static, str> = if v == u64::MAX {
@@ -475,39 +541,35 @@ impl<W: Write> VcdWriter<W> {
                         None => Cow::Owned(format!("?{v}")),
                     }
                 };
-                line.push(b's');
-                line.extend_from_slice(s.as_bytes());
-                line.push(b' ');
-                line.extend_from_slice(id);
+                self.put(b"s");
+                self.put(s.as_bytes());
+                self.put(b" ");
+                put_id(&mut self.buf, &mut self.pos, &self.ids[i]);
             }
         }
-        line.push(b'\n');
         Ok(())
     }
 
     fn write_unknown(&mut self, i: usize) -> io::Result<()> {
         let c = &self.cols[i];
-        let id = &self.ids[i];
-        let line = &mut self.line;
         match c.kind {
-            ColKind::Wire { .. } if c.width == 1 => line.push(b'x'),
-            ColKind::Wire { .. } => line.extend_from_slice(b"bx "),
+            ColKind::Wire { .. } if c.width == 1 => self.put(b"x"),
+            ColKind::Wire { .. } => self.put(b"bx "),
             ColKind::Name { .. } => {
-                line.push(b's');
-                line.extend_from_slice(NO_NAME.as_bytes());
-                line.push(b' ');
+                self.put(b"s");
+                self.put(NO_NAME.as_bytes());
+                self.put(b" ");
             }
         }
-        line.extend_from_slice(id);
-        line.push(b'\n');
+        put_id(&mut self.buf, &mut self.pos, &self.ids[i]);
         Ok(())
     }
 
-    /// Writes out what the emitters above built (before anything else writes, and after each cycle).
+    /// Writes out what the emitters above built (before anything else writes, and in large pieces).
     fn spill(&mut self) -> io::Result<()> {
-        if !self.line.is_empty() {
-            self.w.writer().write_all(&self.line)?;
-            self.line.clear();
+        if self.pos > 0 {
+            self.w.writer().write_all(&self.buf[..self.pos])?;
+            self.pos = 0;
         }
         Ok(())
     }
@@ -548,11 +610,41 @@ pub fn write_vcd<'a, W: Write>(
     w.finish()
 }
 
+/// Makes room for `n` more bytes at `pos` in `buf`.
+#[inline]
+fn room(buf: &mut Vec<u8>, pos: usize, n: usize) {
+    if buf.len() < pos + n {
+        buf.resize(pos + n, 0);
+    }
+}
+
+/// Appends `bytes` at `pos`.
+fn put(buf: &mut Vec<u8>, pos: &mut usize, bytes: &[u8]) {
+    room(buf, *pos, bytes.len());
+    buf[*pos..*pos + bytes.len()].copy_from_slice(bytes);
+    *pos += bytes.len();
+}
+
+/// An identifier and its newline at `pos` (one 8-byte store).
+#[inline]
+fn put_id(buf: &mut Vec<u8>, pos: &mut usize, id: &IdLine) {
+    if id.len == 0 {
+        put(buf, pos, &id.text);
+        put(buf, pos, b"\n");
+        return;
+    }
+    room(buf, *pos, 8);
+    buf[*pos..*pos + 8].copy_from_slice(&id.bytes);
+    *pos += id.len;
+}
+
 /// `vID` and a newline: a 1-bit value change.
-fn scalar_line(line: &mut Vec<u8>, v: u8, id: &[u8]) {
-    line.push(v);
-    line.extend_from_slice(id);
-    line.push(b'\n');
+#[inline]
+fn scalar_line(buf: &mut Vec<u8>, pos: &mut usize, v: u8, id: &IdLine) {
+    room(buf, *pos, 1);
+    buf[*pos] = v;
+    *pos += 1;
+    put_id(buf, pos, id);
 }
 
 /// Each byte as its eight binary digits, MSB first.
@@ -571,3 +663,19 @@ static BINARY: [[u8; 8]; 256] = {
     }
     t
 };
+
+#[cfg(test)]
+mod emit_tests {
+    use super::*;
+
+    #[test]
+    fn long_identifier_codes_take_the_variable_path() {
+        for id in [IdCode::from(0u64), IdCode::from(93u64), IdCode::from(94u64 * 94), IdCode::from(u64::MAX)] {
+            let line = IdLine::new(id);
+            let (mut buf, mut pos) = (Vec::new(), 0);
+            scalar_line(&mut buf, &mut pos, b'1', &line);
+            assert_eq!(&buf[..pos], format!("1{id}\n").as_bytes());
+            assert_eq!(line.len == 0, id.to_string().len() >= 8, "{id}");
+        }
+    }
+}
