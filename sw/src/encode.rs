@@ -12,6 +12,7 @@ use crate::command::{write_command, CodeContext, Command, Corner, Opcode};
 use crate::format::{self, Header, FLAG_COLOURS, FLAG_STATUS_BITS, HEADER_LEN, MAX_VERTICES};
 use crate::frontier::Frontier;
 use crate::mesh::Mesh;
+use bitvec::{slice::BitSlice, vec::BitVec};
 use std::collections::BTreeMap;
 use thiserror::Error;
 
@@ -149,11 +150,20 @@ pub struct Encoded {
     pub index_map: Vec<i64>,
 }
 
-/// Outgoing half-edges of every vertex: (target, face), in CSR form.
+/// Outgoing half-edges of every vertex in CSR form, each with its face and the face's third vertex side
+/// by side: the traversal's lookups are cache misses on large meshes, so a lookup reads one place (the
+/// face's corners are not read again; they were 18% of the encoder's time on dragon_vrip).
 struct HalfEdges {
     start: Vec<u32>,
-    to: Vec<u32>,
-    face: Vec<u32>,
+    edges: Vec<HalfEdge>,
+}
+
+#[derive(Clone, Copy, Default)]
+struct HalfEdge {
+    to: u32,
+    face: u32,
+    /// The face's vertex after `to` (so the face is (from, to, third)).
+    third: u32,
 }
 
 impl HalfEdges {
@@ -168,38 +178,23 @@ impl HalfEdges {
             start[i + 1] += start[i];
         }
         let mut fill = start.clone();
-        let n = tris.len() * 3;
-        let mut to = vec![0u32; n];
-        let mut face = vec![0u32; n];
+        let mut edges = vec![HalfEdge::default(); tris.len() * 3];
         for (f, t) in tris.iter().enumerate() {
             for i in 0..3 {
                 let a = t[i] as usize;
                 let slot = fill[a] as usize;
                 fill[a] += 1;
-                to[slot] = t[(i + 1) % 3];
-                face[slot] = f as u32;
+                edges[slot] = HalfEdge { to: t[(i + 1) % 3], face: f as u32, third: t[(i + 2) % 3] };
             }
         }
-        HalfEdges { start, to, face }
+        HalfEdges { start, edges }
     }
 
-    /// An unvisited face containing the directed edge a -> b.
+    /// An unvisited face containing the directed edge a -> b, and its third vertex.
     #[inline]
-    fn find(&self, a: u32, b: u32, visited: &[bool]) -> Option<u32> {
+    fn find(&self, a: u32, b: u32, visited: &BitSlice<u64>) -> Option<(u32, u32)> {
         let (s, e) = (self.start[a as usize] as usize, self.start[a as usize + 1] as usize);
-        (s..e).find(|&i| self.to[i] == b && !visited[self.face[i] as usize]).map(|i| self.face[i])
-    }
-}
-
-/// The third vertex of `tri` after the directed edge a -> b.
-#[inline]
-fn third(tri: [u32; 3], a: u32) -> u32 {
-    if tri[0] == a {
-        tri[2]
-    } else if tri[1] == a {
-        tri[0]
-    } else {
-        tri[1]
+        self.edges[s..e].iter().find(|h| h.to == b && !visited[h.face as usize]).map(|h| (h.face, h.third))
     }
 }
 
@@ -375,7 +370,8 @@ fn seed_corners(seed: [u32; 3], stream_id: &mut [u32], order: &mut Vec<u32>) -> 
 
 fn traverse(nv: usize, tris: &[[u32; 3]], max_frontier: usize, stats: &mut EncodeStats) -> Traversal {
     let he = HalfEdges::new(nv, tris);
-    let mut visited = vec![false; tris.len()];
+    // A bit per face (a byte each was 8x the cache footprint of these random reads).
+    let mut visited: BitVec<u64> = BitVec::repeat(false, tris.len());
     let mut stream_id = vec![u32::MAX; nv];
     let mut order: Vec<u32> = Vec::new();
     let mut commands = Vec::with_capacity(tris.len() + tris.len() / 8 + 2);
@@ -398,7 +394,7 @@ fn traverse(nv: usize, tris: &[[u32; 3]], max_frontier: usize, stats: &mut Encod
             break;
         }
         let seed = tris[next_seed];
-        visited[next_seed] = true;
+        visited.set(next_seed, true);
         stats.components += 1;
         let corners = seed_corners(seed, &mut stream_id, &mut order);
         emit(&mut commands, Command::Start { status: false, corners });
@@ -411,12 +407,11 @@ fn traverse(nv: usize, tris: &[[u32; 3]], max_frontier: usize, stats: &mut Encod
             }
             let a = fr.vertex(0);
             let b = fr.vertex(1);
-            let Some(f) = he.find(a, b, &visited) else {
+            let Some((f, w)) = he.find(a, b, &visited) else {
                 emit(&mut commands, Command::Null);
                 fr.null();
                 continue;
             };
-            let w = third(tris[f as usize], a);
             let len = fr.len();
             let grows = |fr: &Frontier| fr.len() >= max_frontier;
             if stream_id[w as usize] == u32::MAX {
@@ -426,7 +421,7 @@ fn traverse(nv: usize, tris: &[[u32; 3]], max_frontier: usize, stats: &mut Encod
                     fr.null();
                     continue;
                 }
-                visited[f as usize] = true;
+                visited.set(f as usize, true);
                 stream_id[w as usize] = order.len() as u32;
                 order.push(w);
                 emit(&mut commands, Command::New { status: false });
@@ -434,19 +429,19 @@ fn traverse(nv: usize, tris: &[[u32; 3]], max_frontier: usize, stats: &mut Encod
                 continue;
             }
             if len == 3 && fr.vertex(2) == w && !fr.is_dead(1) && !fr.is_dead(2) {
-                visited[f as usize] = true;
+                visited.set(f as usize, true);
                 emit(&mut commands, Command::CloseBoth { status: false });
                 fr.close_both();
                 continue;
             }
             if len >= 3 && fr.vertex(2) == w && !fr.is_dead(1) {
-                visited[f as usize] = true;
+                visited.set(f as usize, true);
                 emit(&mut commands, Command::CloseRight { status: false });
                 fr.close_right();
                 continue;
             }
             if len >= 3 && fr.vertex(len - 1) == w && !fr.tail_dead() {
-                visited[f as usize] = true;
+                visited.set(f as usize, true);
                 emit(&mut commands, Command::CloseLeft { status: false });
                 fr.close_left();
                 continue;
@@ -457,7 +452,7 @@ fn traverse(nv: usize, tris: &[[u32; 3]], max_frontier: usize, stats: &mut Encod
                 fr.null();
                 continue;
             }
-            visited[f as usize] = true;
+            visited.set(f as usize, true);
             if let Some(d) = nearest::nearest_offset(&fr, w) {
                 let k = crate::frontier::offset_from_signed(d, len).expect("nearest offset is a valid REF");
                 // Twin kills: the new edge a -> w against w -> F[k+1] == a, and the new w -> b against
