@@ -143,15 +143,20 @@ impl Session {
         // anyway: only the REFs before it need the side index (on the paper meshes, about half).
         // An entry still on the frontier at END reaches the head in the appended region, whose
         // checkpoints add-face moves: its REFs are kept as they are.
+        // (In place: on a 56-M-triangle mesh the REFs alone are about 100 MB while the index is built.)
         let end_pops = end_state.0.pops;
-        let (late, early): (Vec<_>, Vec<_>) = refs.into_iter().partition(|&(e, _)| e >= end_pops);
-        let mut early: Vec<(u64, u64)> = early
-            .into_iter()
-            .filter_map(|(e, c)| {
-                let h = self.checkpoint_before_head(e).point.command;
-                (c < h).then(|| (e, h - c))
-            })
-            .collect();
+        let mut late = Vec::new();
+        let mut early = refs;
+        early.retain_mut(|r| {
+            let (e, c) = *r;
+            if e >= end_pops {
+                late.push(*r);
+                return false;
+            }
+            let h = self.checkpoint_before_head(e).point.command;
+            r.1 = h.saturating_sub(c);
+            c < h
+        });
         early.sort_unstable();
         self.refs = RefIndex::new(&early, late);
         self.deleted_faces = deleted;

@@ -50,11 +50,11 @@ impl<const F: usize> Default for Packed<F> {
 }
 
 impl<const F: usize> Packed<F> {
-    pub(super) fn new(records: &[[u64; F]]) -> Self {
+    pub(super) fn new<T: Copy + Into<u64>>(records: &[[T; F]]) -> Self {
         let mut width = [0u8; F];
         for r in records {
             for (w, &v) in width.iter_mut().zip(r) {
-                *w = (*w).max((u64::BITS - v.leading_zeros()) as u8);
+                *w = (*w).max((u64::BITS - v.into().leading_zeros()) as u8);
             }
         }
         let mut offset = [0u16; F];
@@ -68,7 +68,7 @@ impl<const F: usize> Packed<F> {
             for f in 0..F {
                 let (at, w) = (i * stride + offset[f] as usize, width[f] as usize);
                 if w > 0 {
-                    bits[at..at + w].store_le(r[f]);
+                    bits[at..at + w].store_le::<u64>(r[f].into());
                 }
             }
         }
@@ -129,6 +129,9 @@ pub struct LocationMap {
     fine_per: usize,
     /// bit, pops, zigzag(frontier_len), vertices, flags: deltas from the checkpoint before.
     fine: Packed<5>,
+    /// Fine points whose deltas did not fit 32 bits (none in practice), sorted: absent, and so are the
+    /// later ones of the same entry (each is a delta from the one before).
+    fine_absent: Vec<usize>,
 }
 
 /// Collects the checkpoints of one indexing pass, in command order, into a [`LocationMap`].
@@ -139,7 +142,10 @@ pub(super) struct LocationMapBuilder {
     entries: Vec<[u64; 5]>,
     starts: Vec<u64>,
     last: Option<ResumePoint>,
-    fine: Vec<[u64; 5]>,
+    /// 32-bit deltas while indexing: 20 bytes a fine point, where 64-bit ones made the indexing pass's
+    /// peak 56 MB larger on a 56-M-triangle mesh.
+    fine: Vec<[u32; 5]>,
+    fine_absent: Vec<usize>,
 }
 
 impl LocationMapBuilder {
@@ -166,13 +172,20 @@ impl LocationMapBuilder {
             ]);
         } else {
             let b = last.expect("command 0 has an entry");
-            self.fine.push([
+            let d = [
                 p.bit - b.bit,
                 p.pops - b.pops,
                 zigzag(p.frontier_len as i64 - b.frontier_len as i64),
                 (p.next_vertex - b.next_vertex) as u64,
                 flags(p.in_component, tail_dead),
-            ]);
+            ];
+            match d.map(u32::try_from) {
+                [Ok(a), Ok(b), Ok(c), Ok(d), Ok(e)] => self.fine.push([a, b, c, d, e]),
+                _ => {
+                    self.fine_absent.push(self.fine.len());
+                    self.fine.push([0; 5]);
+                }
+            }
         }
     }
     pub(super) fn finish(self) -> LocationMap {
@@ -188,6 +201,7 @@ impl LocationMapBuilder {
             fine_interval: self.fine_interval,
             fine_per,
             fine: Packed::new(&self.fine),
+            fine_absent: self.fine_absent,
         }
     }
 }
@@ -253,6 +267,9 @@ impl LocationMap {
         }
         let mut p = best.0;
         for k in j * self.fine_per..(j + 1) * self.fine_per {
+            if !self.fine_absent.is_empty() && self.fine_absent.binary_search(&k).is_ok() {
+                break;
+            }
             p = self.fine_step(&p, k);
             if !ok(&p) {
                 break; // ok is monotone over the checkpoints
@@ -406,7 +423,31 @@ mod tests {
         for (i, r) in recs.iter().enumerate() {
             assert_eq!(p.get(i), *r);
         }
-        assert_eq!(Packed::<3>::new(&[]).len(), 0);
+        assert_eq!(Packed::<3>::new::<u64>(&[]).len(), 0);
+    }
+
+    #[test]
+    fn fine_points_too_far_apart_are_absent() {
+        let pt = |command: u64, bit: u64| ResumePoint {
+            bit,
+            command,
+            frontier_len: 3 + command as u32,
+            pops: command,
+            next_vertex: command as u32,
+            in_component: true,
+        };
+        let mut b = LocationMapBuilder::new(4, 1);
+        for c in 0..8u64 {
+            // the fine point before command 2 is 2^33 bits past the one before it
+            b.push(&pt(c, if c < 2 { c } else { (1 << 33) + c }), false);
+        }
+        let m = b.finish();
+        // entry 0: fine points 1 (present), 2 (absent), 3 (after the absent one): the latest reachable is 1
+        assert_eq!(m.latest(0, |_| true).0, pt(1, 1));
+        assert_eq!(m.latest(0, |p| p.command < 1).0, pt(0, 0));
+        // entry 1 (command 4) has every fine point
+        assert_eq!(m.latest(1, |_| true).0, pt(7, (1 << 33) + 7));
+        assert_eq!(m.latest(1, |p| p.command <= 5).0, pt(5, (1 << 33) + 5));
     }
 
     #[test]
