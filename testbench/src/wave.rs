@@ -66,7 +66,11 @@ pub fn write_wave_files(
 ) -> Result<VcdRun> {
     let Some((primary, _)) = files.dump() else { anyhow::bail!("no waveform file to write") };
     let sigs = rtl_model::signals();
-    let opts = VcdOptions { window, ..VcdOptions::default() };
+    let mut opts = VcdOptions { window, ..VcdOptions::default() };
+    // `--from-cycle A` alone: to the last cycle a VCD time can hold, not to u64::MAX (whose time
+    // overflows; validation would refuse the window).
+    let last = opts.last_cycle();
+    opts.window = opts.window.map(|(a, b)| (a, b.min(last)));
     let open = |p: Option<&Path>| p.map(|p| StagedWriter::open(p).map_err(|e| cannot("write", p, e))).transpose();
     let mut vcd_out = open(files.vcd)?;
     let mut fst_out = open(files.fst)?;

@@ -476,6 +476,17 @@ fn sim_writes_a_vcd_window_and_a_save_file() {
     assert!(fs::metadata(&whole).unwrap().len() > 2 * text.len() as u64, "the window is smaller than the whole run");
     let o = cde(&[&"sim", &bft, &"--vcd", &whole, &"--from-cycle", &"9", &"--to-cycle", &"3"]);
     assert_eq!(o.status.code(), Some(1));
+    // A window open on either side runs to the end of the run (or from its start).
+    let tail = dir.path("tail.vcd");
+    assert_ok(&cde(&[&"sim", &bft, &"--vcd", &tail, &"--from-cycle", &"100"]));
+    let t = fs::read_to_string(&tail).unwrap();
+    testbench::vcd_check::check_bytes(t.as_bytes()).unwrap_or_else(|e| panic!("{e}"));
+    let head = dir.path("head.vcd");
+    assert_ok(&cde(&[&"sim", &bft, &"--vcd", &head, &"--to-cycle", &"140"]));
+    let h = fs::read_to_string(&head).unwrap();
+    testbench::vcd_check::check_bytes(h.as_bytes()).unwrap_or_else(|e| panic!("{e}"));
+    let all = fs::metadata(&whole).unwrap().len() as usize;
+    assert!(t.len() < all && h.len() < all && t.len() > text.len(), "{} {} {} {all}", t.len(), h.len(), text.len());
 }
 
 /// The measurement interface scripts read (issue 12): `compress --json` with `encode_seconds`,

@@ -165,6 +165,11 @@ impl VcdOptions {
         Ok(())
     }
 
+    /// The last cycle whose end time fits in 64 bits (the end a window open on the right can have).
+    pub fn last_cycle(&self) -> u64 {
+        (u64::MAX / self.period.max(1)).saturating_sub(self.reset_cycles).saturating_sub(2)
+    }
+
     /// Whether cycle `c` is written.
     pub fn in_window(&self, c: u64) -> bool {
         self.window.is_none_or(|(a, b)| (a..=b).contains(&c))
