@@ -132,7 +132,15 @@ pub struct LocationMap {
     /// Fine points whose deltas did not fit 32 bits (none in practice), sorted: absent, and so are the
     /// later ones of the same entry (each is a delta from the one before).
     fine_absent: Vec<usize>,
+    /// Every `TOP`-th entry's pops and next_vertex, dense: a search first looks here, then among `TOP`
+    /// packed entries, so a lookup on a large map misses the cache a few times rather than at every
+    /// level of a binary search over the packed entries (delete-vertex at 64 times dragon_vrip).
+    top_pops: Vec<u64>,
+    top_vertex: Vec<u32>,
 }
+
+/// Entries per sample of the top-level search arrays.
+const TOP: usize = 32;
 
 /// Collects the checkpoints of one indexing pass, in command order, into a [`LocationMap`].
 #[derive(Debug, Default)]
@@ -202,6 +210,8 @@ impl LocationMapBuilder {
             fine_per,
             fine: Packed::new(&self.fine),
             fine_absent: self.fine_absent,
+            top_pops: self.entries.iter().step_by(TOP).map(|e| e[E_POPS]).collect(),
+            top_vertex: self.entries.iter().step_by(TOP).map(|e| e[E_VERTEX] as u32).collect(),
         }
     }
 }
@@ -242,13 +252,14 @@ impl LocationMap {
     pub fn iter(&self) -> impl Iterator<Item = MapEntry> + '_ {
         (0..self.len()).map(|j| self.get(j))
     }
-    /// Bytes held (entries with the component starts, and fine points).
+    /// Bytes held (entries with the component starts and the top-level search arrays, and fine points).
     pub fn bytes(&self) -> (usize, usize) {
-        (self.entries.bytes() + self.starts.capacity() * 8, self.fine.bytes())
+        let top = self.top_pops.capacity() * 8 + self.top_vertex.capacity() * 4;
+        (self.entries.bytes() + self.starts.capacity() * 8 + top, self.fine.bytes() + self.fine_absent.capacity() * 8)
     }
     /// The number of leading entries whose pops `ok` accepts (`ok` true up to some entry, false after).
     pub(super) fn partition_by_pops(&self, ok: impl Fn(u64) -> bool) -> usize {
-        partition(self.len(), |j| ok(self.entries.field(j, E_POPS)))
+        two_level(self.len(), |t| ok(self.top_pops[t]), |j| ok(self.entries.field(j, E_POPS)))
     }
     /// The same on the entries' commands (`j * interval`, nothing decoded).
     pub(super) fn partition_by_command(&self, ok: impl Fn(u64) -> bool) -> usize {
@@ -256,7 +267,7 @@ impl LocationMap {
     }
     /// The same on the entries' `next_vertex`.
     pub(super) fn partition_by_vertex(&self, ok: impl Fn(u32) -> bool) -> usize {
-        partition(self.len(), |j| ok(self.entries.field(j, E_VERTEX) as u32))
+        two_level(self.len(), |t| ok(self.top_vertex[t]), |j| ok(self.entries.field(j, E_VERTEX) as u32))
     }
     /// The latest of entry `j` and its fine points that `ok` accepts (the entry when none does):
     /// its point and tail flag.
@@ -290,6 +301,18 @@ impl LocationMap {
             in_component: f[4] & IN_COMPONENT != 0,
         }
     }
+}
+
+/// [`partition`] over `n` entries through the samples of every `TOP`-th (`top(t)` is `entry(t * TOP)`).
+fn two_level(n: usize, top: impl Fn(usize) -> bool, entry: impl Fn(usize) -> bool) -> usize {
+    let t = partition(n.div_ceil(TOP), top);
+    if t == 0 {
+        return 0;
+    }
+    // entry (t - 1) * TOP is accepted, entry t * TOP (if any) is not
+    let lo = (t - 1) * TOP + 1;
+    let hi = (t * TOP).min(n);
+    lo + partition(hi - lo, |k| entry(lo + k))
 }
 
 /// The number of leading indices in `0..n` that `pred` accepts (`pred` true up to some index, false
@@ -448,6 +471,18 @@ mod tests {
         // entry 1 (command 4) has every fine point
         assert_eq!(m.latest(1, |_| true).0, pt(7, (1 << 33) + 7));
         assert_eq!(m.latest(1, |p| p.command <= 5).0, pt(5, (1 << 33) + 5));
+    }
+
+    #[test]
+    fn two_level_search_is_a_partition_point() {
+        for n in [0usize, 1, 2, 31, 32, 33, 64, 65, 100, 1000] {
+            let keys: Vec<u64> = (0..n as u64).map(|i| i * 5 + (i % 3)).collect();
+            for x in 0..(n as u64 * 5 + 10) {
+                let want = keys.partition_point(|&k| k <= x);
+                let got = two_level(n, |t| keys[t * TOP] <= x, |j| keys[j] <= x);
+                assert_eq!(got, want, "n {n} x {x}");
+            }
+        }
     }
 
     #[test]
