@@ -43,8 +43,13 @@ pub fn run(a: Args) -> Result<ExitCode> {
     };
     let canonical = meshes.canonicalize().map_err(|e| cannot("read", &meshes, e))?;
     let o = ReportOptions {
-        // As given (relative to where the report ran), not this machine's absolute path.
-        meshes_shown: meshes.display().to_string(),
+        // As given (relative to where the report ran), not this machine's absolute path; the default
+        // as the README names it.
+        meshes_shown: match (&a.meshes, std::env::var_os("CDE_MESHES")) {
+            (Some(d), _) => d.display().to_string(),
+            (None, Some(d)) => PathBuf::from(d).display().to_string(),
+            (None, None) => "../shared/meshes".to_string(),
+        },
         meshes: canonical,
         out: a.output,
         stride: a.stride,
