@@ -129,8 +129,9 @@ pub struct LocationMap {
     fine_per: usize,
     /// bit, pops, zigzag(frontier_len), vertices, flags: deltas from the checkpoint before.
     fine: Packed<5>,
-    /// Fine points whose deltas did not fit 32 bits (none in practice), sorted: absent, and so are the
-    /// later ones of the same entry (each is a delta from the one before).
+    /// Fine points whose deltas did not fit 16 bits (rare: a run of implicit steps over thousands of
+    /// dead entries), sorted: absent, and so are the later ones of the same entry (each is a delta from
+    /// the one before).
     fine_absent: Vec<usize>,
     /// Every `TOP`-th entry's pops and next_vertex, dense: a search first looks here, then among `TOP`
     /// packed entries, so a lookup on a large map misses the cache a few times rather than at every
@@ -150,9 +151,10 @@ pub(super) struct LocationMapBuilder {
     entries: Vec<[u64; 5]>,
     starts: Vec<u64>,
     last: Option<ResumePoint>,
-    /// 32-bit deltas while indexing: 20 bytes a fine point, where 64-bit ones made the indexing pass's
-    /// peak 56 MB larger on a 56-M-triangle mesh.
-    fine: Vec<[u32; 5]>,
+    /// 16-bit deltas while indexing: 10 bytes a fine point, where 64-bit ones made the indexing pass's
+    /// peak 56 MB larger on a 56-M-triangle mesh (a fine point spans a few commands: its deltas are
+    /// small but for a long run of implicit steps, which makes it absent).
+    fine: Vec<[u16; 5]>,
     fine_absent: Vec<usize>,
 }
 
@@ -187,7 +189,7 @@ impl LocationMapBuilder {
                 (p.next_vertex - b.next_vertex) as u64,
                 flags(p.in_component, tail_dead),
             ];
-            match d.map(u32::try_from) {
+            match d.map(u16::try_from) {
                 [Ok(a), Ok(b), Ok(c), Ok(d), Ok(e)] => self.fine.push([a, b, c, d, e]),
                 _ => {
                     self.fine_absent.push(self.fine.len());
@@ -461,16 +463,16 @@ mod tests {
         };
         let mut b = LocationMapBuilder::new(4, 1);
         for c in 0..8u64 {
-            // the fine point before command 2 is 2^33 bits past the one before it
-            b.push(&pt(c, if c < 2 { c } else { (1 << 33) + c }), false);
+            // the fine point before command 2 is 2^17 bits past the one before it
+            b.push(&pt(c, if c < 2 { c } else { (1 << 17) + c }), false);
         }
         let m = b.finish();
         // entry 0: fine points 1 (present), 2 (absent), 3 (after the absent one): the latest reachable is 1
         assert_eq!(m.latest(0, |_| true).0, pt(1, 1));
         assert_eq!(m.latest(0, |p| p.command < 1).0, pt(0, 0));
         // entry 1 (command 4) has every fine point
-        assert_eq!(m.latest(1, |_| true).0, pt(7, (1 << 33) + 7));
-        assert_eq!(m.latest(1, |p| p.command <= 5).0, pt(5, (1 << 33) + 5));
+        assert_eq!(m.latest(1, |_| true).0, pt(7, (1 << 17) + 7));
+        assert_eq!(m.latest(1, |p| p.command <= 5).0, pt(5, (1 << 17) + 5));
     }
 
     #[test]
