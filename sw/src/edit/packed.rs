@@ -25,6 +25,11 @@ fn read(words: &[u64], at: usize, w: u32) -> u64 {
     }
 }
 
+/// Bits needed for `v` (0 for 0).
+fn bit_width(v: u64) -> u8 {
+    (u64::BITS - v.leading_zeros()) as u8
+}
+
 /// The words of `bits` and one zero word more (for [`read`]).
 fn padded(bits: BitVec<u64>) -> Box<[u64]> {
     let mut words = bits.into_vec();
@@ -54,7 +59,7 @@ impl<const F: usize> Packed<F> {
         let mut width = [0u8; F];
         for r in records {
             for (w, &v) in width.iter_mut().zip(r) {
-                *w = (*w).max((u64::BITS - v.into().leading_zeros()) as u8);
+                *w = (*w).max(bit_width(v.into()));
             }
         }
         let mut offset = [0u16; F];
@@ -366,13 +371,12 @@ impl RefIndex {
     /// `early`: (entry, head - command), sorted; `late`: (entry, command).
     pub(super) fn new(early: &[(u64, u64)], mut late: Vec<(u64, u64)>) -> Self {
         debug_assert!(early.windows(2).all(|w| w[0] <= w[1]));
-        let width = |v: u64| (u64::BITS - v.leading_zeros()) as u8;
         let mut blocks = Vec::with_capacity(early.len().div_ceil(REF_BLOCK));
         let mut bits: BitVec<u64> = BitVec::new();
         for chunk in early.chunks(REF_BLOCK) {
             let first = chunk[0].0;
-            let off_w = width(chunk[chunk.len() - 1].0 - first);
-            let back_w = chunk.iter().map(|&(_, b)| width(b)).max().unwrap_or(0);
+            let off_w = bit_width(chunk[chunk.len() - 1].0 - first);
+            let back_w = chunk.iter().map(|&(_, b)| bit_width(b)).max().unwrap_or(0);
             let at = bits.len() as u64;
             for &(e, back) in chunk {
                 for (v, w) in [(e - first, off_w), (back, back_w)] {

@@ -159,7 +159,7 @@ pub struct VcdWriter<W: Write> {
     started: bool,
     last_seen: Option<u64>,
     stats: VcdStats,
-    /// The identifier code of each column, and of clk and rst, as text and a newline in 8 bytes (see
+    /// The identifier code of each column, and of clk and rst, as text and a newline in 16 bytes (see
     /// [`IdLine`]; formatted once).
     ids: Vec<IdLine>,
     clk_id: IdLine,
@@ -171,34 +171,28 @@ pub struct VcdWriter<W: Write> {
     pos: usize,
 }
 
-/// The longest text one wire change takes (`b`, 64 digits, a space, an identifier of up to 7
-/// characters and its newline), plus the 8-byte stores' overhang.
-const MAX_CHANGE: usize = 1 + 64 + 1 + 8 + 8;
+/// The longest text one wire change takes (`b`, 64 digits, a space, an identifier and its newline in
+/// their 16 bytes), plus the 8-byte stores' overhang.
+const MAX_CHANGE: usize = 1 + 64 + 1 + 16 + 8;
 
 /// Value-change text is written out once this much has been built (and before anything else writes).
 const SPILL_AT: usize = 1 << 18;
 
-/// An identifier code followed by a newline, zero-padded to 8 bytes, and the length of the two; a
-/// code too long for that (never, below 94^7 signals) has `len` 0 and is written from `text`.
+/// An identifier code followed by a newline, zero-padded to 16 bytes (a code of any `u64` has at most
+/// 10 characters), and the length of the two: written with one fixed-size store.
 #[derive(Clone, Debug)]
 struct IdLine {
-    bytes: [u8; 8],
+    bytes: [u8; 16],
     len: usize,
-    text: Box<[u8]>,
 }
 
 impl IdLine {
     fn new(id: IdCode) -> IdLine {
-        let text: Box<[u8]> = id.to_string().into_bytes().into();
-        let mut bytes = [0u8; 8];
-        let len = if text.len() < 8 {
-            bytes[..text.len()].copy_from_slice(&text);
-            bytes[text.len()] = b'\n';
-            text.len() + 1
-        } else {
-            0
-        };
-        IdLine { bytes, len, text }
+        let text = id.to_string();
+        let mut bytes = [0u8; 16];
+        bytes[..text.len()].copy_from_slice(text.as_bytes());
+        bytes[text.len()] = b'\n';
+        IdLine { bytes, len: text.len() + 1 }
     }
 }
 
@@ -496,7 +490,7 @@ impl<W: Write> VcdWriter<W> {
             ColKind::Wire { .. } if c.width == 1 => {
                 scalar_line(&mut self.buf, &mut self.pos, if v & 1 == 1 { b'1' } else { b'0' }, &self.ids[i]);
             }
-            ColKind::Wire { .. } if self.ids[i].len > 0 => {
+            ColKind::Wire { .. } => {
                 // `b`, the binary digits without leading zeros (at least one), ` `, the id, `\n`, each
                 // piece an 8-byte store: the top byte's digits shifted down to its `r` significant ones
                 // (the stores overhang into what the next one overwrites).
@@ -518,19 +512,8 @@ impl<W: Write> VcdWriter<W> {
                 buf[p] = b' ';
                 p += 1;
                 let id = &self.ids[i];
-                buf[p..p + 8].copy_from_slice(&id.bytes);
+                buf[p..p + 16].copy_from_slice(&id.bytes);
                 self.pos = p + id.len;
-            }
-            ColKind::Wire { .. } => {
-                let n = (64 - v.leading_zeros()).max(1) as usize;
-                let mut digits = [0u8; 64];
-                for (k, chunk) in digits.chunks_exact_mut(8).enumerate() {
-                    chunk.copy_from_slice(&BINARY[(v >> (56 - 8 * k)) as u8 as usize]);
-                }
-                self.put(b"b");
-                self.put(&digits[64 - n..]);
-                self.put(b" ");
-                put_id(&mut self.buf, &mut self.pos, &self.ids[i]);
             }
             ColKind::Name { table, .. } => {
                 let s: Cow<'static, str> = if v == u64::MAX {
@@ -625,16 +608,11 @@ fn put(buf: &mut Vec<u8>, pos: &mut usize, bytes: &[u8]) {
     *pos += bytes.len();
 }
 
-/// An identifier and its newline at `pos` (one 8-byte store).
+/// An identifier and its newline at `pos` (one 16-byte store).
 #[inline]
 fn put_id(buf: &mut Vec<u8>, pos: &mut usize, id: &IdLine) {
-    if id.len == 0 {
-        put(buf, pos, &id.text);
-        put(buf, pos, b"\n");
-        return;
-    }
-    room(buf, *pos, 8);
-    buf[*pos..*pos + 8].copy_from_slice(&id.bytes);
+    room(buf, *pos, 16);
+    buf[*pos..*pos + 16].copy_from_slice(&id.bytes);
     *pos += id.len;
 }
 
@@ -669,13 +647,12 @@ mod emit_tests {
     use super::*;
 
     #[test]
-    fn long_identifier_codes_take_the_variable_path() {
+    fn every_identifier_code_is_written_with_its_newline() {
         for id in [IdCode::from(0u64), IdCode::from(93u64), IdCode::from(94u64 * 94), IdCode::from(u64::MAX)] {
             let line = IdLine::new(id);
             let (mut buf, mut pos) = (Vec::new(), 0);
             scalar_line(&mut buf, &mut pos, b'1', &line);
             assert_eq!(&buf[..pos], format!("1{id}\n").as_bytes());
-            assert_eq!(line.len == 0, id.to_string().len() >= 8, "{id}");
         }
     }
 }
