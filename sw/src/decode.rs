@@ -189,8 +189,12 @@ impl<'a> Decoder<'a> {
         self.old_seeds
     }
 
-    /// Quantized coordinates (and 5:5:5 colour word, 0 without colours) of stream vertex `i`.
+    /// Quantized coordinates (and 5:5:5 colour word, 0 without colours) of stream vertex `i` of a version
+    /// 1 stream (a version 2 record depends on the vertices before it: [`decode_all`] decodes them).
     pub fn vertex_record(&self, i: u32) -> Option<([u32; 3], u16)> {
+        if self.header.version >= 2 {
+            return None;
+        }
         read_vertex_record(&self.header, self.vertex_bytes, i)
     }
 
@@ -679,8 +683,11 @@ pub fn read_vertex_record(h: &Header, bytes: &[u8], i: u32) -> Option<([u32; 3],
     Some(([x, y, z], c))
 }
 
-/// Every vertex's decoded position (and colour), in stream order.
-pub fn decode_vertices(h: &Header, bytes: &[u8]) -> (Vec<[f64; 3]>, Option<Vec<[u8; 3]>>) {
+/// Decoded positions and, with colours, 8-bit RGB colours, in stream order.
+pub type Vertices = (Vec<[f64; 3]>, Option<Vec<[u8; 3]>>);
+
+/// Every vertex's decoded position (and colour), in stream order, from a version 1 vertex array.
+pub fn decode_vertices(h: &Header, bytes: &[u8]) -> Vertices {
     decode_vertices_with(h, bytes, true)
 }
 
@@ -728,6 +735,41 @@ fn decode_vertices_with(h: &Header, bytes: &[u8], fast: bool) -> (Vec<[f64; 3]>,
         }
     }
     (positions, colors)
+}
+
+/// The positions (and colours) of a version 2 stream: its vertex section decoded with the predictors
+/// that its faces give, then its override section applied.
+fn decode_v2_vertices(
+    h: &Header,
+    stream: &[u8],
+    section: &[u8],
+    preds: &[crate::positions::Predictor],
+) -> Result<Vertices, FormatError> {
+    use crate::positions as pos;
+    let mut values = pos::decode_section(h, section, preds)?;
+    let o = h.override_offset();
+    let overrides = pos::decode_overrides(h, &stream[o..o + h.override_bytes() as usize])?;
+    pos::apply_overrides(&mut values, &overrides);
+    let step = h.step();
+    let positions = values.iter().map(|v| [0, 1, 2].map(|k| format::dequantize(v[k], h.bbox_min[k], step))).collect();
+    let colors =
+        h.colours().then(|| values.iter().map(|v| format::unpack_colour(pos::record_of_values(v).1)).collect());
+    Ok((positions, colors))
+}
+
+/// A version 2 stream's coded vertex values (before overrides) and its override records, after a checked
+/// decode of the whole stream.
+pub fn version2_values(
+    bytes: &[u8],
+) -> Result<(Vec<crate::positions::Values>, Vec<crate::positions::Override>), StreamError> {
+    use crate::positions as pos;
+    let mut d = Decoder::new(bytes)?;
+    let h = *d.header();
+    let mut intro = pos::Introductions::with_capacity((h.vertex_count as usize).min(bytes.len() * 8));
+    d.run_with(|op, v, _| intro.face(op, v))?;
+    let values = pos::decode_section(&h, d.vertex_bytes, intro.predictors())?;
+    let o = h.override_offset();
+    Ok((values, pos::decode_overrides(&h, &bytes[o..o + h.override_bytes() as usize])?))
 }
 
 /// A whole decoded stream.
@@ -780,7 +822,13 @@ pub fn decode_all(bytes: &[u8]) -> Result<Decoded, StreamError> {
     let mut stats = DecodeStats { connectivity_bits: h.command_bits, ..Default::default() };
     let mut hist = [0u64; 9];
     let mut del_hist = [0u64; 9];
+    let v2 = h.version >= 2;
+    let mut intro =
+        crate::positions::Introductions::with_capacity(if v2 { cap.min(h.vertex_count as usize) } else { 0 });
     d.run_with(|op, v, deleted| {
+        if v2 {
+            intro.face(op, v);
+        }
         hist[op as usize] += 1;
         if op != Opcode::Null {
             faces.push((v, deleted));
@@ -791,7 +839,11 @@ pub fn decode_all(bytes: &[u8]) -> Result<Decoded, StreamError> {
         }
     })?;
     hist[Opcode::End as usize] += 1;
-    let (positions, colors) = decode_vertices(&h, d.vertex_bytes);
+    let (positions, colors) = if v2 {
+        decode_v2_vertices(&h, bytes, d.vertex_bytes, intro.predictors())?
+    } else {
+        decode_vertices(&h, d.vertex_bytes)
+    };
     stats.vertices = h.vertex_count as u64;
     stats.isolated = h.isolated_vertices as u64;
     stats.triangles = faces.len() as u64;

@@ -9,7 +9,7 @@ mod nearest;
 
 use crate::bits::BitWriter;
 use crate::command::{write_command, CodeContext, Command, Corner, Opcode};
-use crate::format::{self, Header, FLAG_COLOURS, FLAG_STATUS_BITS, HEADER_LEN, MAX_VERTICES};
+use crate::format::{self, Header, CRC_LEN, FLAG_COLOURS, FLAG_STATUS_BITS, HEADER_LEN, MAX_VERTICES};
 use crate::frontier::Frontier;
 use crate::mesh::Mesh;
 use bitvec::{slice::BitSlice, vec::BitVec};
@@ -28,11 +28,22 @@ pub struct EncodeOptions {
     /// Keep unreferenced vertices as isolated records at the end of the vertex array (recompression in
     /// an editing session keeps faceless vertices this way) instead of dropping them.
     pub keep_unreferenced: bool,
+    /// Format version to write: 1 (raw vertex records) or 2 (predicted vertex section).
+    pub format_version: u16,
+    /// Version 2: how far back, in vertices, predictions may reach (`2^window_bits`, 1..=24).
+    pub window_bits: u8,
 }
 
 impl Default for EncodeOptions {
     fn default() -> Self {
-        EncodeOptions { quant_bits: 16, max_frontier: 1 << 20, status_bits: false, keep_unreferenced: false }
+        EncodeOptions {
+            quant_bits: 16,
+            max_frontier: 1 << 20,
+            status_bits: false,
+            keep_unreferenced: false,
+            format_version: format::VERSION,
+            window_bits: crate::positions::DEFAULT_WINDOW_BITS,
+        }
     }
 }
 
@@ -44,6 +55,12 @@ pub enum EncodeError {
     #[error("quantization bits {0} out of range 1..=16")]
     /// Quantization bits out of 1..=16.
     QuantBits(u8),
+    #[error("format version {0} is not 1 or 2")]
+    /// A format version this crate cannot write.
+    FormatVersion(u16),
+    #[error("position window of 2^{0} vertices out of range (window bits 1..=24)")]
+    /// Window bits out of 1..=24.
+    WindowBits(u8),
     #[error("max frontier {0} is below 3 (a seed triangle needs three entries)")]
     /// Frontier limit below 3.
     MaxFrontier(usize),
@@ -216,6 +233,12 @@ pub fn compress_on_grid(
     if opts.max_frontier < 3 {
         return Err(EncodeError::MaxFrontier(opts.max_frontier));
     }
+    if !(1..=format::LATEST_VERSION).contains(&opts.format_version) {
+        return Err(EncodeError::FormatVersion(opts.format_version));
+    }
+    if opts.format_version >= 2 && !(1..=crate::positions::MAX_WINDOW_BITS).contains(&opts.window_bits) {
+        return Err(EncodeError::WindowBits(opts.window_bits));
+    }
     let nv = mesh.positions.len();
     let mut stats = EncodeStats { input_vertices: nv, input_triangles: mesh.triangles.len(), ..Default::default() };
 
@@ -276,6 +299,10 @@ pub fn compress_on_grid(
     stats.commands = traversal.commands.len();
 
     let header = Header {
+        version: 1,
+        window_bits: 0,
+        vertex_bits: 0,
+        override_count: 0,
         flags: if opts.status_bits { FLAG_STATUS_BITS } else { 0 }
             | if mesh.colors.is_some() { FLAG_COLOURS } else { 0 },
         quant_bits: opts.quant_bits,
@@ -300,6 +327,10 @@ pub fn compress_on_grid(
     bytes.extend_from_slice(&cmd_bytes);
     let crc = format::stream_crc(&bytes);
     bytes.extend_from_slice(&crc.to_le_bytes());
+    if opts.format_version >= 2 {
+        let values = stream_values(mesh, &traversal.order, lo, step, opts.quant_bits);
+        bytes = to_version2(&bytes, &values, opts.window_bits);
+    }
 
     let mut index_map = vec![-1i64; nv];
     for (i, &v) in traversal.order.iter().enumerate() {
@@ -345,6 +376,39 @@ fn vertex_array(mesh: &Mesh, order: &[u32], lo: [f64; 3], step: f64, quant_bits:
         }
     }
     vw.finish().0
+}
+
+/// The quantized channels of the stream's vertices, in stream order.
+fn stream_values(mesh: &Mesh, order: &[u32], lo: [f64; 3], step: f64, bits: u8) -> Vec<crate::positions::Values> {
+    order
+        .iter()
+        .map(|&v| {
+            let p = mesh.positions[v as usize];
+            let q = |i: usize| format::quantize(p[i], lo[i], step, bits);
+            let c = mesh.colors.as_ref().map_or([0; 3], |c| c[v as usize].map(|x| (x >> 3) as u32));
+            [q(0), q(1), q(2), c[0], c[1], c[2]]
+        })
+        .collect()
+}
+
+/// Rewrites a version 1 stream as version 2: the vertex section predicted from the faces the golden
+/// decoder meets in the version 1 stream (the commands are the same in both versions).
+pub fn to_version2(v1: &[u8], values: &[crate::positions::Values], window_bits: u8) -> Vec<u8> {
+    use crate::positions::{encode_section, Introductions};
+    let mut d = crate::Decoder::new(v1).expect("the encoder's own stream");
+    let h = *d.header();
+    let mut intro = Introductions::with_capacity(values.len());
+    d.run_with(|op, v, _| intro.face(op, v)).expect("the encoder's own stream");
+    let (section, bits) = encode_section(values, intro.predictors(), crate::positions::channels(&h), window_bits);
+    let h2 = Header { version: 2, window_bits, vertex_bits: bits, ..h };
+    let cmds = &v1[h.command_offset()..h.command_offset() + h.command_bytes() as usize];
+    let mut out = Vec::with_capacity(h2.header_len() + section.len() + cmds.len() + CRC_LEN);
+    out.extend_from_slice(&h2.to_vec());
+    out.extend_from_slice(&section);
+    out.extend_from_slice(cmds);
+    let crc = format::stream_crc(&out);
+    out.extend_from_slice(&crc.to_le_bytes());
+    out
 }
 
 struct Traversal {

@@ -5,10 +5,16 @@ use thiserror::Error;
 
 /// The stream's magic bytes.
 pub const MAGIC: [u8; 4] = *b"CDEB";
-/// The format version this crate reads and writes.
+/// The format version this crate writes by default.
 pub const VERSION: u16 = 1;
-/// Bytes of the header.
+/// The newest format version this crate reads and writes.
+pub const LATEST_VERSION: u16 = 2;
+/// Bytes of the version 1 header, and of the part every version shares.
 pub const HEADER_LEN: usize = 96;
+/// Bytes of the version 2 header: the version 1 fields, then the vertex-section length and the override count.
+pub const HEADER_LEN_V2: usize = 112;
+/// The longest header of any version: what a reader reads before it knows the version.
+pub const MAX_HEADER_LEN: usize = HEADER_LEN_V2;
 /// Bytes of the CRC-32 at the end of the stream.
 pub const CRC_LEN: usize = 4;
 
@@ -24,6 +30,8 @@ pub const MAX_VERTICES: u32 = (1 << 31) - 2;
 /// The decoded header. Every field is validated against the stream's real length before it sizes anything.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Header {
+    /// Format version: 1 (vertex array of raw records) or 2 (predicted vertex section, overrides).
+    pub version: u16,
     /// FLAG_* bits.
     pub flags: u16,
     /// Bits per quantized coordinate.
@@ -47,6 +55,13 @@ pub struct Header {
     pub isolated_vertices: u32,
     /// Length of the command stream in bits.
     pub command_bits: u64,
+    /// Version 2: predictions reach back at most `2^window_bits` vertices (0 in version 1).
+    pub window_bits: u8,
+    /// Version 2: length of the vertex section in bits (0 in version 1, whose array length follows from
+    /// the counts).
+    pub vertex_bits: u64,
+    /// Version 2: override records after the command stream (0 in version 1).
+    pub override_count: u32,
 }
 
 impl Header {
@@ -62,17 +77,37 @@ impl Header {
     pub fn vertex_record_bits(&self) -> u64 {
         3 * self.quant_bits as u64 + if self.colours() { 16 } else { 0 }
     }
-    /// Bytes of the vertex array.
+    /// Bytes of the header.
+    pub fn header_len(&self) -> usize {
+        if self.version >= 2 {
+            HEADER_LEN_V2
+        } else {
+            HEADER_LEN
+        }
+    }
+    /// Bytes of the vertex array (version 1) or vertex section (version 2).
     pub fn vertex_array_bytes(&self) -> u64 {
-        (self.vertex_count as u64 * self.vertex_record_bits()).div_ceil(8)
+        if self.version >= 2 {
+            self.vertex_bits.div_ceil(8)
+        } else {
+            (self.vertex_count as u64 * self.vertex_record_bits()).div_ceil(8)
+        }
     }
     /// Byte offset of the vertex array.
     pub fn vertex_array_offset(&self) -> usize {
-        HEADER_LEN
+        self.header_len()
     }
     /// Byte offset of the command stream.
     pub fn command_offset(&self) -> usize {
-        HEADER_LEN + self.vertex_array_bytes() as usize
+        self.header_len() + self.vertex_array_bytes() as usize
+    }
+    /// Bytes of the override section (version 2; none in version 1).
+    pub fn override_bytes(&self) -> u64 {
+        (self.override_count as u64 * (self.vertex_id_bits() as u64 + 3 * self.quant_bits as u64)).div_ceil(8)
+    }
+    /// Byte offset of the override section, right after the command stream.
+    pub fn override_offset(&self) -> usize {
+        self.command_offset() + self.command_bytes() as usize
     }
     /// Bytes of the command stream.
     pub fn command_bytes(&self) -> u64 {
@@ -80,9 +115,10 @@ impl Header {
     }
     /// Total stream length implied by the header, or None on overflow.
     pub fn stream_len(&self) -> Option<u64> {
-        (HEADER_LEN as u64)
+        (self.header_len() as u64)
             .checked_add(self.vertex_array_bytes())?
             .checked_add(self.command_bytes())?
+            .checked_add(self.override_bytes())?
             .checked_add(CRC_LEN as u64)
     }
     /// Vertices that NEW commands introduce (the rest are isolated).
@@ -99,13 +135,14 @@ impl Header {
         ext / ((1u64 << self.quant_bits) - 1) as f64
     }
 
-    /// The header's 96 bytes.
+    /// A version 1 header's 96 bytes (the shared part of a later version's).
     pub fn to_bytes(&self) -> [u8; HEADER_LEN] {
         let mut b = [0u8; HEADER_LEN];
         b[0..4].copy_from_slice(&MAGIC);
-        b[4..6].copy_from_slice(&VERSION.to_le_bytes());
+        b[4..6].copy_from_slice(&self.version.to_le_bytes());
         b[6..8].copy_from_slice(&self.flags.to_le_bytes());
         b[8] = self.quant_bits;
+        b[9] = self.window_bits;
         for i in 0..3 {
             b[16 + 8 * i..24 + 8 * i].copy_from_slice(&self.bbox_min[i].to_le_bytes());
             b[40 + 8 * i..48 + 8 * i].copy_from_slice(&self.bbox_max[i].to_le_bytes());
@@ -117,6 +154,17 @@ impl Header {
         b[80..84].copy_from_slice(&self.max_frontier.to_le_bytes());
         b[84..88].copy_from_slice(&self.isolated_vertices.to_le_bytes());
         b[88..96].copy_from_slice(&self.command_bits.to_le_bytes());
+        b
+    }
+
+    /// The header's bytes in its version's layout: 96 bytes in version 1, 112 in version 2.
+    pub fn to_vec(&self) -> Vec<u8> {
+        let mut b = self.to_bytes().to_vec();
+        if self.version >= 2 {
+            b.extend_from_slice(&self.vertex_bits.to_le_bytes());
+            b.extend_from_slice(&self.override_count.to_le_bytes());
+            b.extend_from_slice(&[0; 4]);
+        }
         b
     }
 
@@ -134,9 +182,9 @@ impl Header {
     }
 
     /// The stream length that a header declares, from the header's bytes alone (at least
-    /// [`HEADER_LEN`] of them): the fields that come before the length are validated as
-    /// [`Header::parse`] does. A reader uses it to stop reading an input that cannot be a stream
-    /// (wrong magic) or that goes on past what its header declares.
+    /// [`HEADER_LEN`] of them, [`MAX_HEADER_LEN`] for every version): the fields that come before the
+    /// length are validated as [`Header::parse`] does. A reader uses it to stop reading an input that
+    /// cannot be a stream (wrong magic) or that goes on past what its header declares.
     pub fn declared_len(prefix: &[u8]) -> Result<u64, FormatError> {
         if prefix.len() < HEADER_LEN {
             return Err(FormatError::TooShort { len: prefix.len() });
@@ -145,8 +193,8 @@ impl Header {
         h.stream_len().ok_or(bad("command_bits", h.command_bits, "length overflows"))
     }
 
-    /// The fields of the first [`HEADER_LEN`] bytes (`bytes` holds at least that many), with the checks
-    /// that need nothing but the header.
+    /// The fields of the header (`bytes` holds at least [`HEADER_LEN`] bytes; a version 2 header that
+    /// does not fit is too short), with the checks that need nothing but the header.
     fn parse_fields(bytes: &[u8]) -> Result<Header, FormatError> {
         let u16_at = |o: usize| u16::from_le_bytes([bytes[o], bytes[o + 1]]);
         let u32_at = |o: usize| u32::from_le_bytes(bytes[o..o + 4].try_into().unwrap());
@@ -156,7 +204,7 @@ impl Header {
             return Err(FormatError::BadMagic { found: bytes[0..4].try_into().unwrap() });
         }
         let version = u16_at(4);
-        if version != VERSION {
+        if !(1..=LATEST_VERSION).contains(&version) {
             return Err(FormatError::UnsupportedVersion { found: version });
         }
         let flags = u16_at(6);
@@ -167,10 +215,25 @@ impl Header {
         if !(1..=16).contains(&quant_bits) {
             return Err(bad("quant_bits", quant_bits as u64, "must be 1..=16"));
         }
-        if bytes[9..16].iter().any(|&x| x != 0) {
+        let window_bits = bytes[9];
+        if version == 1 && window_bits != 0 || bytes[10..16].iter().any(|&x| x != 0) {
+            return Err(bad("reserved", 0, "reserved header bytes must be zero"));
+        }
+        if version >= 2 && !(1..=crate::positions::MAX_WINDOW_BITS).contains(&window_bits) {
+            return Err(bad("window_bits", window_bits as u64, "must be 1..=24"));
+        }
+        let v2 = version >= 2;
+        if v2 && bytes.len() < HEADER_LEN_V2 {
+            return Err(FormatError::TooShort { len: bytes.len() });
+        }
+        if v2 && bytes[108..112].iter().any(|&x| x != 0) {
             return Err(bad("reserved", 0, "reserved header bytes must be zero"));
         }
         let h = Header {
+            version,
+            window_bits,
+            vertex_bits: if v2 { u64_at(96) } else { 0 },
+            override_count: if v2 { u32_at(104) } else { 0 },
             flags,
             quant_bits,
             bbox_min: [f64_at(16), f64_at(24), f64_at(32)],
@@ -194,6 +257,15 @@ impl Header {
         }
         if h.isolated_vertices > h.vertex_count {
             return Err(bad("isolated_vertices", h.isolated_vertices as u64, "more than vertex_count"));
+        }
+        if h.version >= 2 {
+            if h.override_count > h.vertex_count {
+                return Err(bad("override_count", h.override_count as u64, "more than vertex_count"));
+            }
+            let (lo, hi) = crate::positions::section_bounds(&h);
+            if h.vertex_bits < lo || h.vertex_bits > hi {
+                return Err(bad("vertex_bits", h.vertex_bits, "outside what vertex_count records can take"));
+            }
         }
         Ok(h)
     }
@@ -241,7 +313,7 @@ pub enum FormatError {
     #[error("bad magic {found:02x?} at byte 0, expected \"CDEB\"")]
     /// The magic bytes are `found`.
     BadMagic { found: [u8; 4] },
-    #[error("unsupported stream version {found} at byte 4 (this build reads version {VERSION})")]
+    #[error("unsupported stream version {found} at byte 4 (this build reads versions 1 to {LATEST_VERSION})")]
     /// Version `found` is not this crate's.
     UnsupportedVersion { found: u16 },
     #[error("header field {field} = {value}: {reason}")]
@@ -250,6 +322,10 @@ pub enum FormatError {
     #[error("stream is {actual} bytes but its header implies {expected}")]
     /// The stream's length `actual` is not the `expected` one the header gives.
     LengthMismatch { actual: u64, expected: u64 },
+    #[error("vertex {vertex} at bit {bit} of its section: {reason}")]
+    /// A version 2 vertex or override section is malformed at `bit` (from the section's start), in the
+    /// record of `vertex` (an override's index when its id is unreadable).
+    BadVertex { vertex: u32, bit: u64, reason: &'static str },
     #[error("integrity check failed: stored CRC-32 {stored:08x}, computed {computed:08x}")]
     /// The `stored` CRC-32 is not the `computed` one.
     CrcMismatch { stored: u32, computed: u32 },

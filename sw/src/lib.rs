@@ -15,6 +15,7 @@ pub mod frontier;
 pub mod generate;
 pub mod io;
 pub mod mesh;
+pub mod positions;
 pub mod verify;
 
 pub use command::{Command, Opcode};

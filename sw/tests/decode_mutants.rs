@@ -76,6 +76,10 @@ impl S {
             max_frontier: max as u32,
             isolated_vertices: self.isolated,
             command_bits,
+            version: 1,
+            window_bits: 0,
+            vertex_bits: 0,
+            override_count: 0,
         }
     }
     fn bytes_with(&self, patch: impl FnOnce(&mut Header)) -> Vec<u8> {

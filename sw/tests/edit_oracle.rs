@@ -75,10 +75,22 @@ fn compare(name: &str, s: &Session, g: &GenericEditor, step: f64) -> Result<(), 
 
 /// Runs a random script on both editors and checks them after every op, after undo and finalize.
 fn run(name: &str, mesh: &Mesh, seed: u64, ops: usize, opts: EditOptions) -> Result<usize, String> {
-    run_checked(name, mesh, seed, ops, opts, 1)
+    run_checked(name, mesh, seed, ops, opts, 1, 1)
 }
 
-/// As `run`, comparing the full meshes every `every` ops (and at the end).
+/// As `run`, on a stream of format `version`.
+fn run_version(
+    name: &str,
+    mesh: &Mesh,
+    seed: u64,
+    ops: usize,
+    opts: EditOptions,
+    version: u16,
+) -> Result<usize, String> {
+    run_checked(name, mesh, seed, ops, opts, 1, version)
+}
+
+/// As `run`, comparing the full meshes every `every` ops (and at the end), on a stream of format `version`.
 fn run_checked(
     name: &str,
     mesh: &Mesh,
@@ -86,8 +98,10 @@ fn run_checked(
     ops: usize,
     opts: EditOptions,
     every: usize,
+    version: u16,
 ) -> Result<usize, String> {
-    let enc = compress(mesh, &EncodeOptions::default()).map_err(|e| e.to_string())?;
+    let eopts = EncodeOptions { format_version: version, ..EncodeOptions::default() };
+    let enc = compress(mesh, &eopts).map_err(|e| e.to_string())?;
     let dec = decode_all(&enc.bytes).map_err(|e| e.to_string())?;
     let mut s = Session::open(&enc.bytes, opts).map_err(|e| e.to_string())?;
     let h = *s.header();
@@ -120,6 +134,8 @@ fn run_checked(
     let (fin, map) = s.clone().finalize().map_err(|e| e.to_string())?;
     let fd = decode_all(&fin).map_err(|e| e.to_string())?;
     assert!(!fd.stats.histogram.is_empty());
+    assert_eq!(sw::Header::parse(&fin).unwrap().version, version, "{name}: finalize keeps the format version");
+    assert_eq!(sw::Header::parse(&fin).unwrap().override_count, 0, "{name}: finalize folds the overrides");
     let want = triangle_multiset(g.live_triangles().into_iter().map(|t| t.map(|v| map[v as usize] as u32)));
     if triangle_multiset(fd.mesh.triangles.iter().copied()) != want {
         return Err(format!("{name}: finalized stream differs from the oracle"));
@@ -147,9 +163,11 @@ fn cde_matches_generic_on_generated_meshes() {
         for size in [3u32, 6, 12] {
             let mesh = generate::by_name(name, size, k as u64).unwrap();
             for thresh in [None, Some(0.3)] {
-                let opts = EditOptions { recompress_threshold: thresh, cross_check: true, ..Default::default() };
-                total +=
-                    run(&format!("{name}/{size}/{thresh:?}"), &mesh, size as u64 * 31 + k as u64, 60, opts).unwrap();
+                for version in [1, 2] {
+                    let opts = EditOptions { recompress_threshold: thresh, cross_check: true, ..Default::default() };
+                    let name = format!("{name}/{size}/{thresh:?}/v{version}");
+                    total += run_version(&name, &mesh, size as u64 * 31 + k as u64, 60, opts, version).unwrap();
+                }
             }
         }
     }
@@ -161,12 +179,12 @@ proptest! {
     // PROPTEST_CASES overrides the default count (for long runs).
     #![proptest_config(ProptestConfig { cases: std::env::var("PROPTEST_CASES").ok().and_then(|s| s.parse().ok()).unwrap_or(48), ..ProptestConfig::default() })]
     #[test]
-    fn cde_matches_generic_under_proptest(kind in 0usize..5, size in 2u32..10, seed in any::<u64>(), k in 1usize..40, fine in 1usize..5, recompress in any::<bool>()) {
+    fn cde_matches_generic_under_proptest(kind in 0usize..5, size in 2u32..10, seed in any::<u64>(), k in 1usize..40, fine in 1usize..5, recompress in any::<bool>(), version in 1u16..=2) {
         let name = generate::GENERATORS[kind];
         let mesh = generate::by_name(name, size, seed).unwrap();
         // Location-map entries every k * fine commands, fine resume points every k.
         let opts = EditOptions { map_interval: k * fine, jump_interval: k, recompress_threshold: recompress.then_some(0.25), cross_check: true, ..Default::default() };
-        run(name, &mesh, seed, 40, opts).map_err(TestCaseError::fail)?;
+        run_version(name, &mesh, seed, 40, opts, version).map_err(TestCaseError::fail)?;
     }
 }
 
@@ -203,8 +221,11 @@ fn cde_matches_generic_on_real_meshes() {
             ..Default::default()
         };
         let name = path.file_name().unwrap().to_string_lossy().to_string();
-        total +=
-            run_checked(&name, &mesh, k as u64, if big { 120 } else { 80 }, opts, if big { 40 } else { 1 }).unwrap();
+        for version in [1, 2] {
+            let (ops, every) = if big { (120, 40) } else { (80, 1) };
+            total +=
+                run_checked(&format!("{name}/v{version}"), &mesh, k as u64, ops, opts.clone(), every, version).unwrap();
+        }
     }
     eprintln!("{total} primitives applied on {} real meshes", files.len());
     assert!(total > 1000);
@@ -222,9 +243,11 @@ fn regression_jump_undo_after_recompression() {
 fn paper_method_matches_generic() {
     for name in ["torus_holes", "soup", "grid"] {
         let mesh = generate::by_name(name, 10, 7).unwrap();
-        let opts =
-            EditOptions { locate: sw::edit::Locate::Paper, recompress_threshold: Some(0.3), ..Default::default() };
-        run(&format!("paper/{name}"), &mesh, 99, 80, opts).unwrap();
+        for version in [1, 2] {
+            let opts =
+                EditOptions { locate: sw::edit::Locate::Paper, recompress_threshold: Some(0.3), ..Default::default() };
+            run_version(&format!("paper/{name}/v{version}"), &mesh, 99, 80, opts, version).unwrap();
+        }
     }
 }
 

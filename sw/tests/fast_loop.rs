@@ -73,6 +73,9 @@ fn valid_streams_decode_identically() {
                 max_frontier: [3, 5, 12, 64, usize::MAX][rng.below(5) as usize],
                 status_bits: rng.below(2) == 1,
                 keep_unreferenced: rng.below(2) == 1,
+                // Both versions: the command stream sits at a different offset in version 2.
+                format_version: 1 + rng.below(2) as u16,
+                window_bits: 1 + rng.below(24) as u8,
             };
             let Ok(enc) = compress(&m, &opts) else { continue };
             assert_eq!(same(&enc.bytes, "valid"), Some(true));

@@ -72,11 +72,14 @@ fn bad_magic_is_rejected() {
 #[test]
 fn future_and_past_versions_are_rejected() {
     for s in all_samples() {
-        let v = u16::from_le_bytes([s.bytes[4], s.bytes[5]]);
-        for bad in [v + 1, v.wrapping_sub(1), u16::MAX] {
+        assert_eq!(u16::from_le_bytes([s.bytes[4], s.bytes[5]]), 1);
+        for bad in [0, sw::format::LATEST_VERSION + 1, u16::MAX] {
             let b = patch(&s.bytes, 4, &bad.to_le_bytes());
             assert_eq!(Decoder::new(&b).err(), Some(FormatError::UnsupportedVersion { found: bad }), "{}", s.name);
         }
+        // A version 1 stream read as version 2 has no window and the wrong layout: a header error.
+        let b = patch(&s.bytes, 4, &2u16.to_le_bytes());
+        assert!(matches!(Decoder::new(&b), Err(FormatError::BadHeader { .. })), "{}", s.name);
     }
 }
 

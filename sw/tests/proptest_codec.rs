@@ -38,15 +38,38 @@ fn damaged_regular() -> impl Strategy<Value = Mesh> {
     })
 }
 
-fn check(mesh: &Mesh, quant_bits: u8, max_frontier: usize, status_bits: bool) -> Result<(), TestCaseError> {
+/// Round trip in format version 1, then version 2 (with `window_bits`, and colours when `colours`):
+/// version 2 decodes to exactly what version 1 does.
+fn check(
+    mesh: &Mesh,
+    quant_bits: u8,
+    max_frontier: usize,
+    status_bits: bool,
+    window_bits: u8,
+    colours: bool,
+) -> Result<(), TestCaseError> {
+    let mut mesh = mesh.clone();
+    if colours {
+        let mut rng = generate::SplitMix64(mesh.positions.len() as u64);
+        mesh.colors =
+            Some((0..mesh.positions.len()).map(|_| [rng.next_u64() as u8, rng.next_u64() as u8, 7]).collect());
+    }
+    let mesh = &mesh;
     let keep_unreferenced = max_frontier % 2 == 1;
-    let opts = EncodeOptions { quant_bits, max_frontier, status_bits, keep_unreferenced };
+    let opts = EncodeOptions { quant_bits, max_frontier, status_bits, keep_unreferenced, ..Default::default() };
     let enc = compress(mesh, &opts).map_err(|e| TestCaseError::fail(e.to_string()))?;
     prop_assert!(enc.stats.max_frontier <= max_frontier);
     let dec = decode_all(&enc.bytes).map_err(|e| TestCaseError::fail(e.to_string()))?;
     sw::verify::check_round_trip(mesh, &enc, &dec, quant_bits).map_err(TestCaseError::fail)?;
     // Determinism: the same input gives the same bytes.
     prop_assert_eq!(compress(mesh, &opts).unwrap().bytes, enc.bytes);
+    let opts2 = EncodeOptions { format_version: 2, window_bits, ..opts };
+    let enc2 = compress(mesh, &opts2).map_err(|e| TestCaseError::fail(e.to_string()))?;
+    let dec2 = decode_all(&enc2.bytes).map_err(|e| TestCaseError::fail(e.to_string()))?;
+    prop_assert_eq!(&dec2.mesh, &dec.mesh);
+    prop_assert_eq!(&dec2.faces, &dec.faces);
+    prop_assert_eq!(&enc2.index_map, &enc.index_map);
+    prop_assert_eq!(compress(mesh, &opts2).unwrap().bytes, enc2.bytes);
     Ok(())
 }
 
@@ -54,12 +77,12 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
 
     #[test]
-    fn random_soups_round_trip(mesh in soup(), q in 1u8..=16, maxf in 3usize..40, status in any::<bool>()) {
-        check(&mesh, q, maxf, status)?;
+    fn random_soups_round_trip(mesh in soup(), q in 1u8..=16, maxf in 3usize..40, status in any::<bool>(), window in 1u8..=24, colours in any::<bool>()) {
+        check(&mesh, q, maxf, status, window, colours)?;
     }
 
     #[test]
-    fn damaged_regular_meshes_round_trip(mesh in damaged_regular(), q in 1u8..=16, maxf in prop_oneof![3usize..20, Just(1usize << 20)], status in any::<bool>()) {
-        check(&mesh, q, maxf, status)?;
+    fn damaged_regular_meshes_round_trip(mesh in damaged_regular(), q in 1u8..=16, maxf in prop_oneof![3usize..20, Just(1usize << 20)], status in any::<bool>(), window in prop_oneof![1u8..=4, Just(12u8)], colours in any::<bool>()) {
+        check(&mesh, q, maxf, status, window, colours)?;
     }
 }

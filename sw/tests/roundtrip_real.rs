@@ -13,6 +13,21 @@ fn every_real_mesh_round_trips() {
             let enc = compress(&loaded.mesh, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
             let dec = decode_all(&enc.bytes).unwrap_or_else(|e| panic!("{name}: {e}"));
             sw::verify::check_round_trip(&loaded.mesh, &enc, &dec, 16).unwrap_or_else(|e| panic!("{name}: {e}"));
+            // Version 2, with the default window and a tiny one (most predictions fall back): exactly
+            // what version 1 decodes to.
+            for window_bits in [sw::positions::DEFAULT_WINDOW_BITS, 2] {
+                let o2 = EncodeOptions { format_version: 2, window_bits, ..opts.clone() };
+                let enc2 = compress(&loaded.mesh, &o2).unwrap_or_else(|e| panic!("{name}: {e}"));
+                let dec2 = decode_all(&enc2.bytes).unwrap_or_else(|e| panic!("{name} v2: {e}"));
+                assert!(
+                    dec2.mesh == dec.mesh && dec2.faces == dec.faces,
+                    "{name}: v2 (window 2^{window_bits}) decodes differently"
+                );
+                // Beyond the 16 more header bytes, a block header costs less than the bits it saves.
+                if window_bits == sw::positions::DEFAULT_WINDOW_BITS && dec.mesh.positions.len() >= 256 {
+                    assert!(enc2.bytes.len() < enc.bytes.len(), "{name}: v2 larger than v1");
+                }
+            }
             if !status_bits {
                 let s = &enc.stats;
                 eprintln!(

@@ -3,7 +3,7 @@
 //! forged header) costs at most the input cap (`--max-input-mib`) in memory.
 //!
 //! - A stream's header comes first: its magic and fields are checked after the first
-//!   [`sw::format::HEADER_LEN`] bytes, and the read stops at the length the header declares plus
+//!   [`sw::format::MAX_HEADER_LEN`] bytes, and the read stops at the length the header declares plus
 //!   [`STREAM_SLACK`] bytes (so the decoder still names trailing data).
 //! - Text inputs (edit scripts, hardware configs) have their own small caps.
 //! - Mesh inputs go through `sw::io::read_mesh_from`, which sniffs the format and applies the cap.
@@ -13,7 +13,7 @@ use std::io::{self, Read};
 use std::path::Path;
 
 use indicatif::{ProgressBar, ProgressStyle};
-use sw::format::HEADER_LEN;
+use sw::format::MAX_HEADER_LEN;
 
 /// Bytes read past a stream's declared length before the read gives up: enough for the decoder to
 /// report the trailing data, bounded whatever follows.
@@ -116,7 +116,7 @@ pub fn read_stream(path: &Path, check: StreamCheck, cap: u64) -> Result<Vec<u8>,
     let pb = bar(path, len);
     let mut buf = Vec::with_capacity(len.min(cap).min(1 << 30) as usize);
     let r = (|| {
-        read_up_to(&mut file, &mut buf, HEADER_LEN as u64, &pb).map_err(|e| e.to_string())?;
+        read_up_to(&mut file, &mut buf, MAX_HEADER_LEN as u64, &pb).map_err(|e| e.to_string())?;
         let limit = match sw::Header::declared_len(&buf) {
             Ok(declared) => {
                 if declared > cap {
@@ -128,7 +128,7 @@ pub fn read_stream(path: &Path, check: StreamCheck, cap: u64) -> Result<Vec<u8>,
                 declared + STREAM_SLACK
             }
             // A short file: the decoders say it is too short.
-            Err(_) if (buf.len() as u64) < HEADER_LEN as u64 => return Ok(()),
+            Err(sw::FormatError::TooShort { .. }) => return Ok(()),
             Err(e) => match check {
                 StreamCheck::Header => return Err(format!("not a cde stream: {e}")),
                 StreamCheck::Lenient => STREAM_SLACK,

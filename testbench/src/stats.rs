@@ -38,6 +38,13 @@ pub struct StreamReport {
     pub colours: bool,
     pub vertex_array_bytes: u64,
     pub command_bytes: u64,
+    /// The stream's format version (1 or 2).
+    pub format_version: u16,
+    /// Bytes of the vertex array (version 1) or vertex section (version 2) per vertex record, colours
+    /// included (0 without vertices).
+    pub position_bytes_per_vertex: f64,
+    /// Version 2: move-vertex override records after the command stream (0 in version 1).
+    pub override_records: u32,
     /// Commands per opcode name ("NEW", "CLOSE_RIGHT", ...), only opcodes that occur.
     pub histogram: BTreeMap<String, u64>,
     /// Face commands with their status bit set, per opcode name.
@@ -74,6 +81,13 @@ impl StreamReport {
             colours: header.colours(),
             vertex_array_bytes: header.vertex_array_bytes(),
             command_bytes: header.command_bytes(),
+            format_version: header.version,
+            position_bytes_per_vertex: if s.vertices == 0 {
+                0.0
+            } else {
+                header.vertex_array_bytes() as f64 / s.vertices as f64
+            },
+            override_records: header.override_count,
             histogram: by_name(&s.histogram),
             deleted_histogram: by_name(&s.deleted_histogram),
         }
@@ -87,8 +101,17 @@ impl StreamReport {
         };
         let _ = writeln!(o, "{name}");
         row(&mut o, "stream bytes", self.bytes.to_string());
-        row(&mut o, "  vertex array", format!("{} bytes", self.vertex_array_bytes));
+        let vname = if self.format_version >= 2 { "  vertex section" } else { "  vertex array" };
+        row(
+            &mut o,
+            vname,
+            format!("{} bytes, {:.2} per vertex", self.vertex_array_bytes, self.position_bytes_per_vertex),
+        );
         row(&mut o, "  commands", format!("{} bytes", self.command_bytes));
+        if self.override_records > 0 {
+            row(&mut o, "  overrides", format!("{} moved vertices", self.override_records));
+        }
+        row(&mut o, "format version", self.format_version.to_string());
         row(&mut o, "vertices", self.vertices.to_string());
         let tri = if self.deleted_triangles > 0 {
             format!("{} ({} live, {} deleted)", self.triangles, self.live_triangles, self.deleted_triangles)

@@ -14,8 +14,12 @@ pub(super) enum Undo {
     Deleted { bits: Vec<u64>, faces: Vec<[u32; 3]>, epoch: u32 },
     /// A face appended by add-face: its status bit, valid in `epoch`.
     Added { bit: u64, face: [u32; 3], epoch: u32 },
-    /// A vertex record before a move.
+    /// A vertex record before a move (version 1).
     Moved { v: u32, record: ([u32; 3], u16) },
+    /// A version 2 move: the vertex's override before it (`prev`, None when it had none), valid in
+    /// `epoch`, and its position before the move (`before`; filled in by a recompression, which folds
+    /// the override into the vertex section).
+    Overridden { v: u32, prev: Option<[u32; 3]>, before: Option<[u32; 3]>, epoch: u32 },
 }
 
 pub(super) fn is_degenerate(t: [u32; 3]) -> bool {
@@ -92,7 +96,7 @@ impl Session {
 
     /// Writes a header field range and updates the CRC.
     pub(super) fn set_header(&mut self, h: Header) {
-        let nb = h.to_bytes();
+        let nb = h.to_vec();
         for (i, &b) in nb.iter().enumerate() {
             let x = self.bytes[i] ^ b;
             if x != 0 {
@@ -257,9 +261,13 @@ impl Session {
         if nh.triangle_count == u32::MAX || nh.stream_len().is_none() {
             return Err(corrupt("stream too large to append to"));
         }
+        // Version 2's override section follows the command stream: it moves along.
+        let overrides = self.bytes[h.override_offset()..self.bytes.len() - CRC_LEN].to_vec();
         self.set_header(nh);
         self.bytes.truncate(first);
         self.bytes.extend_from_slice(&tail);
+        debug_assert_eq!(self.bytes.len(), nh.override_offset());
+        self.bytes.extend_from_slice(&overrides);
         self.bytes.extend_from_slice(&[0; CRC_LEN]);
         // The prefix CRC now extends over the bytes before the new END.
         let new_prefix = coff + (new_end / 8) as usize;
@@ -297,9 +305,51 @@ impl Session {
             return Err(EditError::OutsideBox { x: to[0], y: to[1], z: to[2], min: h.bbox_min, max });
         }
         let q = [0, 1, 2].map(|i| format::quantize(to[i], h.bbox_min[i], step, h.quant_bits));
+        if h.version >= 2 {
+            // The coded position predicts other vertices: it stays, and an override record says where
+            // the vertex is now.
+            let prev = self.set_override(s, Some(q));
+            self.undo.push(Undo::Overridden { v, prev, before: prev, epoch: self.epoch });
+            return Ok(());
+        }
         let old = self.record(s);
         self.write_record(s, (q, old.1));
         self.undo.push(Undo::Moved { v, record: old });
+        Ok(())
+    }
+
+    /// Sets (or, with None, removes) the override of stream vertex `s` and rewrites the override section;
+    /// returns the override it had.
+    pub(super) fn set_override(&mut self, s: u32, q: Option<[u32; 3]>) -> Option<[u32; 3]> {
+        use crate::positions::Override;
+        let prev = match (self.overrides.binary_search_by_key(&s, |o| o.id), q) {
+            (Ok(k), Some(q)) => Some(std::mem::replace(&mut self.overrides[k].q, q)),
+            (Ok(k), None) => Some(self.overrides.remove(k).q),
+            (Err(k), Some(q)) => {
+                self.overrides.insert(k, Override { id: s, q });
+                None
+            }
+            (Err(_), None) => None,
+        };
+        let nh = Header { override_count: self.overrides.len() as u32, ..self.header };
+        self.set_header(nh);
+        self.bytes.truncate(nh.override_offset());
+        self.bytes.extend_from_slice(&crate::positions::encode_overrides(&nh, &self.overrides));
+        self.bytes.extend_from_slice(&[0; CRC_LEN]);
+        self.retail();
+        self.write_crc();
+        prev
+    }
+
+    /// Reads a version 2 stream's override section into the session.
+    pub(super) fn load_overrides(&mut self) -> Result<(), crate::format::StreamError> {
+        let h = self.header;
+        self.overrides = if h.version >= 2 {
+            let o = h.override_offset();
+            crate::positions::decode_overrides(&h, &self.bytes[o..o + h.override_bytes() as usize])?
+        } else {
+            Vec::new()
+        };
         Ok(())
     }
 
@@ -370,6 +420,15 @@ impl Session {
             Undo::Moved { v, record } => {
                 let s = self.stream_id(v)?;
                 self.write_record(s, record);
+            }
+            Undo::Overridden { v, prev, before, epoch } => {
+                let s = self.stream_id(v)?;
+                if epoch == self.epoch {
+                    self.set_override(s, prev);
+                } else {
+                    let q = before.ok_or_else(|| corrupt("a move's earlier position was not kept"))?;
+                    self.set_override(s, Some(q));
+                }
             }
         }
         Ok(true)

@@ -39,7 +39,7 @@ pub(super) fn with_status_bits(bytes: &[u8]) -> Result<Vec<u8>, StreamError> {
     }
     let ctx = CodeContext { status_bits: false, vertex_id_bits: h.vertex_id_bits() };
     let out_ctx = CodeContext { status_bits: true, ..ctx };
-    let cmds = &bytes[h.command_offset()..bytes.len() - CRC_LEN];
+    let cmds = &bytes[h.command_offset()..h.override_offset()];
     // Validate the whole stream with the golden decoder first, then re-serialize command by command.
     while d.step()? != Event::Finished {}
     let mut r = crate::bits::BitReader::new(cmds, h.command_bits);
@@ -54,14 +54,17 @@ pub(super) fn with_status_bits(bytes: &[u8]) -> Result<Vec<u8>, StreamError> {
     }
     let (cbytes, cbits) = w.finish();
     let nh = Header { flags: h.flags | FLAG_STATUS_BITS, command_bits: cbits, ..h };
-    Ok(assemble(&nh, &bytes[h.vertex_array_offset()..h.command_offset()], &cbytes))
+    let overrides = &bytes[h.override_offset()..bytes.len() - CRC_LEN];
+    Ok(assemble(&nh, &bytes[h.vertex_array_offset()..h.command_offset()], &cbytes, overrides))
 }
 
-pub(super) fn assemble(h: &Header, varray: &[u8], cmds: &[u8]) -> Vec<u8> {
-    let mut out = Vec::with_capacity(format::HEADER_LEN + varray.len() + cmds.len() + CRC_LEN);
-    out.extend_from_slice(&h.to_bytes());
+/// A stream from its sections (the override section is empty in version 1).
+pub(super) fn assemble(h: &Header, varray: &[u8], cmds: &[u8], overrides: &[u8]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(h.header_len() + varray.len() + cmds.len() + overrides.len() + CRC_LEN);
+    out.extend_from_slice(&h.to_vec());
     out.extend_from_slice(varray);
     out.extend_from_slice(cmds);
+    out.extend_from_slice(overrides);
     let crc = format::stream_crc(&out);
     out.extend_from_slice(&crc.to_le_bytes());
     out

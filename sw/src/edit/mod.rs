@@ -161,6 +161,8 @@ pub struct Session {
     deleted_faces: u64,
     epoch: u32,
     undo: Vec<Undo>,
+    /// Version 2: the override records (moved vertices), sorted by stream id, as the stream holds them.
+    overrides: Vec<crate::positions::Override>,
     /// A frontier buffer kept between resumes.
     spare: DummyBuffer,
     jump: JumpScratch,
@@ -202,11 +204,13 @@ impl Session {
             deleted_faces: 0,
             epoch: 0,
             undo: Vec::new(),
+            overrides: Vec::new(),
             spare: DummyBuffer::new(),
             jump: JumpScratch::default(),
             stats: SessionStats::default(),
         };
         s.index()?;
+        s.load_overrides()?;
         Ok(s)
     }
 

@@ -52,6 +52,28 @@ impl Session {
         Ok(())
     }
 
+    /// Gives this epoch's version 2 move records the position each vertex had before its move, which a
+    /// recompression folds away.
+    pub(super) fn resolve_undo_moves(&mut self) -> Result<(), EditError> {
+        let epoch = self.epoch;
+        let needed =
+            self.undo.iter().any(|u| matches!(u, Undo::Overridden { epoch: e, before: None, .. } if *e == epoch));
+        if !needed {
+            return Ok(());
+        }
+        let (values, _) = crate::decode::version2_values(&self.bytes)?;
+        let to_stream = self.to_stream.clone();
+        for u in &mut self.undo {
+            if let Undo::Overridden { v, before: b @ None, epoch: e, .. } = u {
+                if *e == epoch {
+                    let s = to_stream.as_ref().map_or(*v, |m| m[*v as usize]) as usize;
+                    *b = Some([values[s][0], values[s][1], values[s][2]]);
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Decodes the live mesh with session vertex ids (faceless vertices included).
     pub fn live_mesh(&self) -> Result<Mesh, EditError> {
         let d = decode_all(&self.bytes)?;
@@ -72,6 +94,7 @@ impl Session {
     /// Recompresses the live mesh on the same quantization grid, keeping session vertex ids.
     pub fn recompress(&mut self) -> Result<(), EditError> {
         self.resolve_undo_faces()?;
+        self.resolve_undo_moves()?;
         let mesh = self.live_mesh()?;
         let enc = self.encode_on_grid(&mesh, true, true)?;
         // Stream id of each session vertex.
@@ -88,6 +111,7 @@ impl Session {
         self.epoch += 1;
         self.stats.recompressions += 1;
         self.index().map_err(EditError::Stream)?;
+        self.load_overrides().map_err(EditError::Stream)?;
         Ok(())
     }
 
@@ -104,6 +128,10 @@ impl Session {
             max_frontier: (h.max_frontier as usize).max(1 << 20),
             status_bits,
             keep_unreferenced: keep,
+            // The same version: a recompression folds a version 2 stream's overrides back into its
+            // vertex section.
+            format_version: h.version,
+            window_bits: if h.version >= 2 { h.window_bits } else { crate::positions::DEFAULT_WINDOW_BITS },
         };
         crate::encode::compress_on_grid(mesh, &opts, Some((h.bbox_min, h.bbox_max))).map_err(corrupt)
     }

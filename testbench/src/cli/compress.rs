@@ -34,6 +34,13 @@ pub struct Args {
     /// Accept a mesh without faces (an empty stream); refused otherwise.
     #[arg(long)]
     allow_empty: bool,
+    /// Stream format version: 1 (raw 16-bit vertex records, what every tool reads) or 2 (predicted
+    /// vertex section, about half the bytes; docs/format.md §6).
+    #[arg(long, default_value_t = sw::format::VERSION, value_name = "1|2", value_parser = clap::value_parser!(u16).range(1..=2))]
+    format_version: u16,
+    /// Version 2: predictions reach back at most 2^N vertices (the decoder's position window RAM).
+    #[arg(long, default_value_t = sw::positions::DEFAULT_WINDOW_BITS, value_name = "N", value_parser = clap::value_parser!(u8).range(1..=24))]
+    window_bits: u8,
     /// Print the summary as one JSON object (keys below, a public interface) instead of text.
     #[arg(long)]
     json: bool,
@@ -63,6 +70,9 @@ struct Summary {
     forced_nulls: u64,
     quant_bits: u8,
     status_bits: bool,
+    format_version: u16,
+    /// Bytes of the vertex array or section per vertex.
+    position_bytes_per_vertex: f64,
     /// The in-process encode alone (`sw::compress`: no file reading or writing), seconds.
     encode_seconds: f64,
     /// triangles / encode_seconds, in M triangles/s.
@@ -87,8 +97,14 @@ pub fn run(a: Args) -> Result<ExitCode> {
         Some(n) => usize::try_from(n).unwrap_or(usize::MAX),
         None => EncodeOptions::default().max_frontier,
     };
-    let opts =
-        EncodeOptions { quant_bits: a.quant_bits, max_frontier, status_bits: a.status_bits, ..Default::default() };
+    let opts = EncodeOptions {
+        quant_bits: a.quant_bits,
+        max_frontier,
+        status_bits: a.status_bits,
+        format_version: a.format_version,
+        window_bits: a.window_bits,
+        ..Default::default()
+    };
     let (input, output, index_map) = (a.input.as_path(), a.output.as_path(), a.index_map.as_deref());
     check_paths(
         &[(Some(input), "the input")],
@@ -141,6 +157,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
             forced_nulls: s.forced_nulls as u64,
             quant_bits: opts.quant_bits,
             status_bits: opts.status_bits,
+            format_version: header.version,
+            position_bytes_per_vertex: per_vertex(header.vertex_array_bytes(), s.vertices as u64),
             encode_seconds: secs,
             encode_mtri_per_s: if secs > 0.0 { s.triangles as f64 / secs / 1e6 } else { 0.0 },
         };
@@ -155,6 +173,15 @@ pub fn run(a: Args) -> Result<ExitCode> {
     }
     say!("  encode time    {}", ms(encode_time));
     Ok(ExitCode::SUCCESS)
+}
+
+/// Bytes per vertex (0 without vertices).
+fn per_vertex(bytes: u64, vertices: u64) -> f64 {
+    if vertices == 0 {
+        0.0
+    } else {
+        bytes as f64 / vertices as f64
+    }
 }
 
 /// What the reader and the compressor's clean-up did with the input.
@@ -191,9 +218,12 @@ fn print_stream(enc: &Encoded, header: &Header, opts: &EncodeOptions, unlimited_
         plural(s.components as u64, "component")
     );
     say!(
-        "  size           {} bytes (vertex array {}, commands {}), {} commands",
+        "  size           {} bytes (format version {}: vertex {} {} = {:.2} B/vertex, commands {}), {} commands",
         enc.bytes.len(),
+        header.version,
+        if header.version >= 2 { "section" } else { "array" },
         header.vertex_array_bytes(),
+        per_vertex(header.vertex_array_bytes(), s.vertices as u64),
         header.command_bytes(),
         s.commands
     );
