@@ -53,6 +53,20 @@ pub struct Config {
     pub vertex_before_triangle: bool,
     /// Cycles without any progress after which the watchdog fires (>= 1024).
     pub watchdog_idle_cycles: u64,
+    /// Format version 2: the vertex channel's window RAM holds the last `2^vertex_window_bits` records
+    /// (1 ..= 24); a stream declaring a larger window is refused.
+    #[serde(default = "default_window_bits")]
+    pub vertex_window_bits: u32,
+    /// Format version 2: override-section word FIFO depth (words, 2 ..= 1024).
+    #[serde(default = "default_ovr_fifo_words")]
+    pub ovr_fifo_words: u32,
+}
+
+fn default_window_bits() -> u32 {
+    12
+}
+fn default_ovr_fifo_words() -> u32 {
+    4
 }
 
 impl Default for Config {
@@ -68,6 +82,8 @@ impl Default for Config {
             vtx_out_fifo: 8,
             vertex_before_triangle: true,
             watchdog_idle_cycles: 1 << 20,
+            vertex_window_bits: default_window_bits(),
+            ovr_fifo_words: default_ovr_fifo_words(),
         }
     }
 }
@@ -144,6 +160,13 @@ impl Config {
         check("out_fifo", self.out_fifo as u64, (2..=1024).contains(&self.out_fifo), "2 ..= 1024")?;
         check("vtx_out_fifo", self.vtx_out_fifo as u64, (2..=1024).contains(&self.vtx_out_fifo), "2 ..= 1024")?;
         check("watchdog_idle_cycles", self.watchdog_idle_cycles, self.watchdog_idle_cycles >= 1024, ">= 1024")?;
+        check(
+            "vertex_window_bits",
+            self.vertex_window_bits as u64,
+            (1..=24).contains(&self.vertex_window_bits),
+            "1 ..= 24",
+        )?;
+        check("ovr_fifo_words", self.ovr_fifo_words as u64, (2..=1024).contains(&self.ovr_fifo_words), "2 ..= 1024")?;
         Ok(())
     }
 }

@@ -65,6 +65,8 @@ impl Control {
             n.err = set(code, 0, 0, detail);
         } else if let Some((code, cmd, bit, d)) = i.fc.error {
             n.err = set(code, cmd, bit, d);
+        } else if let Some((code, d)) = i.vtx.error {
+            n.err = set(code, i.fc_cmds, i.dec_pos, d);
         } else if n.idle > i.watchdog_idle_cycles || n.charged > i.budget {
             n.err = set(ErrorCode::Watchdog, i.fc_cmds, i.dec_pos, n.charged);
         } else if i.fc_ended {
@@ -78,7 +80,8 @@ impl Control {
                         && i.ofifo_empty
                         && !i.asm.emit
                         && i.vtx_delivered == h.vertex_count as u64
-                        && i.vtx_fifo_count == 0;
+                        && i.vtx_fifo_count == 0
+                        && !i.vtx.busy;
                 }
             }
         }

@@ -86,6 +86,8 @@ impl CrcUnit {
                 (lo - base, hi - base)
             };
             match r.stream {
+                // The command stream's words carry the same bytes.
+                StreamId::Override => {}
                 StreamId::Header => {
                     let (a, b) = clip(0, 96);
                     n.v = update_word(n.v, r.data, a, b);

@@ -98,6 +98,14 @@ pub struct Fetch {
     pub vtx_next: u64,
     /// Vertex stream: end word address (exclusive).
     pub vtx_end: u64,
+    /// Override stream (version 2): next word address.
+    pub ovr_next: u64,
+    /// Override stream: end word address (exclusive).
+    pub ovr_end: u64,
+    /// Override-stream requests in flight (its FIFO's credit).
+    pub in_flight_ovr: u32,
+    /// The last grant went to the override stream (round-robin state, with `rr_vtx`).
+    pub rr_ovr: bool,
     /// Requests in flight, all streams.
     pub in_flight: u32,
     /// Command-stream requests in flight (its FIFO's credit).
@@ -115,6 +123,16 @@ impl Fetch {
         Fetch { hdr_end: 96 / word_bytes as u64, rr_vtx: true, ..Default::default() }
     }
 
+    /// The header stream's end: 96 bytes, 112 once HDR has seen a version 2 header.
+    #[inline]
+    fn hdr_end(&self, i: &FetchIn) -> u64 {
+        if i.hdr_more {
+            self.hdr_end.max(112 / i.word_bytes as u64)
+        } else {
+            self.hdr_end
+        }
+    }
+
     /// Phase A: the request issued this cycle, if any (credit and round-robin).
     #[inline]
     pub fn comb(&self, i: &FetchIn) -> FetchOut {
@@ -127,7 +145,7 @@ impl Fetch {
         if i.halted || self.in_flight >= i.max_outstanding {
             return None;
         }
-        if self.hdr_next < self.hdr_end {
+        if self.hdr_next < self.hdr_end(i) {
             return Some(MemReq { stream: StreamId::Header, addr: self.hdr_next });
         }
         if !self.started {
@@ -135,16 +153,26 @@ impl Fetch {
         }
         let cmd_ok = self.cmd_next < self.cmd_end && i.cfifo_count + self.in_flight_cmd < i.cmd_fifo_words;
         let vtx_ok = self.vtx_next < self.vtx_end && i.vfifo_count + self.in_flight_vtx < i.vtx_fifo_words;
-        let pick_vtx = match (cmd_ok, vtx_ok) {
-            (false, false) => return None,
-            (true, false) => false,
-            (false, true) => true,
-            (true, true) => !self.rr_vtx,
-        };
-        Some(if pick_vtx {
-            MemReq { stream: StreamId::Vertex, addr: self.vtx_next }
+        let ovr_ok = self.ovr_next < self.ovr_end && i.rfifo_count + self.in_flight_ovr < i.ovr_fifo_words;
+        // Round robin: after the command stream the vertex stream, then the override stream, then the
+        // command stream again (with no override stream, the command and vertex streams alternate).
+        let order = if self.rr_ovr {
+            [StreamId::Command, StreamId::Vertex, StreamId::Override]
+        } else if self.rr_vtx {
+            [StreamId::Override, StreamId::Command, StreamId::Vertex]
         } else {
-            MemReq { stream: StreamId::Command, addr: self.cmd_next }
+            [StreamId::Vertex, StreamId::Override, StreamId::Command]
+        };
+        let pick = order.into_iter().find(|s| match s {
+            StreamId::Command => cmd_ok,
+            StreamId::Vertex => vtx_ok,
+            StreamId::Override => ovr_ok,
+            StreamId::Header => false,
+        })?;
+        Some(match pick {
+            StreamId::Vertex => MemReq { stream: StreamId::Vertex, addr: self.vtx_next },
+            StreamId::Override => MemReq { stream: StreamId::Override, addr: self.ovr_next },
+            _ => MemReq { stream: StreamId::Command, addr: self.cmd_next },
         })
     }
 
@@ -156,11 +184,16 @@ impl Fetch {
         if !self.started {
             if let Some(h) = i.hdr {
                 let wb = i.word_bytes as u64;
+                // The vertex stream starts at byte 96 in both versions (the CRC's engine V takes a
+                // version 2 header's last 16 bytes from it).
+                let ovr_end = h.len - 4;
                 n.setup = Some(StreamSetup {
                     vtx_next: 96 / wb,
                     vtx_end: if h.cmd_off > 96 { h.cmd_off.div_ceil(wb) } else { 96 / wb },
                     cmd_next: h.cmd_off / wb,
                     cmd_end: h.len.div_ceil(wb),
+                    ovr_next: h.ovr_off / wb,
+                    ovr_end: if h.override_count > 0 { ovr_end.div_ceil(wb) } else { h.ovr_off / wb },
                 });
             }
         }
@@ -176,6 +209,8 @@ impl Fetch {
             self.vtx_end = s.vtx_end;
             self.cmd_next = s.cmd_next;
             self.cmd_end = s.cmd_end;
+            self.ovr_next = s.ovr_next;
+            self.ovr_end = s.ovr_end;
         }
         if let Some(stream) = n.issued {
             self.in_flight += 1;
@@ -185,11 +220,19 @@ impl Fetch {
                     self.cmd_next += 1;
                     self.in_flight_cmd += 1;
                     self.rr_vtx = false;
+                    self.rr_ovr = false;
                 }
                 StreamId::Vertex => {
                     self.vtx_next += 1;
                     self.in_flight_vtx += 1;
                     self.rr_vtx = true;
+                    self.rr_ovr = false;
+                }
+                StreamId::Override => {
+                    self.ovr_next += 1;
+                    self.in_flight_ovr += 1;
+                    self.rr_vtx = false;
+                    self.rr_ovr = true;
                 }
             }
         }
@@ -198,6 +241,7 @@ impl Fetch {
             match stream {
                 StreamId::Command => self.in_flight_cmd -= 1,
                 StreamId::Vertex => self.in_flight_vtx -= 1,
+                StreamId::Override => self.in_flight_ovr -= 1,
                 StreamId::Header => {}
             }
         }
@@ -215,6 +259,10 @@ pub struct StreamSetup {
     pub cmd_next: u64,
     /// Command stream: end word address (exclusive).
     pub cmd_end: u64,
+    /// Override stream: first word address.
+    pub ovr_next: u64,
+    /// Override stream: end word address (exclusive; empty without overrides).
+    pub ovr_end: u64,
 }
 
 /// The fetch unit's next state as the events of the cycle: the streams set up, the request issued

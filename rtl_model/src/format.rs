@@ -1,8 +1,16 @@
 //! docs/format.md as constants and pure functions, shared by the stages and the stream builder: the
 //! header layout constants, the OLD id width, the REF payload tables and the CRC-32. A leaf module.
 
-/// Header length in bytes.
+/// Header length in bytes (format version 1, and the part every version shares).
 pub const HEADER_LEN: u64 = 96;
+/// Format version 2's header length in bytes.
+pub const HEADER_LEN_V2: u64 = 112;
+/// Version 2: vertex records per block of the vertex section.
+pub const BLOCK: u32 = 16;
+/// Version 2: bits of a channel's residual width in a block header.
+pub const WIDTH_BITS: u32 = 5;
+/// Version 2: the largest `window_bits` a stream may declare.
+pub const MAX_WINDOW_BITS: u8 = 24;
 /// Length of the stored CRC-32 at the end of the stream.
 pub const CRC_LEN: u64 = 4;
 /// Header flag: every face command carries a status bit (STATUS_BITS).

@@ -21,6 +21,7 @@ pub mod ports;
 pub mod probe;
 pub mod stream;
 pub mod types;
+pub mod vsection;
 
 pub use config::{Config, ConfigError};
 pub use model::{simulate, Model, RunResult, STAGES};

@@ -77,6 +77,8 @@ pub struct Model {
     pub(crate) crc: CrcUnit,
     pub(crate) cfifo: WordFifo,
     pub(crate) vfifo: WordFifo,
+    /// Version 2's override-stream word FIFO.
+    pub(crate) rfifo: WordFifo,
     pub(crate) dec: Decoder,
     pub(crate) cmdq: CmdQueue,
     pub(crate) fc: FrontierCtl,
@@ -92,8 +94,8 @@ pub struct Model {
 }
 
 /// The stages, for evaluation-order experiments (`clock_in_order`).
-pub const STAGES: [&str; 12] =
-    ["mem", "fetch", "hdr", "crc", "cfifo", "vfifo", "dec", "cmdq", "fc", "asm", "out", "vtx"];
+pub const STAGES: [&str; 13] =
+    ["mem", "fetch", "hdr", "crc", "cfifo", "vfifo", "rfifo", "dec", "cmdq", "fc", "asm", "out", "vtx"];
 
 impl Model {
     /// A model in its reset state. The configuration must be valid ([`Config::validate`]).
@@ -107,13 +109,14 @@ impl Model {
             crc: CrcUnit::default(),
             cfifo: WordFifo::new(c.cmd_fifo_words, StreamId::Command),
             vfifo: WordFifo::new(c.vtx_fifo_words, StreamId::Vertex),
+            rfifo: WordFifo::new(c.ovr_fifo_words, StreamId::Override),
             dec: Decoder::default(),
             cmdq: CmdQueue::default(),
             fc: FrontierCtl::default(),
             fram: FrontierRam::new(c.frontier.depth),
             asm: Assembly::default(),
             ofifo: TriFifo::new(c.out_fifo),
-            vtx: VertexChannel::new(c.vtx_out_fifo),
+            vtx: VertexChannel::new(c.vtx_out_fifo, c.vertex_window_bits),
             ctl: Control::default(),
             scratch: None,
             cycle: Cycle(0),
@@ -181,10 +184,13 @@ impl Model {
             hdr: c.hdr,
             cfifo_count: self.cfifo.len(),
             vfifo_count: self.vfifo.len(),
+            rfifo_count: self.rfifo.len(),
+            hdr_more: self.hdr.more(),
             word_bytes: self.cfg.mem.word_bytes,
             max_outstanding: self.cfg.mem.max_outstanding,
             cmd_fifo_words: self.cfg.cmd_fifo_words,
             vtx_fifo_words: self.cfg.vtx_fifo_words,
+            ovr_fifo_words: self.cfg.ovr_fifo_words,
         }
     }
     #[inline]
@@ -195,6 +201,7 @@ impl Model {
             word_bytes: self.cfg.mem.word_bytes,
             depth: self.cfg.frontier.depth,
             read_latency: self.cfg.mem.read_latency,
+            window_bits: self.cfg.vertex_window_bits,
         }
     }
     #[inline]
@@ -219,7 +226,8 @@ impl Model {
             cmd: self.cmdq.get(0),
             cmd_next: self.cmdq.get(1),
             ram_q: &self.fram.q,
-            asm_ready: self.asm.ready(asm),
+            // Version 2: a face also needs room for its introductions at the vertex channel.
+            asm_ready: self.asm.ready(asm) && self.vtx.intro_room(c.hdr),
             cfg: &self.cfg.frontier,
         }
     }
@@ -243,8 +251,15 @@ impl Model {
             halted: c.halted,
             vtx_ready: inp.vtx_ready,
             vfifo: self.vfifo.front_ref(),
+            rfifo: self.rfifo.front_ref(),
+            intro: None,
             word_bytes: self.cfg.mem.word_bytes,
         }
+    }
+    /// VTX's inputs at the clock edge: FC's face of this cycle as well.
+    #[inline]
+    fn vtx_edge_in<'a>(vtx_in: &VtxIn<'a>, w: &'a Wires) -> VtxIn<'a> {
+        VtxIn { intro: w.fc.out.tri.as_ref(), ..*vtx_in }
     }
     #[inline]
     /// CTL's inputs; they borrow only HDR's registers and the wires, so that CTL can commit while
@@ -319,7 +334,7 @@ impl Model {
         let fc = self.fc.next(&w.fc);
         let asm = self.asm.next(&asm_in, &AsmEdgeIn { load: w.fc.out.tri.as_ref() });
         let out = self.ofifo.next(&w.out, &OfifoEdgeIn { push: self.asm.emitted(&w.asm) });
-        let vtx = self.vtx.next(&vtx_in, &w.vtx);
+        let vtx = self.vtx.next(&Self::vtx_edge_in(&vtx_in, w), &w.vtx);
         let ctl_in = self.ctl_in(self.hdr.out(), w);
         let ctl = self.ctl.next(&ctl_in);
         // Phase C (CTL first: its counters add the increments its inputs show).
@@ -334,6 +349,7 @@ impl Model {
         }
         self.cfifo.commit_push(&Self::fifo_in(w, w.dec.take));
         self.vfifo.commit_push(&Self::fifo_in(w, w.vtx.take));
+        self.rfifo.commit_push(&Self::fifo_in(w, w.vtx.take_ovr));
         self.dec.commit(dec);
         self.cmdq.commit_push(&Self::cmdq_in(w));
         self.fc.commit(fc);
@@ -399,6 +415,7 @@ impl Model {
         let w = self.comb_in_order(inp, order_a);
         let c = self.common();
         let (mut n_mem, mut n_fetch, mut n_hdr, mut n_crc, mut n_cf, mut n_vf) = (None, None, None, None, None, None);
+        let mut n_rf = None;
         let (mut n_dec, mut n_q, mut n_fc, mut n_asm, mut n_out, mut n_vtx) = (None, None, None, None, None, None);
         for &s in order_b {
             match STAGES[s] {
@@ -408,12 +425,13 @@ impl Model {
                 "crc" => n_crc = Some(self.crc.next(&self.crc_in(&w, &c))),
                 "cfifo" => n_cf = Some(self.cfifo.next(&Self::fifo_in(&w, w.dec.take))),
                 "vfifo" => n_vf = Some(self.vfifo.next(&Self::fifo_in(&w, w.vtx.take))),
+                "rfifo" => n_rf = Some(self.rfifo.next(&Self::fifo_in(&w, w.vtx.take_ovr))),
                 "dec" => n_dec = Some(self.dec.next(&self.dec_in(&c), &w.dec)),
                 "cmdq" => n_q = Some(self.cmdq.next(&Self::cmdq_in(&w))),
                 "fc" => n_fc = Some(self.fc.next(&w.fc)),
                 "asm" => n_asm = Some(self.asm.next(&self.asm_in(), &AsmEdgeIn { load: w.fc.out.tri.as_ref() })),
                 "out" => n_out = Some(self.ofifo.next(&w.out, &OfifoEdgeIn { push: self.asm.emitted(&w.asm) })),
-                "vtx" => n_vtx = Some(self.vtx.next(&self.vtx_in(&w.inp, &c), &w.vtx)),
+                "vtx" => n_vtx = Some(self.vtx.next(&Self::vtx_edge_in(&self.vtx_in(&w.inp, &c), &w), &w.vtx)),
                 _ => unreachable!(),
             }
         }
@@ -432,6 +450,7 @@ impl Model {
         }
         self.cfifo.commit(n_cf.expect(e));
         self.vfifo.commit(n_vf.expect(e));
+        self.rfifo.commit(n_rf.expect(e));
         self.dec.commit(n_dec.expect(e));
         self.cmdq.commit(n_q.expect(e));
         self.fc.commit(n_fc.expect(e));

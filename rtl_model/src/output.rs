@@ -1,9 +1,10 @@
 //! Triangle assembly (the status-bit filter), the triangle output FIFO and the vertex channel.
 
 use crate::bits::{wrap, BitBuf};
-use crate::ports::{AsmEdgeIn, AsmIn, OfifoEdgeIn, OfifoIn, VtxIn};
+use crate::ports::{AsmEdgeIn, AsmIn, Hdr, OfifoEdgeIn, OfifoIn, VtxIn, Word};
 pub use crate::ports::{AsmOut, OutPort, VtxOut};
-use crate::types::{Triangle, VertexRecord};
+use crate::types::{Op, Triangle, VertexRecord};
+pub use crate::vsection::{V2Step, V2Unpacker};
 
 /// Triangle assembly: one register behind the execute stage. A live face moves on into the output
 /// FIFO; a deleted one (status bit set) is dropped here and counted as suppressed.
@@ -164,9 +165,12 @@ impl TriFifo {
 }
 
 /// The vertex channel: unpacks the vertex array (fetched on its own stream) one record a cycle into its
-/// output FIFO, whose read side is the model's vertex port (`vtx.valid` / `vtx.ready`).
+/// output FIFO, whose read side is the model's vertex port (`vtx.valid` / `vtx.ready`). A version 2
+/// stream's records go through the [`V2Unpacker`] (predictions, overrides).
 #[derive(Clone, Debug)]
 pub struct VertexChannel {
+    /// Version 2's unpacker.
+    pub v2: V2Unpacker,
     /// The unpacker's 256-bit aligner (vertex-array bits, MSB first).
     pub buf: BitBuf,
     /// Records unpacked.
@@ -188,12 +192,20 @@ pub struct VtxNext {
     load_bits: u32,
     /// The head record was delivered.
     pop: bool,
+    /// Version 2: the unpacker's step, the face whose introductions it takes, the override record
+    /// parsed and the override word loaded.
+    step: Option<V2Step>,
+    intro: Option<Triangle>,
+    parsed: Option<(u32, u32, [u32; 3])>,
+    ovr_load: (u128, u32),
 }
 
 impl VertexChannel {
-    /// A channel with an output FIFO of `cap` records.
-    pub fn new(cap: u32) -> VertexChannel {
+    /// A channel with an output FIFO of `cap` records and a version 2 window RAM of
+    /// `2^window_bits` records.
+    pub fn new(cap: u32, window_bits: u32) -> VertexChannel {
         VertexChannel {
+            v2: V2Unpacker::new(window_bits),
             buf: BitBuf::default(),
             produced: 0,
             delivered: 0,
@@ -221,6 +233,9 @@ impl VertexChannel {
     pub fn comb(&self, i: &VtxIn) -> VtxOut {
         let mut o = VtxOut::default();
         let Some(h) = i.hdr else { return o };
+        if h.v2() {
+            return self.comb_v2(i, h);
+        }
         if i.halted || (self.produced == h.vertex_count && self.len == 0 && i.vfifo.is_none()) {
             return o;
         }
@@ -245,27 +260,95 @@ impl VertexChannel {
         }
         o
     }
+    /// Version 2's phase A: the unpacker's step, the words taken, the vertex port.
+    fn comb_v2(&self, i: &VtxIn, h: &Hdr) -> VtxOut {
+        let mut o = VtxOut::default();
+        if i.halted {
+            return o;
+        }
+        let room = self.len < self.fifo.len() as u32;
+        let (step, parsed, error) = self.v2.comb(h, &self.buf, self.produced, room);
+        o.busy = self.v2.busy(h, self.produced);
+        if error.is_some() {
+            o.error = error;
+            return o;
+        }
+        let used = step.map_or(0, |s| s.0.consume);
+        if let Some((s, r)) = step {
+            o.v2 = Some(s);
+            o.record = Some(r);
+        }
+        o.ovr_parse = parsed;
+        if i.vfifo.is_some() && self.buf.len() - used <= BitBuf::CAP - 128 {
+            o.take = true;
+        }
+        let oused = parsed.map_or(0, |p| p.0);
+        if i.rfifo.is_some() && self.v2.obuf.len() - oused <= BitBuf::CAP - 128 {
+            o.take_ovr = true;
+        }
+        if self.len > 0 {
+            o.valid = true;
+            o.fire = i.vtx_ready;
+        }
+        o
+    }
+
+    /// `vtx.intro_room`: the introduction FIFO can take a face's (always, in version 1).
+    #[inline]
+    pub fn intro_room(&self, h: Option<&Hdr>) -> bool {
+        !h.is_some_and(|h| h.v2()) || self.v2.intro_room()
+    }
+
+    /// The word's bytes in `[from, to)`, MSB-aligned, and how many bits they are.
+    #[inline]
+    fn window_of(word: Option<&Word>, wb: u32, from: u64, to: u64) -> (u128, u32) {
+        let Some(&(addr, data)) = word else { return (0, 0) };
+        let wb = wb as u64;
+        let base = addr * wb;
+        let lo = base.max(from);
+        let hi = (base + wb).min(to);
+        if hi > lo {
+            (data << (8 * (lo - base) as u32), ((hi - lo) * 8) as u32)
+        } else {
+            (0, 0)
+        }
+    }
+
     /// The next state, or None when nothing changes this cycle (the channel idles once the vertex
     /// array has been delivered).
     #[inline]
     pub fn next(&self, i: &VtxIn, o: &VtxOut) -> Option<VtxNext> {
-        if o.record.is_none() && !o.take && !o.fire {
+        let intro = match (i.hdr, i.intro) {
+            (Some(h), Some(t)) if h.v2() && matches!(t.op, Op::New | Op::Start) => Some(*t),
+            _ => None,
+        };
+        if o.record.is_none() && !o.take && !o.fire && !o.take_ovr && o.ovr_parse.is_none() && intro.is_none() {
             return None;
         }
-        let mut n = VtxNext { consume: 0, push: o.record, load: 0, load_bits: 0, pop: o.fire };
+        let mut n = VtxNext {
+            consume: 0,
+            push: o.record,
+            load: 0,
+            load_bits: 0,
+            pop: o.fire,
+            step: o.v2,
+            intro,
+            parsed: o.ovr_parse,
+            ovr_load: (0, 0),
+        };
         if o.record.is_some() {
-            n.consume = i.hdr.map_or(0, |h| h.record_bits);
+            n.consume = match o.v2 {
+                Some(s) => s.consume,
+                None => i.hdr.map_or(0, |h| h.record_bits),
+            };
         }
-        if o.take {
-            if let (Some(h), Some(&(addr, data))) = (i.hdr, i.vfifo) {
-                let wb = i.word_bytes as u64;
-                let base = addr * wb;
-                let lo = base.max(96);
-                let hi = (base + wb).min(h.cmd_off);
-                if hi > lo {
-                    n.load = data << (8 * (lo - base) as u32);
-                    n.load_bits = ((hi - lo) * 8) as u32;
-                }
+        if let Some(h) = i.hdr {
+            if o.take {
+                (n.load, n.load_bits) = Self::window_of(i.vfifo, i.word_bytes, h.vtx_off, h.cmd_off);
+            }
+            if o.take_ovr {
+                let end = h.ovr_off + (h.override_count as u64 * h.ovr_bits as u64).div_ceil(8);
+                n.ovr_load = Self::window_of(i.rfifo, i.word_bytes, h.ovr_off, end);
             }
         }
         Some(n)
@@ -275,6 +358,9 @@ impl VertexChannel {
     #[inline]
     pub fn commit(&mut self, n: Option<VtxNext>) {
         let Some(n) = n else { return };
+        if n.step.is_some() || n.intro.is_some() || n.parsed.is_some() || n.ovr_load.1 > 0 {
+            self.v2.commit(n.step.as_ref(), self.produced, n.intro.as_ref(), n.parsed, n.ovr_load);
+        }
         if n.push.is_some() {
             self.buf.consume(n.consume);
             self.produced += 1;

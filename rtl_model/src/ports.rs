@@ -30,8 +30,12 @@ pub enum StreamId {
     Header = 0,
     /// The command stream (`cmd_off .. len`, the CRC included).
     Command = 1,
-    /// The vertex array (`96 .. cmd_off`).
+    /// The vertex array (`96 .. cmd_off`; in version 2 the header's last 16 bytes, then the vertex
+    /// section).
     Vertex = 2,
+    /// Version 2: the override section (`ovr_off .. len - 4`), for the vertex channel only (the command
+    /// stream's words carry the same bytes to the CRC).
+    Override = 3,
 }
 
 /// A memory read request (one word).
@@ -60,6 +64,20 @@ pub type Word = (u64, u128);
 /// The parsed and checked header, with the values the stages derive from it.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Hdr {
+    /// Format version (1 or 2).
+    pub version: u16,
+    /// Version 2: predictions reach back `2^window_bits` records.
+    pub window_bits: u8,
+    /// Version 2: bits of the vertex section.
+    pub vertex_bits: u64,
+    /// Version 2: override records.
+    pub override_count: u32,
+    /// Byte offset of the vertex array (96) or section (112).
+    pub vtx_off: u64,
+    /// Byte offset of the override section (the command stream's end in version 1).
+    pub ovr_off: u64,
+    /// Bits of an override record: `id_bits + 3 * quant_bits`.
+    pub ovr_bits: u32,
     /// Header flags (`FLAG_STATUS_BITS`, `FLAG_COLOURS`).
     pub flags: u16,
     /// Bits per quantized coordinate (1..=16).
@@ -104,6 +122,11 @@ impl Hdr {
     #[inline]
     pub fn colours(&self) -> bool {
         self.flags & FLAG_COLOURS != 0
+    }
+    /// Format version 2: the predicted vertex section and the override section.
+    #[inline]
+    pub fn v2(&self) -> bool {
+        self.version >= 2
     }
 }
 
@@ -171,6 +194,10 @@ pub struct FetchIn<'a> {
     pub cfifo_count: u32,
     /// VFIFO: words held (`vfifo.count`).
     pub vfifo_count: u32,
+    /// RFIFO: words held (`rfifo.count`, the override stream's FIFO).
+    pub rfifo_count: u32,
+    /// HDR: `hdr.more`, a version 2 header needs its last 16 bytes fetched.
+    pub hdr_more: bool,
     /// Parameter `mem.word_bytes`.
     pub word_bytes: u32,
     /// Parameter `mem.max_outstanding`.
@@ -179,6 +206,8 @@ pub struct FetchIn<'a> {
     pub cmd_fifo_words: u32,
     /// Parameter `vtx_fifo_words`.
     pub vtx_fifo_words: u32,
+    /// Parameter `ovr_fifo_words`.
+    pub ovr_fifo_words: u32,
 }
 
 /// FETCH at the clock edge: the stream of the response MEM returns (its credit comes back).
@@ -208,6 +237,8 @@ pub struct HdrIn<'a> {
     pub depth: u32,
     /// Parameter `mem.read_latency` (the watchdog budget).
     pub read_latency: u32,
+    /// Parameter `vertex_window_bits` (the window RAM check).
+    pub window_bits: u32,
 }
 
 /// HDR's outputs (registered).
@@ -432,6 +463,11 @@ pub struct VtxIn<'a> {
     pub vtx_ready: bool,
     /// VFIFO: `vfifo.valid` and the front word.
     pub vfifo: Option<&'a Word>,
+    /// RFIFO: `rfifo.valid` and the front word (version 2's override stream).
+    pub rfifo: Option<&'a Word>,
+    /// FC: the face sent to the assembly register this cycle (version 2: a NEW or START introduces
+    /// vertices, whose predictions it names), sampled at the edge.
+    pub intro: Option<&'a crate::types::Triangle>,
     /// Parameter `mem.word_bytes`.
     pub word_bytes: u32,
 }
@@ -447,6 +483,16 @@ pub struct VtxOut {
     pub valid: bool,
     /// The head record transfers this cycle (`vtx.valid && vtx.ready`).
     pub fire: bool,
+    /// Version 2: `rfifo.pop`, the override unpacker takes the override FIFO's front word.
+    pub take_ovr: bool,
+    /// Version 2: the step the vertex unpacker makes this cycle (block widths, residuals, override).
+    pub v2: Option<crate::output::V2Step>,
+    /// Version 2: an override record parsed this cycle: its bits and (id, coordinates).
+    pub ovr_parse: Option<(u32, u32, [u32; 3])>,
+    /// Version 2: `vtx.error`, a malformed vertex or override section (detail: the vertex or id).
+    pub error: Option<(crate::types::ErrorCode, u64)>,
+    /// Version 2: `vtx.busy`, override records or the section's end still to check.
+    pub busy: bool,
 }
 
 /// CTL's inputs (all sampled at the clock edge): the other stages' outputs and the registers the

@@ -174,6 +174,10 @@ pub enum ErrorCode {
     TrailingBits = 12,
     /// No progress for `watchdog_idle_cycles`, or the cycle budget derived from the stream length ran out.
     Watchdog = 13,
+    /// Format version 2: a malformed vertex or override section (a residual width beyond its channel, a
+    /// value off the grid, the section ending inside a record or bits left after it, override ids not
+    /// increasing or out of range; detail: the vertex index, or the override's id).
+    VertexInvalid = 14,
 }
 
 impl ErrorCode {
@@ -194,6 +198,7 @@ impl ErrorCode {
             ErrorCode::CountMismatch => "count_mismatch",
             ErrorCode::TrailingBits => "trailing_bits",
             ErrorCode::Watchdog => "watchdog",
+            ErrorCode::VertexInvalid => "vertex_invalid",
         }
     }
 }
@@ -232,6 +237,13 @@ pub enum HeaderCheck {
     MaxFrontier = 14,
     /// The stream length differs from the header's (the DMA descriptor's length).
     Length = 15,
+    /// Version 2: `window_bits` outside 1..=24, or beyond the hardware's window RAM
+    /// (`vertex_window_bits`).
+    Window = 16,
+    /// Version 2: `override_count` above `vertex_count`.
+    OverrideCount = 17,
+    /// Version 2: `vertex_bits` outside what `vertex_count` records can take.
+    VertexBits = 18,
 }
 
 /// The sticky error register.

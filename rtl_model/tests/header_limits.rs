@@ -38,8 +38,8 @@ impl H {
             command_bits: 20,
         }
     }
-    fn bytes(&self) -> [u8; 96] {
-        let mut b = [0u8; 96];
+    fn bytes(&self) -> [u8; 112] {
+        let mut b = [0u8; 112];
         b[0..4].copy_from_slice(b"CDEB");
         b[4..6].copy_from_slice(&1u16.to_le_bytes());
         b[6..8].copy_from_slice(&self.flags.to_le_bytes());
@@ -69,7 +69,7 @@ impl H {
         96 + (self.vertex_count as u64 * self.record_bits()).div_ceil(8) + self.command_bits.div_ceil(8) + 4
     }
     fn check_with(&self, depth: u32) -> Result<rtl_model::header::Hdr, (ErrorCode, u64)> {
-        check_header(&self.bytes(), self.len(), depth, 16, 8)
+        check_header(&self.bytes(), self.len(), depth, 16, 8, 12)
     }
     fn check(&self) -> Result<rtl_model::header::Hdr, (ErrorCode, u64)> {
         self.check_with(1 << 24)
@@ -225,16 +225,16 @@ fn stream_length_at_its_limits() {
     h.max_frontier = 0;
     h.command_bits = 0;
     assert_eq!(h.len(), 100);
-    assert!(check_header(&h.bytes(), 100, 4096, 16, 8).is_ok());
+    assert!(check_header(&h.bytes(), 100, 4096, 16, 8, 12).is_ok());
     assert_eq!(
-        check_header(&h.bytes(), 99, 4096, 16, 8).map(|_| ()),
+        check_header(&h.bytes(), 99, 4096, 16, 8, 12).map(|_| ()),
         Err((ErrorCode::HeaderInvalid, HeaderCheck::TooShort as u64))
     );
     let h = H::base();
     for d in [-1i64, 1] {
         let len = (h.len() as i64 + d) as u64;
         assert_eq!(
-            check_header(&h.bytes(), len, 4096, 16, 8).map(|_| ()),
+            check_header(&h.bytes(), len, 4096, 16, 8, 12).map(|_| ()),
             Err((ErrorCode::HeaderInvalid, HeaderCheck::Length as u64))
         );
     }
@@ -244,8 +244,8 @@ fn stream_length_at_its_limits() {
     h.vertex_count = 3;
     h.command_bits = 9;
     assert_eq!(h.len(), 96 + 2 + 2 + 4);
-    assert_eq!(check_header(&h.bytes(), 104, 4096, 16, 8).map(|x| x.cmd_off), Ok(98));
-    assert!(check_header(&h.bytes(), 103, 4096, 16, 8).is_err());
+    assert_eq!(check_header(&h.bytes(), 104, 4096, 16, 8, 12).map(|x| x.cmd_off), Ok(98));
+    assert!(check_header(&h.bytes(), 103, 4096, 16, 8, 12).is_err());
 }
 
 #[test]
@@ -265,7 +265,7 @@ fn watchdog_budget_is_the_documented_formula() {
                 h.max_frontier = 0;
             }
             let len = h.len();
-            let x = check_header(&h.bytes(), len, 4096, l, w).unwrap();
+            let x = check_header(&h.bytes(), len, 4096, l, w, 12).unwrap();
             let want =
                 65536 + 2 * (l as u64 + 4) * (len / w as u64 + 16) + 32 * h.command_bits + 2 * h.vertex_count as u64;
             assert_eq!(x.budget, want, "L {l} W {w} {h:?}");
@@ -275,5 +275,5 @@ fn watchdog_budget_is_the_documented_formula() {
     // Saturating, never wrapping.
     let mut h = H::base();
     h.command_bits = u64::MAX / 4;
-    assert_eq!(check_header(&h.bytes(), h.len(), 4096, 16, 8).unwrap().budget, u64::MAX);
+    assert_eq!(check_header(&h.bytes(), h.len(), 4096, 16, 8, 12).unwrap().budget, u64::MAX);
 }

@@ -170,12 +170,31 @@ fn bad(vertex: u32, bit: u64, reason: &'static str) -> FormatError {
 /// Decodes the vertex section (`bytes`, `h.vertex_bits` long) given the traversed vertices' predictors
 /// (a checked decode of the command stream made exactly `vertex_count - isolated_vertices` of them).
 pub fn decode_section(h: &Header, bytes: &[u8], preds: &[Predictor]) -> Result<Vec<Values>, FormatError> {
+    match decode_section_partial(h, bytes, preds) {
+        (v, None) => Ok(v),
+        (_, Some(e)) => Err(e),
+    }
+}
+
+/// [`decode_section`] that keeps the records decoded before an error (a hardware decoder delivers
+/// them before it stops).
+pub fn decode_section_partial(h: &Header, bytes: &[u8], preds: &[Predictor]) -> (Vec<Values>, Option<FormatError>) {
+    let mut out: Vec<Values> = Vec::with_capacity(h.vertex_count as usize);
+    let e = decode_section_into(h, bytes, preds, &mut out).err();
+    (out, e)
+}
+
+fn decode_section_into(
+    h: &Header,
+    bytes: &[u8],
+    preds: &[Predictor],
+    out: &mut Vec<Values>,
+) -> Result<(), FormatError> {
     let n = h.vertex_count as usize;
     let ch = channels(h);
     let window = 1u64 << h.window_bits;
     let maxv: [u32; 6] = std::array::from_fn(|c| if c < 3 { (1u32 << h.quant_bits) - 1 } else { 31 });
     let mut r = BitReader::new(bytes, h.vertex_bits);
-    let mut out: Vec<Values> = Vec::with_capacity(n);
     let cut = |i: usize, r: &BitReader| bad(i as u32, r.pos(), "the vertex section ends inside a record");
     for start in (0..n).step_by(BLOCK) {
         let end = (start + BLOCK).min(n);
@@ -190,7 +209,7 @@ pub fn decode_section(h: &Header, bytes: &[u8], preds: &[Predictor]) -> Result<V
         }
         for i in start..end {
             let at = r.pos();
-            let p = predict(preds.get(i).copied().unwrap_or(Predictor::Last), i, window, &out);
+            let p = predict(preds.get(i).copied().unwrap_or(Predictor::Last), i, window, out);
             let mut v = [0u32; 6];
             for c in 0..ch {
                 let wd = widths[c];
@@ -209,7 +228,7 @@ pub fn decode_section(h: &Header, bytes: &[u8], preds: &[Predictor]) -> Result<V
     if r.left() != 0 {
         return Err(bad(n as u32, r.pos(), "bits left over after the last vertex record"));
     }
-    Ok(out)
+    Ok(())
 }
 
 /// One record of the override section: vertex `id` decodes to position `q` instead of its coded one (its
@@ -241,9 +260,22 @@ pub fn encode_overrides(h: &Header, overrides: &[Override]) -> Vec<u8> {
 
 /// Reads the override section (`h.override_count` records).
 pub fn decode_overrides(h: &Header, bytes: &[u8]) -> Result<Vec<Override>, FormatError> {
+    match decode_overrides_partial(h, bytes) {
+        (v, None) => Ok(v),
+        (_, Some(e)) => Err(e),
+    }
+}
+
+/// [`decode_overrides`] that keeps the records before an error.
+pub fn decode_overrides_partial(h: &Header, bytes: &[u8]) -> (Vec<Override>, Option<FormatError>) {
+    let mut out: Vec<Override> = Vec::with_capacity(h.override_count as usize);
+    let e = decode_overrides_into(h, bytes, &mut out).err();
+    (out, e)
+}
+
+fn decode_overrides_into(h: &Header, bytes: &[u8], out: &mut Vec<Override>) -> Result<(), FormatError> {
     let n = h.override_count as usize;
     let mut r = BitReader::new(bytes, n as u64 * override_bits(h));
-    let mut out: Vec<Override> = Vec::with_capacity(n);
     for k in 0..n {
         let at = r.pos();
         let cut = |_| bad(k as u32, at, "the override section ends inside a record");
@@ -257,7 +289,7 @@ pub fn decode_overrides(h: &Header, bytes: &[u8]) -> Result<Vec<Override>, Forma
         }
         out.push(Override { id, q });
     }
-    Ok(out)
+    Ok(())
 }
 
 /// Values with the overrides applied.

@@ -51,6 +51,12 @@ pub enum GoldenEnd {
         bit: u64,
         message: String,
     },
+    /// Format version 2: the commands decode but the vertex or override section is malformed; the
+    /// model must stop with `vertex_invalid` (detail: the vertex, or the override's id).
+    Vertex {
+        vertex: u64,
+        message: String,
+    },
 }
 
 impl std::fmt::Display for GoldenEnd {
@@ -60,6 +66,7 @@ impl std::fmt::Display for GoldenEnd {
             GoldenEnd::Rejected(m) => write!(f, "rejected: {m}"),
             GoldenEnd::Integrity(m) => f.write_str(m),
             GoldenEnd::Command { command, bit, message } => write!(f, "command {command} at bit {bit}: {message}"),
+            GoldenEnd::Vertex { message, .. } => f.write_str(message),
         }
     }
 }
@@ -75,6 +82,10 @@ pub struct Golden {
     pub end: GoldenEnd,
     /// The header's max_frontier (0 when the header was rejected).
     pub max_frontier: u32,
+    /// Format version 2: the details (vertex, or override id) of the vertex-section and override-section
+    /// errors the golden decoder found; the model may stop at any of them (its vertex channel runs
+    /// beside the commands).
+    pub vertex_errors: Vec<u64>,
 }
 
 impl Golden {
@@ -100,6 +111,7 @@ impl Golden {
                 commands: Vec::new(),
                 end: GoldenEnd::Rejected(e.to_string()),
                 max_frontier: 0,
+                vertex_errors: Vec::new(),
             },
         }
     }
@@ -116,11 +128,14 @@ impl Golden {
             commands: Vec::new(),
             end: GoldenEnd::Decoded,
             max_frontier: h.max_frontier,
+            vertex_errors: Vec::new(),
         };
+        let mut intro = sw::positions::Introductions::default();
         loop {
             let bit = d.bit();
             match d.step() {
                 Ok(Event::Triangle { v, deleted, op, command, bit }) => {
+                    intro.face(op, v);
                     let t = Triangle { v, op: op_of(op), command, deleted };
                     if deleted {
                         g.suppressed.push(t);
@@ -162,6 +177,10 @@ impl Golden {
                 }
             }
         }
+        if h.version >= 2 {
+            g.vertices_v2(&h, bytes, intro.predictors());
+            return g;
+        }
         // The vertex channel streams the whole array whatever the commands do (a run that fails
         // delivers a prefix of it).
         {
@@ -172,6 +191,38 @@ impl Golden {
             }
         }
         g
+    }
+
+    /// Version 2's records: the section decoded with the faces' predictions up to its first error,
+    /// the override records before theirs applied. A run delivers a prefix of them.
+    fn vertices_v2(&mut self, h: &sw::Header, bytes: &[u8], preds: &[sw::positions::Predictor]) {
+        use sw::positions as pos;
+        let section = &bytes[h.vertex_array_offset()..h.command_offset()];
+        let (mut values, verr) = pos::decode_section_partial(h, section, preds);
+        let o = h.override_offset();
+        let (overrides, oerr) = pos::decode_overrides_partial(h, &bytes[o..o + h.override_bytes() as usize]);
+        let n = values.len();
+        for ov in overrides.iter().filter(|ov| (ov.id as usize) < n) {
+            values[ov.id as usize][..3].copy_from_slice(&ov.q);
+        }
+        self.vertices = values
+            .iter()
+            .enumerate()
+            .map(|(i, v)| {
+                let (q, colour) = pos::record_of_values(v);
+                VertexRecord { index: i as u32, q, colour: if h.colours() { colour } else { 0 } }
+            })
+            .collect();
+        let mut first = None;
+        for e in [verr, oerr].into_iter().flatten() {
+            if let sw::FormatError::BadVertex { vertex, .. } = e {
+                self.vertex_errors.push(vertex as u64);
+                first.get_or_insert((vertex as u64, e.to_string()));
+            }
+        }
+        if let (GoldenEnd::Decoded, Some((vertex, message))) = (&self.end, first) {
+            self.end = GoldenEnd::Vertex { vertex, message };
+        }
     }
 
     /// Bit offset of command `c`, when the golden decoder reached it.

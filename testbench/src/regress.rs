@@ -74,8 +74,16 @@ impl CaseCmd {
 #[serde(deny_unknown_fields)]
 pub enum Source {
     /// A mesh from `sw::generate` compressed with the default settings (and status bits, and a frontier
-    /// limit — the encoder's forced NULLs — if asked).
-    Mesh { generator: String, size: u32, seed: u64, status_bits: bool, max_frontier: Option<u32> },
+    /// limit — the encoder's forced NULLs — if asked; `format_version` 2 for docs/format.md section 6).
+    Mesh {
+        generator: String,
+        size: u32,
+        seed: u64,
+        status_bits: bool,
+        max_frontier: Option<u32>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        format_version: Option<u16>,
+    },
     /// Hand-written commands over `vertices` vertex records (a stream the encoder would not write).
     Commands { vertices: u32, status_bits: bool, max_frontier: Option<u32>, commands: Vec<CaseCmd> },
 }
@@ -86,6 +94,8 @@ pub enum Source {
 pub enum Damage {
     /// Flip bit `bit` of the command stream (MSB first), then recompute the CRC if `fix_crc`.
     FlipCommandBit { bit: u64, fix_crc: bool },
+    /// Flip bit `bit` of the vertex array or (version 2) section, CRC recomputed.
+    FlipVertexBit { bit: u64 },
     /// Set byte `at` of the stream, then recompute the CRC if `fix_crc`.
     SetByte { at: usize, value: u8, fix_crc: bool },
     /// Append bytes before the CRC (the header's lengths no longer match), CRC recomputed.
@@ -167,10 +177,14 @@ impl Case {
     /// Builds the case's stream: source, then edits, then damage. Pure.
     pub fn stream(&self) -> Result<Vec<u8>, String> {
         let mut bytes = match &self.source {
-            Source::Mesh { generator, size, seed, status_bits, max_frontier } => {
+            Source::Mesh { generator, size, seed, status_bits, max_frontier, format_version } => {
                 let mesh = sw::generate::by_name(generator, *size, *seed)
                     .ok_or_else(|| format!("unknown generator {generator}"))?;
-                let mut opts = sw::EncodeOptions { status_bits: *status_bits, ..Default::default() };
+                let mut opts = sw::EncodeOptions {
+                    status_bits: *status_bits,
+                    format_version: format_version.unwrap_or(1),
+                    ..Default::default()
+                };
                 if let Some(m) = max_frontier {
                     opts.max_frontier = *m as usize;
                 }
@@ -201,6 +215,15 @@ impl Case {
                     if fix {
                         fix_crc(&mut bytes);
                     }
+                }
+                Damage::FlipVertexBit { bit } => {
+                    let h = sw::Header::parse(&bytes).map_err(|e| format!("damage needs a header: {e}"))?;
+                    let at = h.vertex_array_offset() + (bit / 8) as usize;
+                    if at >= h.command_offset() {
+                        return Err(format!("vertex bit {bit} lies beyond the vertex section"));
+                    }
+                    bytes[at] ^= 0x80 >> (bit % 8);
+                    fix_crc(&mut bytes);
                 }
                 Damage::SetByte { at, value, fix_crc: fix } => {
                     let b = bytes.get_mut(at).ok_or_else(|| format!("byte {at} lies beyond the stream"))?;
@@ -244,9 +267,11 @@ impl Case {
                     let old_bytes = h.command_bits.div_ceil(8);
                     h.command_bits += bits;
                     let add = (h.command_bits.div_ceil(8) - old_bytes) as usize;
-                    let at = bytes.len() - 4;
+                    // Before a version 2 stream's override section (the CRC in version 1).
+                    let at = h.command_offset() + old_bytes as usize;
                     bytes.splice(at..at, std::iter::repeat_n(0u8, add));
-                    bytes[..sw::format::HEADER_LEN].copy_from_slice(&h.to_bytes());
+                    let head = h.to_vec();
+                    bytes[..head.len()].copy_from_slice(&head);
                     fix_crc(&mut bytes);
                 }
             }

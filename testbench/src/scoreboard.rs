@@ -181,16 +181,29 @@ impl<'g> Scoreboard<'g> {
                     self.fail(Channel::End, cycle, 0, None, expected, actual);
                 }
             }
+            GoldenEnd::Vertex { vertex, message } => match error {
+                Some(e) if e.code == ErrorCode::VertexInvalid && g.vertex_errors.contains(&e.detail) => {}
+                other => self.fail(
+                    Channel::End,
+                    cycle,
+                    0,
+                    None,
+                    format!("vertex_invalid at vertex {vertex} ({message})"),
+                    show_err(&other),
+                ),
+            },
             GoldenEnd::Rejected(msg) => match error {
                 Some(e) if matches!(e.code, ErrorCode::HeaderInvalid | ErrorCode::Integrity) => {}
                 other => self.fail(Channel::End, cycle, 0, None, format!("header error ({msg})"), show_err(&other)),
             },
             GoldenEnd::Integrity(msg) => match error {
                 Some(e) if e.code == ErrorCode::Integrity => {}
+                Some(e) if e.code == ErrorCode::VertexInvalid && g.vertex_errors.contains(&e.detail) => {}
                 other => self.fail(Channel::End, cycle, 0, None, format!("integrity error ({msg})"), show_err(&other)),
             },
             GoldenEnd::Command { command, message, .. } => match error {
-                Some(e) if e.command == *command => {}
+                Some(e) if e.code != ErrorCode::VertexInvalid && e.command == *command => {}
+                Some(e) if e.code == ErrorCode::VertexInvalid && g.vertex_errors.contains(&e.detail) => {}
                 other => self.fail(
                     Channel::End,
                     cycle,

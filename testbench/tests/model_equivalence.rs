@@ -35,8 +35,18 @@ fn golden(bytes: &[u8]) -> Golden {
             Event::Finished => break,
         }
     }
-    let n = d.header().vertex_count;
-    for i in 0..n {
+    let h = *d.header();
+    if h.version >= 2 {
+        // Version 2's records depend on the faces: the coded values, the overrides applied.
+        let (mut values, overrides) = sw::decode::version2_values(bytes).expect("golden decoder decodes the stream");
+        sw::positions::apply_overrides(&mut values, &overrides);
+        for (i, v) in values.iter().enumerate() {
+            let (q, colour) = sw::positions::record_of_values(v);
+            g.vertices.push(VertexRecord { index: i as u32, q, colour: if h.colours() { colour } else { 0 } });
+        }
+        return g;
+    }
+    for i in 0..h.vertex_count {
         let (q, colour) = d.vertex_record(i).expect("record in range");
         g.vertices.push(VertexRecord { index: i, q, colour });
     }
@@ -174,6 +184,29 @@ fn encoder_options_match_golden_decoder() {
                 EncodeOptions { quant_bits: 3, status_bits: true, keep_unreferenced: true, ..Default::default() },
                 EncodeOptions { max_frontier: 12, ..Default::default() },
                 EncodeOptions { max_frontier: 5, status_bits: true, quant_bits: 1, ..Default::default() },
+                // Format version 2: predictions through a window of 2 vertices (most fall back), and
+                // the default one with coarse quantization.
+                EncodeOptions {
+                    quant_bits: 11,
+                    keep_unreferenced: true,
+                    format_version: 2,
+                    window_bits: 1,
+                    ..Default::default()
+                },
+                EncodeOptions {
+                    quant_bits: 3,
+                    status_bits: true,
+                    keep_unreferenced: true,
+                    format_version: 2,
+                    ..Default::default()
+                },
+                EncodeOptions {
+                    max_frontier: 5,
+                    status_bits: true,
+                    format_version: 2,
+                    window_bits: 3,
+                    ..Default::default()
+                },
             ] {
                 let enc = sw::compress(m, &opts).expect("compress");
                 let h = Header::parse(&enc.bytes).unwrap();

@@ -83,6 +83,7 @@ fn the_scoreboard_reports_the_first_difference() {
             seed: 2,
             status_bits: true,
             max_frontier: None,
+            format_version: None,
         },
         edits: vec![],
         damage: vec![Damage::SetStatusBits { every: 5, offset: 0 }],

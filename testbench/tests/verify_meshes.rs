@@ -2,7 +2,8 @@
 //! ../shared/meshes, plain and after a random edit script of at least 200 primitives applied by the
 //! compression-domain editor, under every hardware config in traces/configs, with random back-pressure
 //! and memory jitter. A config whose RAM is shallower than a mesh's frontier gets the stream compressed
-//! for it (the encoder's frontier limit set to the RAM depth), as a user of that hardware would.
+//! for it (the encoder's frontier limit set to the RAM depth), as a user of that hardware would. Both
+//! format versions: version 2's edits include moved vertices (override records).
 
 use std::path::Path;
 use sw::edit::{EditOptions, Session};
@@ -33,11 +34,12 @@ fn every_mesh_plain_and_edited_on_every_config_passes_the_scoreboard() {
     for (i, path) in files.iter().enumerate() {
         let mesh = sw::io::read_mesh_file(path).unwrap().mesh;
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
-        for (ci, (cname, cfg)) in configs.iter().enumerate() {
-            let seed = (i * 16 + ci) as u64;
+        for ((ci, (cname, cfg)), version) in configs.iter().enumerate().flat_map(|c| [(c, 1u16), (c, 2)]) {
+            let seed = (i * 16 + ci) as u64 + 1000 * version as u64;
             let opts = sw::EncodeOptions {
                 status_bits: true,
                 max_frontier: cfg.frontier.depth as usize,
+                format_version: version,
                 ..Default::default()
             };
             let plain = sw::compress(&mesh, &sw::EncodeOptions { status_bits: false, ..opts.clone() }).unwrap();
@@ -55,7 +57,7 @@ fn every_mesh_plain_and_edited_on_every_config_passes_the_scoreboard() {
                 let g = Golden::decode(&bytes);
                 let stim = Stimulus::random(seed * 2 + (what == "edited") as u64);
                 let v = verify(cfg, &bytes, &g, &stim, false).unwrap();
-                assert!(v.passed(), "{name} {what} on {cname} (stimulus {stim:?}): {}", v.mismatch.unwrap());
+                assert!(v.passed(), "{name} v{version} {what} on {cname} (stimulus {stim:?}): {}", v.mismatch.unwrap());
                 runs += 1;
             }
         }

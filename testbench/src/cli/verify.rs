@@ -57,7 +57,7 @@ fn golden_rejects(g: &Golden) -> Option<&str> {
     match &g.end {
         GoldenEnd::Decoded => None,
         GoldenEnd::Rejected(m) | GoldenEnd::Integrity(m) => Some(m),
-        GoldenEnd::Command { message, .. } => Some(message),
+        GoldenEnd::Command { message, .. } | GoldenEnd::Vertex { message, .. } => Some(message),
     }
 }
 

@@ -85,6 +85,11 @@ pub fn case_workloads(cases_dir: &Path, configs_dir: &Path) -> Result<Vec<Worklo
         let case = Case::parse(&path, &text).map_err(|e| e.to_string())?;
         let config = case_config(&case, configs_dir).map_err(|e| e.to_string())?;
         let stream = case.stream().map_err(|e| format!("{}: {e}", path.display()))?;
+        if !rtl_reads(&stream) {
+            // Format version 2: the reference RTL does not read it yet (docs/rtl.md); the model's
+            // cases run in `cde regress`.
+            continue;
+        }
         v.push(Workload {
             name: path.file_name().unwrap_or_default().to_string_lossy().into_owned(),
             config_name: case.config.clone(),
@@ -94,6 +99,12 @@ pub fn case_workloads(cases_dir: &Path, configs_dir: &Path) -> Result<Vec<Worklo
         });
     }
     Ok(v)
+}
+
+/// Whether the reference RTL reads the stream: format version 1 (or a header too broken to say, which
+/// both sides must reject alike). Version 2 is the model's alone until the RTL follows it.
+pub fn rtl_reads(stream: &[u8]) -> bool {
+    !(stream.len() >= 6 && stream[..4] == *b"CDEB" && u16::from_le_bytes([stream[4], stream[5]]) == 2)
 }
 
 /// A soak run's workload (`soak::build_run`): a generated mesh, random edits, a random configuration

@@ -308,7 +308,7 @@ fn ops_listed(o: Op) {
 }
 
 /// Every code of the error register, `None` first (kept complete by `errors_listed`).
-pub const ERRORS: [ErrorCode; 14] = [
+pub const ERRORS: [ErrorCode; 15] = [
     ErrorCode::None,
     ErrorCode::HeaderInvalid,
     ErrorCode::Integrity,
@@ -323,6 +323,7 @@ pub const ERRORS: [ErrorCode; 14] = [
     ErrorCode::CountMismatch,
     ErrorCode::TrailingBits,
     ErrorCode::Watchdog,
+    ErrorCode::VertexInvalid,
 ];
 
 /// Does not compile when `ErrorCode` gains a variant: add it to `ERRORS` too.
@@ -331,7 +332,8 @@ fn errors_listed(e: ErrorCode) {
     use ErrorCode::*;
     match e {
         None | HeaderInvalid | Integrity | Truncated | MalformedCode | RefOutOfRange | FrontierOverflow
-        | FrontierUnderflow | VertexRange | Sequence | DegenerateSeed | CountMismatch | TrailingBits | Watchdog => {}
+        | FrontierUnderflow | VertexRange | Sequence | DegenerateSeed | CountMismatch | TrailingBits | Watchdog
+        | VertexInvalid => {}
     }
 }
 
