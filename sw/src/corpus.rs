@@ -1,4 +1,5 @@
-//! Locates the real test meshes: `$CDE_MESHES`, else `../shared/meshes` beside the workspace.
+//! Locates the real test meshes: `$CDE_MESHES`, else `../shared/meshes` beside the workspace; and
+//! the glTF files: `$CDE_GLTF`, else `gltf` beside the mesh directory (`../shared/gltf`).
 //! Under `CI=true` a missing set is an error; elsewhere callers may skip with a printed reason.
 
 use std::path::{Path, PathBuf};
@@ -63,5 +64,34 @@ pub fn mesh_path(rel: &str) -> Result<PathBuf, String> {
         Ok(p)
     } else {
         Err(format!("{} not found", p.display()))
+    }
+}
+
+/// The glTF test files' directory (`$CDE_GLTF`, else `gltf` beside the mesh directory, by default
+/// `../shared/gltf`), or why there is none.
+pub fn gltf_dir() -> Result<PathBuf, String> {
+    let dir = match (std::env::var_os("CDE_GLTF"), std::env::var_os("CDE_MESHES")) {
+        (Some(d), _) => PathBuf::from(d),
+        (None, Some(m)) => PathBuf::from(m).join("../gltf"),
+        (None, None) => Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/gltf"),
+    };
+    if dir.is_dir() {
+        Ok(dir)
+    } else {
+        Err(format!("glTF test files not found at {} (set CDE_GLTF)", dir.display()))
+    }
+}
+
+/// For tests: the glTF directory, or None after printing why it is skipped. Panics under `CI=true`.
+pub fn gltf_dir_or_skip(test: &str) -> Option<PathBuf> {
+    match gltf_dir() {
+        Ok(d) => Some(d),
+        Err(why) => {
+            if std::env::var("CI").as_deref() == Ok("true") {
+                panic!("{test}: {why}; CI=true requires the glTF test files");
+            }
+            eprintln!("{test}: skipped: {why}");
+            None
+        }
     }
 }

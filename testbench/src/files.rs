@@ -32,7 +32,7 @@ fn present<'a>(v: &[(Option<&'a Path>, &'a str)]) -> Vec<(&'a Path, &'a str)> {
     v.iter().filter_map(|&(p, r)| Some((p?, r))).collect()
 }
 
-/// Reads a mesh file (PLY, OBJ or OFF, optionally gzip), bounded by the input cap.
+/// Reads a mesh file (PLY, OBJ, OFF, glTF or GLB, optionally gzip), bounded by the input cap.
 pub fn load_mesh(path: &Path, allow_empty: bool) -> Result<LoadedMesh> {
     input::read_mesh(path, allow_empty).map_err(|e| cannot("read", path, e))
 }

@@ -47,7 +47,8 @@ pub fn read_mesh(path: &Path, allow_empty: bool) -> Result<sw::io::LoadedMesh, S
     let pb = bar(path, len);
     let name = path.to_string_lossy();
     let limits = sw::io::ReadLimits { max_bytes: cap(), allow_empty };
-    let r = sw::io::read_mesh_from(&name, pb.wrap_read(file), &limits);
+    // From the path: a .gltf's external buffers are read beside it, within the same cap.
+    let r = sw::io::read_mesh_from_path(path, pb.wrap_read(file), &limits);
     pb.finish_and_clear();
     r.map_err(|e| mesh_reason(&name, &e))
 }

@@ -26,9 +26,9 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Cmd {
-    /// Compress a mesh (PLY, OBJ or OFF, optionally .gz) into a BFT stream.
+    /// Compress a mesh (PLY, OBJ, OFF, glTF or GLB, optionally .gz) into a BFT stream.
     Compress(cli::compress::Args),
-    /// Decode a BFT stream into a mesh (.obj or .ply, optionally .gz), vertices in stream order.
+    /// Decode a BFT stream into a mesh (.obj, .ply, .glb or .gltf, optionally .gz), vertices in stream order.
     Decompress(cli::decompress::Args),
     /// Decode a BFT stream and report its statistics.
     Stats(cli::stats::Args),

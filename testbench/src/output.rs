@@ -153,32 +153,30 @@ pub fn commit_together(staged: Vec<Staged>) -> io::Result<()> {
     Ok(())
 }
 
-/// Writes a mesh atomically as binary PLY or ascii OBJ by `dest`'s extension (`.ply`, `.obj`,
-/// optionally `.gz`), through [`Staged`] like every other output (so stale temporaries are cleaned
-/// and special files refused here too).
+/// Writes a mesh atomically as binary PLY, ascii OBJ, GLB or glTF (an embedded buffer) by `dest`'s
+/// extension (`.ply`, `.obj`, `.glb`, `.gltf`, optionally `.gz`), through [`Staged`] like every other
+/// output (so stale temporaries are cleaned and special files refused here too).
 pub fn write_mesh(mesh: &sw::Mesh, dest: &Path) -> io::Result<()> {
     let name = dest.file_name().map(|n| n.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
     let (base, gz) = match name.strip_suffix(".gz") {
         Some(b) => (b, true),
         None => (name.as_str(), false),
     };
-    let ply = match base.rsplit_once('.') {
-        Some((_, "ply")) => true,
-        Some((_, "obj")) => false,
+    let writer: fn(&sw::Mesh, &mut &mut dyn Write) -> io::Result<()> = match base.rsplit_once('.') {
+        Some((_, "ply")) => |m, w| sw::io::write_ply(m, w),
+        Some((_, "obj")) => |m, w| sw::io::write_obj(m, w),
+        Some((_, "glb")) => |m, w| sw::io::write_glb(m, w),
+        Some((_, "gltf")) => |m, w| sw::io::write_gltf(m, w),
         _ => {
             return Err(io::Error::new(
                 io::ErrorKind::InvalidInput,
-                "can only write .ply or .obj (optionally with .gz)",
+                "can only write .ply, .obj, .glb or .gltf (optionally with .gz)",
             ))
         }
     };
     let write = |w: &mut dyn Write| -> io::Result<()> {
         let mut w = w;
-        if ply {
-            sw::io::write_ply(mesh, &mut w)
-        } else {
-            sw::io::write_obj(mesh, &mut w)
-        }
+        writer(mesh, &mut w)
     };
     write_atomic(dest, |out| {
         if gz {

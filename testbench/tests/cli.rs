@@ -534,3 +534,46 @@ fn measurement_keys_in_json() {
     assert!(s2["sim_cycles_per_s"].as_f64().unwrap() > 0.0);
     assert_eq!(u(&s, "cycles"), u(&s2, "cycles"));
 }
+
+#[test]
+fn gltf_compress_and_decompress() {
+    let Some(gltf_dir) = sw::corpus::gltf_dir_or_skip("gltf_compress_and_decompress") else { return };
+    let dir = TempDir::new("gltf");
+    let teapot = gltf_dir.join("teapot.glb");
+    let (t, t_glb, t_gltf) = (dir.path("T.bft"), dir.path("T.glb"), dir.path("T.gltf"));
+    let o = cde(&[&"compress", &teapot, &"-o", &t]);
+    assert_ok(&o);
+    assert!(stdout(&o).contains("3644 vertices, 6320 triangles (GLB)"), "{}", stdout(&o));
+    let want = u(&stats_json(&t), "triangles");
+    assert!(want > 6000, "{want}");
+    for out in [&t_glb, &t_gltf] {
+        let o = cde(&[&"decompress", &t, &"-o", out]);
+        assert_ok(&o);
+        assert!(&fs::read(out).unwrap()[..4] == b"glTF" || out == &t_gltf);
+        // Our GLB (and .gltf) back in: the same triangles.
+        let again = dir.path("T2.bft");
+        let o = cde(&[&"compress", out, &"-o", &again]);
+        assert_ok(&o);
+        assert_eq!(u(&stats_json(&again), "triangles"), want, "{}", out.display());
+    }
+    // Attributes other than positions are reported as dropped.
+    let o = cde(&[&"compress", &gltf_dir.join("Box.gltf"), &"-o", &dir.path("B.bft")]);
+    assert_ok(&o);
+    assert!(stdout(&o).contains("glTF attributes dropped: NORMAL"), "{}", stdout(&o));
+    // Draco-compressed geometry: refused with one line naming the extension, and no output.
+    let draco = dir.path("draco.gltf");
+    fs::write(
+        &draco,
+        r#"{"asset":{"version":"2.0"},"extensionsUsed":["KHR_draco_mesh_compression"],
+            "extensionsRequired":["KHR_draco_mesh_compression"],
+            "meshes":[{"primitives":[{"attributes":{"POSITION":0},"extensions":{"KHR_draco_mesh_compression":
+                {"bufferView":0,"attributes":{"POSITION":0}}}}]}],
+            "accessors":[{"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,1]}]}"#,
+    )
+    .unwrap();
+    let bft = dir.path("D.bft");
+    let o = cde(&[&"compress", &draco, &"-o", &bft]);
+    let line = common::assert_one_line_error(&o, &draco, "KHR_draco_mesh_compression");
+    assert!(line.contains("without Draco compression"), "{line}");
+    assert!(!bft.exists());
+}

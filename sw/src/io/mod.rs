@@ -1,18 +1,20 @@
-//! Mesh files: reading PLY (ascii, binary little and big endian), Wavefront OBJ and OFF, each
-//! optionally gzip-compressed, and writing PLY and OBJ.
+//! Mesh files: reading PLY (ascii, binary little and big endian), Wavefront OBJ, OFF and glTF 2.0
+//! (`.gltf`, `.glb`), each optionally gzip-compressed, and writing PLY, OBJ and glTF 2.0.
 //!
 //! Reading is bounded: [`read_mesh_from`] reads any [`Read`] in chunks, never holds more than
 //! [`ReadLimits::max_bytes`] of (decompressed) input, and checks the bytes as they arrive, so an
 //! input that cannot be the format its name says (`/dev/zero` named `.obj`, a `.ply` that does not
 //! start with `ply`) is given up after its first chunk. [`read_mesh_file`] reads a file that way.
 //! [`read_mesh_bytes`] is pure: it takes the file's name (which picks the format) and its bytes.
-//! [`read_mesh_file`], [`read_mesh_file_with`] and [`write_mesh_file`] are the only functions here
-//! that touch the file system.
+//! [`read_mesh_file`], [`read_mesh_file_with`], [`read_mesh_from_path`] (which read a `.gltf`'s
+//! external buffer files beside it) and [`write_mesh_file`] are the only functions here that touch
+//! the file system.
 //!
 //! The readers are strict: they accept only what the format allows (see each module: `ply`,
-//! `obj`, `off`). Binary data in a text format is an error, and so is anything after the data a
-//! header declares. OBJ statements this reader does not know are skipped and counted
-//! ([`LoadedMesh::statements_skipped`]). A mesh without faces is an error unless
+//! `obj`, `off`, `gltf`). Binary data in a text format is an error, and so is anything after the
+//! data a header declares. OBJ statements this reader does not know are skipped and counted
+//! ([`LoadedMesh::statements_skipped`]); glTF attributes other than positions (and colours) are
+//! listed in [`LoadedMesh::dropped_attributes`]. A mesh without faces is an error unless
 //! [`ReadLimits::allow_empty`].
 //!
 //! What a reader produces:
@@ -22,14 +24,17 @@
 //!   vertex; polygons are fan-triangulated from their first corner with [`fan_triangulate`].
 //!   Face records with fewer than 3 corners are dropped and counted in [`LoadedMesh::faces_skipped`].
 //! - Colours: per-vertex RGB from PLY `red`/`green`/`blue` (uchar as is, float/double scaled from
-//!   0..1), OFF `COFF` vertex colours and OBJ `v x y z r g b`, only when every vertex has one.
-//!   Per-face colours are ignored.
+//!   0..1), OFF `COFF` vertex colours, OBJ `v x y z r g b` and glTF `COLOR_0`, only when every
+//!   vertex has one. Per-face colours are ignored.
+//! - glTF is a scene, not a list of records: its triangle primitives, placed by their nodes'
+//!   transforms, concatenated (see the `gltf` module).
 //! - Non-finite coordinates, face indices out of range, truncated or garbled data are errors
 //!   ([`MeshIoError`]), never panics. Counts in headers are checked against the input size before
 //!   anything is allocated from them.
 //!
 //! [`fan_triangulate`]: crate::mesh::fan_triangulate
 
+mod gltf;
 mod lex;
 mod obj;
 mod off;
@@ -43,6 +48,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use crate::mesh::{fan_triangulate, Mesh};
 
+pub use gltf::{write_glb, write_gltf};
 pub use obj::write_obj;
 pub use ply::write_ply;
 
@@ -80,6 +86,11 @@ pub enum MeshFormat {
     Obj,
     /// OFF.
     Off,
+    /// glTF 2.0 JSON (`.gltf`), buffers embedded or beside it.
+    Gltf,
+    /// glTF 2.0 binary (`.glb`). A file of either glTF name is read as what its bytes are: a GLB when
+    /// it starts with the GLB magic `glTF`, JSON otherwise ([`LoadedMesh::format`] says which).
+    Glb,
 }
 
 /// A mesh read from a file, with counts of what the reader did to the file's records.
@@ -104,6 +115,13 @@ pub struct LoadedMesh {
     pub statements_skipped: usize,
     /// The first of those: its line number (from 1) and its keyword (cut short if long).
     pub first_skipped: Option<(usize, String)>,
+    /// glTF: the vertex attributes of the primitives read that the mesh does not keep (`NORMAL`,
+    /// `TEXCOORD_0`, ..., and `morph targets`), sorted; `COLOR_0` is kept when every primitive read
+    /// has it. Empty for other formats.
+    pub dropped_attributes: Vec<String>,
+    /// glTF: primitives not made of triangles (POINTS, LINES, LINE_LOOP, LINE_STRIP), skipped, once
+    /// per node that places them; 0 for other formats.
+    pub primitives_skipped: usize,
 }
 
 /// Why a mesh file could not be read or written. Every message starts with the file's name.
@@ -158,7 +176,9 @@ fn show_cap(bytes: u64) -> String {
 }
 
 /// Reads a mesh from a file's bytes; the format comes from `name`'s extension (`.ply`, `.obj`,
-/// `.off`, each optionally followed by `.gz`). Gzip data is also recognised by its magic bytes.
+/// `.off`, `.gltf`, `.glb`, each optionally followed by `.gz`). Gzip data is also recognised by its
+/// magic bytes. A `.gltf` whose buffers are in files of their own is refused (see
+/// [`read_mesh_from_path`]).
 ///
 /// This is the permissive form, as it always was: a mesh without faces is accepted, and gzip data
 /// may decompress to up to [`DEFAULT_MAX_INPUT_BYTES`]. See [`read_mesh_bytes_with`].
@@ -178,7 +198,7 @@ pub fn read_mesh_bytes_with(name: &str, bytes: &[u8], limits: &ReadLimits) -> Re
     }
     let mut sniffer = source::Sniffer::new(format);
     sniffer.feed(bytes, true).map_err(|f| f.into_error(name))?;
-    finish(name, format, false, bytes, limits)
+    finish(name, format, false, bytes, limits, None)
 }
 
 /// Reads a mesh from `reader` in chunks, under `limits`; `name` picks the format as for
@@ -188,7 +208,21 @@ pub fn read_mesh_bytes_with(name: &str, bytes: &[u8], limits: &ReadLimits) -> Re
 pub fn read_mesh_from(name: &str, reader: impl Read, limits: &ReadLimits) -> Result<LoadedMesh, MeshIoError> {
     let (format, named_gz) = format_of(name)?;
     let (data, gzipped) = source::collect(name, format, named_gz, reader, limits)?;
-    finish(name, format, gzipped, &data, limits)
+    finish(name, format, gzipped, &data, limits, None)
+}
+
+/// As [`read_mesh_from`], for `reader` reading the file at `path` (which names it in errors): a
+/// `.gltf` file's external buffers (relative URIs) are read from `path`'s directory, each read
+/// bounded, their bytes counted with the file's own against `limits.max_bytes`.
+pub fn read_mesh_from_path(path: &Path, reader: impl Read, limits: &ReadLimits) -> Result<LoadedMesh, MeshIoError> {
+    let name = path.to_string_lossy();
+    let (format, named_gz) = format_of(&name)?;
+    let (data, gzipped) = source::collect(&name, format, named_gz, reader, limits)?;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    finish(&name, format, gzipped, &data, limits, Some(dir))
 }
 
 /// Reads a mesh file with the default [`ReadLimits`] (a 4 GiB cap; a mesh without faces is an
@@ -197,37 +231,45 @@ pub fn read_mesh_file(path: &Path) -> Result<LoadedMesh, MeshIoError> {
     read_mesh_file_with(path, &ReadLimits::default())
 }
 
-/// Reads a mesh file under `limits`; see [`read_mesh_from`].
+/// Reads a mesh file under `limits`; see [`read_mesh_from_path`].
 pub fn read_mesh_file_with(path: &Path, limits: &ReadLimits) -> Result<LoadedMesh, MeshIoError> {
     let name = path.to_string_lossy();
     // The name first: an unknown extension is an error before the file is opened.
     format_of(&name)?;
     let file = fs::File::open(path).map_err(|source| MeshIoError::Io { file: name.to_string(), source })?;
-    read_mesh_from(&name, file, limits)
+    read_mesh_from_path(path, file, limits)
 }
 
 fn format_of(name: &str) -> Result<(MeshFormat, bool), MeshIoError> {
     format_from_name(name).ok_or_else(|| MeshIoError::Unsupported {
         file: name.to_owned(),
-        reason: "unknown file extension (expected .ply, .obj or .off, optionally with .gz)".to_owned(),
+        reason: "unknown file extension (expected .ply, .obj, .off, .gltf or .glb, optionally with .gz)".to_owned(),
     })
 }
 
-/// Parses the (decompressed) bytes and applies the limits on the result.
+/// Parses the (decompressed) bytes and applies the limits on the result; `dir` is where a `.gltf`'s
+/// external buffers are (`None`: they are refused).
 fn finish(
     name: &str,
     format: MeshFormat,
     gzipped: bool,
     data: &[u8],
     limits: &ReadLimits,
+    dir: Option<&Path>,
 ) -> Result<LoadedMesh, MeshIoError> {
-    let parsed = match format {
-        MeshFormat::Ply => ply::read(data),
-        MeshFormat::Obj => obj::read(data),
-        MeshFormat::Off => off::read(data),
+    let (parsed, format) = match format {
+        MeshFormat::Ply => ply::read(data).map(|p| (p, format)),
+        MeshFormat::Obj => obj::read(data).map(|p| (p, format)),
+        MeshFormat::Off => off::read(data).map(|p| (p, format)),
+        MeshFormat::Gltf | MeshFormat::Glb => {
+            let budget = limits.max_bytes.saturating_sub(data.len() as u64);
+            let external = gltf::External { dir, budget, max_bytes: limits.max_bytes };
+            gltf::read(data, external).map(|r| (r.parsed, r.format))
+        }
     }
     .map_err(|f| f.into_error(name))?;
-    let Parsed { positions, colors, faces, statements_skipped, first_skipped } = parsed;
+    let Parsed { positions, colors, faces, statements_skipped, first_skipped, dropped_attributes, primitives_skipped } =
+        parsed;
     if faces.triangles.is_empty() && !limits.allow_empty {
         return Err(MeshIoError::Empty { file: name.to_owned(), faces_skipped: faces.faces_skipped });
     }
@@ -241,6 +283,8 @@ fn finish(
         polygons_fanned: faces.polygons_fanned,
         statements_skipped,
         first_skipped,
+        dropped_attributes,
+        primitives_skipped,
     })
 }
 
@@ -251,17 +295,18 @@ pub(super) fn first_binary(data: &[u8]) -> Option<usize> {
     data.iter().position(|&b| matches!(b, 0..=8 | 0x0e..=0x1f | 0x7f))
 }
 
-/// Writes `mesh` as binary PLY or ascii OBJ, chosen by `path`'s extension (`.ply`, `.obj`,
-/// optionally followed by `.gz` for gzip). The file is written to a temporary file in the same
-/// directory and renamed into place, so `path` never holds a partial mesh.
+/// Writes `mesh` as binary PLY, ascii OBJ, GLB or glTF JSON with an embedded buffer, chosen by
+/// `path`'s extension (`.ply`, `.obj`, `.glb`, `.gltf`, optionally followed by `.gz` for gzip). The
+/// file is written to a temporary file in the same directory and renamed into place, so `path`
+/// never holds a partial mesh.
 pub fn write_mesh_file(mesh: &Mesh, path: &Path) -> Result<(), MeshIoError> {
     let name = path.to_string_lossy().into_owned();
     let (format, gz) = match format_from_name(&name) {
-        Some((f @ (MeshFormat::Ply | MeshFormat::Obj), gz)) => (f, gz),
+        Some((f @ (MeshFormat::Ply | MeshFormat::Obj | MeshFormat::Glb | MeshFormat::Gltf), gz)) => (f, gz),
         _ => {
             return Err(MeshIoError::Unsupported {
                 file: name,
-                reason: "can only write .ply or .obj (optionally with .gz)".to_owned(),
+                reason: "can only write .ply, .obj, .glb or .gltf (optionally with .gz)".to_owned(),
             })
         }
     };
@@ -302,6 +347,8 @@ fn write_format(mesh: &Mesh, format: MeshFormat, out: &mut impl Write) -> io::Re
     match format {
         MeshFormat::Ply => write_ply(mesh, out),
         MeshFormat::Obj => write_obj(mesh, out),
+        MeshFormat::Glb => write_glb(mesh, out),
+        MeshFormat::Gltf => write_gltf(mesh, out),
         MeshFormat::Off => unreachable!("write_mesh_file rejects .off before writing"),
     }
 }
@@ -317,6 +364,8 @@ fn format_from_name(name: &str) -> Option<(MeshFormat, bool)> {
         "ply" => MeshFormat::Ply,
         "obj" => MeshFormat::Obj,
         "off" => MeshFormat::Off,
+        "gltf" => MeshFormat::Gltf,
+        "glb" => MeshFormat::Glb,
         _ => return None,
     };
     Some((format, gz))
@@ -334,12 +383,23 @@ struct Parsed {
     /// OBJ: unknown statements skipped, and the first one (line, keyword).
     statements_skipped: usize,
     first_skipped: Option<(usize, String)>,
+    /// glTF: attributes not kept, and non-triangle primitives skipped.
+    dropped_attributes: Vec<String>,
+    primitives_skipped: usize,
 }
 
 impl Parsed {
     /// What a reader without skipped statements (PLY, OFF) returns.
     fn new(positions: Vec<[f64; 3]>, colors: Option<Vec<[u8; 3]>>, faces: FaceSink) -> Self {
-        Parsed { positions, colors, faces, statements_skipped: 0, first_skipped: None }
+        Parsed {
+            positions,
+            colors,
+            faces,
+            statements_skipped: 0,
+            first_skipped: None,
+            dropped_attributes: Vec::new(),
+            primitives_skipped: 0,
+        }
     }
 }
 
@@ -348,7 +408,17 @@ impl Parsed {
 enum Fail {
     Malformed(String),
     Unsupported(String),
-    FaceIndex { face: usize, vertex: i64, vertex_count: usize },
+    FaceIndex {
+        face: usize,
+        vertex: i64,
+        vertex_count: usize,
+    },
+    /// Reading a file beside the input failed (a glTF's external buffer).
+    Io(io::Error),
+    /// The input and the files it refers to go beyond the cap.
+    TooLarge {
+        max_bytes: u64,
+    },
 }
 
 impl Fail {
@@ -360,6 +430,8 @@ impl Fail {
             Fail::FaceIndex { face, vertex, vertex_count } => {
                 MeshIoError::FaceIndexOutOfRange { file, face, vertex, vertex_count }
             }
+            Fail::Io(source) => MeshIoError::Io { file, source },
+            Fail::TooLarge { max_bytes } => MeshIoError::TooLarge { file, max_bytes, decompressed: false },
         }
     }
 }
@@ -439,6 +511,8 @@ mod tests {
         assert_eq!(format_from_name("x.obj"), Some((MeshFormat::Obj, false)));
         assert_eq!(format_from_name("C:\\m\\x.off"), Some((MeshFormat::Off, false)));
         assert_eq!(format_from_name("x.stl"), None);
+        assert_eq!(format_from_name("d/Box.glTF"), Some((MeshFormat::Gltf, false)));
+        assert_eq!(format_from_name("x.glb.gz"), Some((MeshFormat::Glb, true)));
         assert_eq!(format_from_name("ply"), None);
         assert_eq!(format_from_name("dir.ply/mesh"), None);
         assert_eq!(format_from_name(".gz"), None);

@@ -124,7 +124,7 @@ pub(super) fn read(data: &[u8]) -> Result<Parsed, Fail> {
         let scale = if max > 1.0 { 1.0 } else { 255.0 };
         c.iter().map(|rgb| rgb.map(|v| (v * scale).round().clamp(0.0, 255.0) as u8)).collect()
     });
-    Ok(Parsed { positions, colors, faces, statements_skipped, first_skipped })
+    Ok(Parsed { statements_skipped, first_skipped, ..Parsed::new(positions, colors, faces) })
 }
 
 /// The values of a `v` statement (at most 6 kept) and how many there are, checked: x y z, x y z w or

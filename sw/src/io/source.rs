@@ -5,10 +5,12 @@
 //! against the cap as well, so a gzip stream that decompresses to nothing forever also ends. Each
 //! chunk goes through a [`Sniffer`], which rejects the input as soon as its bytes cannot be the
 //! format: the PLY magic line and header (line by line as they arrive), binary data in a text
-//! format (OBJ, OFF, an ascii PLY body) and the first token of an OFF file.
+//! format (OBJ, OFF, an ascii PLY body, glTF JSON), the first token of an OFF file, and the start of
+//! a glTF file (the GLB magic and version, or a JSON object).
 
 use std::io::{self, Read};
 
+use super::gltf::GLB_MAGIC;
 use super::lex;
 use super::{fail, first_binary, malformed, off, ply, Fail, MeshFormat, MeshIoError, ReadLimits};
 
@@ -37,6 +39,8 @@ enum State {
     PlyHeader { parser: ply::HeaderParser, line: usize, scanned: usize },
     /// OFF: looking for the first token; `pos` is the next byte to look at.
     OffFirst { scan: OffScan, pos: usize },
+    /// glTF: before the bytes that tell a GLB (its magic and header) from JSON (`{`).
+    GltfStart,
     /// Only the text check is left (OBJ, OFF after its first token, an ascii PLY body).
     Text,
     /// Nothing more to check here (a binary PLY body).
@@ -58,6 +62,7 @@ impl Sniffer {
             MeshFormat::Ply => State::PlyMagic,
             MeshFormat::Obj => State::Text,
             MeshFormat::Off => State::OffFirst { scan: OffScan::Blank, pos: 0 },
+            MeshFormat::Gltf | MeshFormat::Glb => State::GltfStart,
         };
         Sniffer { format, state, seen: 0 }
     }
@@ -143,6 +148,36 @@ impl Sniffer {
                         None => return self.text(buf),
                     }
                 }
+                State::GltfStart => {
+                    if buf.starts_with(GLB_MAGIC) {
+                        if buf.len() < 12 {
+                            // Too short to tell yet (the parser reports a short file).
+                            return Ok(());
+                        }
+                        let version = u32::from_le_bytes([buf[4], buf[5], buf[6], buf[7]]);
+                        if version != 2 {
+                            return Err(Fail::Unsupported(format!("GLB version {version} (only glTF 2.0 is read)")));
+                        }
+                        self.state = State::Done;
+                        continue;
+                    }
+                    if !eof && (GLB_MAGIC.starts_with(buf) || (buf.len() < BOM.len() && BOM.starts_with(buf))) {
+                        return Ok(());
+                    }
+                    let from = if buf.starts_with(BOM) { BOM.len() } else { 0 };
+                    match buf[from..].iter().position(|b| !b.is_ascii_whitespace()) {
+                        Some(i) if buf[from + i] == b'{' => self.state = State::Text,
+                        Some(i) => {
+                            return Err(fail(format!(
+                            "starts with neither the GLB magic glTF nor a JSON object (found byte 0x{:02x} at byte {})",
+                            buf[from + i],
+                            from + i
+                        )))
+                        }
+                        // Blank so far: the text check.
+                        None => return self.text(buf),
+                    }
+                }
                 State::Text => return self.text(buf),
                 State::Done => return Ok(()),
             }
@@ -160,6 +195,7 @@ impl Sniffer {
                     MeshFormat::Obj => "an OBJ file",
                     MeshFormat::Off => "an OFF file",
                     MeshFormat::Ply => "an ascii PLY body",
+                    MeshFormat::Gltf | MeshFormat::Glb => "a glTF JSON file",
                 };
                 let at = from + i;
                 Err(fail(format!("binary data (byte 0x{:02x}) at byte {at}, not {what}", buf[at])))
@@ -342,6 +378,9 @@ mod tests {
         sniff(MeshFormat::Off, b"3 1 0\n").unwrap();
         sniff(MeshFormat::Off, b"OFF#x\n").unwrap();
         sniff(MeshFormat::Obj, b"# caf\xe9\nv 0 0 0\r\n\x0c").unwrap();
+        sniff(MeshFormat::Gltf, b"\xef\xbb\xbf \n{\"asset\": {}}").unwrap();
+        sniff(MeshFormat::Glb, b"glTF\x02\x00\x00\x00\x00\x01\x00\x00JSON\x00\x01\xff").unwrap();
+        sniff(MeshFormat::Glb, b"{}").unwrap();
     }
 
     #[test]
@@ -357,5 +396,8 @@ mod tests {
         assert!(err(MeshFormat::Ply, b"ply\nformat ascii 1.0\ncomment \x00").contains("PLY header"));
         assert!(err(MeshFormat::Off, b"vvvv\n").contains("OFF header"));
         assert!(err(MeshFormat::Off, &[b'7'; 100]).contains("OFF header"));
+        assert!(err(MeshFormat::Glb, b"ply\n").contains("GLB magic"));
+        assert!(err(MeshFormat::Gltf, b"  {\"a\": \x00").contains("glTF JSON"));
+        assert!(matches!(sniff(MeshFormat::Glb, b"glTF\x01\x00\x00\x00...."), Err(Fail::Unsupported(_))));
     }
 }

@@ -84,6 +84,8 @@ fn format_name(m: &LoadedMesh) -> String {
         MeshFormat::Ply => "PLY",
         MeshFormat::Obj => "OBJ",
         MeshFormat::Off => "OFF",
+        MeshFormat::Gltf => "glTF",
+        MeshFormat::Glb => "GLB",
     };
     if m.gzipped {
         format!("{f}, gzip")
@@ -200,6 +202,12 @@ fn print_input(loaded: &LoadedMesh, enc: &Encoded) {
             "  reader         {} unknown statements skipped (the first: `{keyword}` on line {line})",
             loaded.statements_skipped
         );
+    }
+    if !loaded.dropped_attributes.is_empty() {
+        say!("  reader         glTF attributes dropped: {}", loaded.dropped_attributes.join(", "));
+    }
+    if loaded.primitives_skipped > 0 {
+        say!("  reader         {} glTF primitives without triangles skipped", loaded.primitives_skipped);
     }
     say!(
         "  dropped        {} degenerate faces, {} unreferenced vertices",
