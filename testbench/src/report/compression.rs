@@ -29,6 +29,16 @@ pub struct CompressionRow {
     pub max_frontier: usize,
     pub meshopt_bits_per_triangle: f64,
     pub meshopt_decode_mtri_per_s: f64,
+    /// Version 1 vertex-array bytes per vertex.
+    pub position_bytes_per_vertex: f64,
+    /// The same mesh as a format version 2 stream: bytes, vertex-section bytes per vertex, and its
+    /// `decode_all` (best of 3), whose mesh is checked equal to version 1's.
+    pub v2_bytes: usize,
+    pub v2_position_bytes_per_vertex: f64,
+    pub v2_encode_mtri_per_s: f64,
+    pub v2_decode_mtri_per_s: f64,
+    /// Draco on the decoded mesh, when installed.
+    pub draco: Option<super::draco::DracoRow>,
 }
 
 /// The best time of `n` runs of `f` in seconds, and the last result.
@@ -52,6 +62,20 @@ pub fn measure(name: &str, mesh: &Mesh) -> Result<Compressed> {
     let (td, dec) = with_spinner(format!("decoding {name}"), || best_of(3, || sw::decode_all(&enc.bytes)));
     let dec = dec.map_err(|e| anyhow!("cannot decode {name}: {e}"))?;
     let (mo_bytes, tm) = meshopt_peer(name, &dec.mesh)?;
+    let v2 = sw::EncodeOptions { format_version: 2, ..Default::default() };
+    let (te2, enc2) =
+        with_spinner(format!("compressing {name} (format version 2)"), || best_of(3, || sw::compress(mesh, &v2)));
+    let enc2 = enc2.map_err(|e| anyhow!("cannot compress {name} in version 2: {e}"))?;
+    let (td2, dec2) =
+        with_spinner(format!("decoding {name} (format version 2)"), || best_of(3, || sw::decode_all(&enc2.bytes)));
+    let dec2 = dec2.map_err(|e| anyhow!("cannot decode {name} in version 2: {e}"))?;
+    if dec2.mesh != dec.mesh || dec2.faces != dec.faces {
+        anyhow::bail!("{name}: the version 2 stream decodes differently from version 1");
+    }
+    let per_vertex = |b: &[u8]| {
+        let h = sw::Header::parse(b).expect("the encoder's own stream");
+        h.vertex_array_bytes() as f64 / (h.vertex_count.max(1)) as f64
+    };
     let tris = enc.stats.triangles as f64;
     let row = CompressionRow {
         bits_per_triangle: enc.stats.connectivity_bits as f64 / tris,
@@ -61,6 +85,12 @@ pub fn measure(name: &str, mesh: &Mesh) -> Result<Compressed> {
         max_frontier: enc.stats.max_frontier,
         meshopt_bits_per_triangle: mo_bytes as f64 * 8.0 / tris,
         meshopt_decode_mtri_per_s: tris / tm / 1e6,
+        position_bytes_per_vertex: per_vertex(&enc.bytes),
+        v2_bytes: enc2.bytes.len(),
+        v2_position_bytes_per_vertex: per_vertex(&enc2.bytes),
+        v2_encode_mtri_per_s: tris / te2 / 1e6,
+        v2_decode_mtri_per_s: tris / td2 / 1e6,
+        draco: None,
     };
     let characteristics = sw::mesh::characteristics(&dec.mesh);
     Ok(Compressed { name: name.to_string(), characteristics, row, stream: enc.bytes, decoded: dec.mesh })

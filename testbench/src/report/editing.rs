@@ -116,7 +116,18 @@ pub struct Row {
     pub he: [Run; 3],
     /// Per batch size: (CDE µs per op, CDE commands per op, generic µs per op, failed ops share).
     pub batch: Vec<(f64, f64, f64, f64)>,
+    /// The same session on the format version 2 stream of the mesh (same vertex ids): its stream
+    /// bytes, auxiliary and peak data, and the delete-face / delete-vertex / delete-edge runs.
+    pub v2: V2Edit,
     pub seconds: f64,
+}
+
+/// The CDE editor on a format version 2 stream.
+pub struct V2Edit {
+    pub stream: usize,
+    pub cde_aux: usize,
+    pub cde_peak: usize,
+    pub cde: [Run; 3],
 }
 
 /// `k` vertices of one region: breadth-first over the faces from `seed`, in visiting order.
@@ -145,11 +156,13 @@ pub fn measure(name: &str, path: &Path, stride: usize, regions: usize, locate: L
     let t0 = Instant::now();
     let input = sw::io::read_mesh_file(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())).mesh;
     let enc = sw::compress(&input, &Default::default()).expect("compress");
+    // Version 2 has version 1's commands, so the same vertex ids.
+    let enc2 = sw::compress(&input, &sw::EncodeOptions { format_version: 2, ..Default::default() }).expect("compress");
     // The editors work on the decoded mesh, so that all three use the stream's vertex ids.
     let mesh = sw::decode_all(&enc.bytes).expect("decode").mesh;
     drop(input);
     let opts = EditOptions { recompress_threshold: None, locate, ..Default::default() };
-    let mut s = Session::open(&enc.bytes, opts).expect("open");
+    let mut s = Session::open(&enc.bytes, opts.clone()).expect("open");
     let h = *s.header();
     let span = h.step() * ((1u64 << h.quant_bits) - 1) as f64;
     let bounds = (h.bbox_min, [0, 1, 2].map(|i| h.bbox_min[i] + span));
@@ -191,6 +204,12 @@ pub fn measure(name: &str, path: &Path, stride: usize, regions: usize, locate: L
     let cde = sets.map(|ops| time_cde(&mut s, ops));
     let gen = sets.map(|ops| time_generic(&mut g, ops));
     let hed = sets.map(|ops| time_halfedge(&mut he, ops));
+    let v2 = {
+        let mut s2 = Session::open(&enc2.bytes, opts.clone()).expect("open version 2");
+        let (stream, cde_aux) = (s2.bytes().len(), s2.auxiliary_bytes());
+        let cde = sets.map(|ops| time_cde(&mut s2, ops));
+        V2Edit { stream, cde_aux, cde_peak: stream + cde_aux, cde }
+    };
 
     // Batching: R random regions per batch size, the same regions for CDE and generic.
     let mut batch = Vec::new();
@@ -235,6 +254,7 @@ pub fn measure(name: &str, path: &Path, stride: usize, regions: usize, locate: L
         gen,
         he: hed,
         batch,
+        v2,
         seconds: t0.elapsed().as_secs_f64(),
     }
 }

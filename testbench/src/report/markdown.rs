@@ -23,6 +23,7 @@ pub fn report(o: &ReportOptions, r: &Report) -> String {
     let mut s = String::new();
     header(&mut s, o, r);
     meshes_and_compression(&mut s, r);
+    format_v2(&mut s, r);
     editing(&mut s, r);
     if !r.figure7.is_empty() {
         figure7(&mut s, o, r);
@@ -97,6 +98,68 @@ fn meshes_and_compression(s: &mut String, r: &Report) {
             w.max_frontier,
             w.meshopt_bits_per_triangle,
             w.meshopt_decode_mtri_per_s
+        );
+    }
+}
+
+/// Format version 2 against version 1 and Draco.
+fn format_v2(s: &mut String, r: &Report) {
+    pl!(s, "\n### 2.1 Format version 2 against Draco\n");
+    pl!(s, "The same meshes as version 2 streams (`cde compress --format-version 2`: predicted vertex section, docs/format.md section 6), checked to decode to exactly version 1's mesh; encode and decode (`sw::decode_all`) best of 3.");
+    match &r.draco {
+        Some(tool) => pl!(s, "Peer: {tool} on the mesh the stream decodes to (the same triangles, positions on cde's grid, colours when the stream has them), `-qp 16` at `-cl 7` (Draco's default) and `-cl 10`; Draco's decode time is the one `draco_decoder` prints (whole milliseconds), best of 5. Target (issue 14): version 2 bytes <= 1.5x Draco cl 7.\n"),
+        None => pl!(s, "Draco was not installed for this run (`apt-get install draco` gives `draco_encoder`/`draco_decoder`): no peer measured.\n"),
+    }
+    pl!(s, "| mesh | v1 bytes | v1 vertex B/vertex | v2 bytes | v2 vertex B/vertex | v2 encode M tri/s | v2 decode M tri/s | Draco cl 7 bytes | Draco cl 10 bytes | v2 / Draco cl 7 | Draco decode M tri/s |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    let mut met = Vec::new();
+    for c in &r.compressed {
+        let w = &c.row;
+        let (d7, d10, ratio, dd) = match &w.draco {
+            Some(d) => {
+                let ratio = w.v2_bytes as f64 / d.bytes_cl7 as f64;
+                met.push((c.name.clone(), ratio));
+                (
+                    d.bytes_cl7.to_string(),
+                    d.bytes_cl10.to_string(),
+                    format!("{ratio:.3}"),
+                    format!("{:.0}", d.decode_mtri_per_s),
+                )
+            }
+            None => ("—".into(), "—".into(), "—".into(), "—".into()),
+        };
+        pl!(
+            s,
+            "| {} | {} | {:.2} | {} | {:.2} | {:.2} | {:.1} | {d7} | {d10} | {ratio} | {dd} |",
+            c.name,
+            w.stream_bytes,
+            w.position_bytes_per_vertex,
+            w.v2_bytes,
+            w.v2_position_bytes_per_vertex,
+            w.v2_encode_mtri_per_s,
+            w.v2_decode_mtri_per_s
+        );
+    }
+    for c in &r.compressed {
+        if let Some(d) = c.row.draco.as_ref().filter(|d| d.faces_back != c.decoded.triangles.len() as u64) {
+            pl!(
+                s,
+                "\n{}: Draco's decoded mesh has {} of the {} triangles (it merges coincident vertices and drops the faces that become degenerate); cde keeps every one.",
+                c.name,
+                d.faces_back,
+                c.decoded.triangles.len()
+            );
+        }
+    }
+    let paper: Vec<&(String, f64)> =
+        met.iter().filter(|(n, _)| ["bun_zipper", "horse", "dragon_vrip"].contains(&n.as_str())).collect();
+    if paper.len() == 3 {
+        let ok = paper.iter().all(|(_, x)| *x <= 1.5);
+        let list: Vec<String> = paper.iter().map(|(n, x)| format!("{n} {x:.2}x")).collect();
+        pl!(
+            s,
+            "\nTarget version 2 <= 1.5x Draco cl 7 on bun_zipper, horse and dragon_vrip: **{}** ({}).",
+            if ok { "met" } else { "not met" },
+            list.join(", ")
         );
     }
 }
@@ -334,6 +397,27 @@ fn editing_table3(s: &mut String, t: &Tables) {
             r.cde[0].per_op_commands(),
             r.cde[1].per_op_commands(),
             r.cde[2].per_op_commands()
+        );
+    }
+    pl!(s, "");
+    pl!(s, "The same ops on the **format version 2** stream of each mesh (same vertex ids; docs/format.md section 6), against version 1 above. Issue 14's targets: delete-vertex mean <= 3 µs, peak data no worse than version 1:\n");
+    pl!(s, "| Dataset | v2 stream KiB (v1) | v2 aux KiB (v1) | v2 peak KiB (v1) | v2 Delete-face CDE | v2 Delete-vertex CDE | v2 Delete-edge CDE |");
+    pl!(s, "|---|---:|---:|---:|---:|---:|---:|");
+    for r in rows {
+        let (v, m) = (&r.v2, &r.mem);
+        pl!(
+            s,
+            "| {} | {} ({}) | {} ({}) | {} ({}) | {:.1} | {:.1} | {:.1} |",
+            r.name,
+            kib(v.stream),
+            kib(m.stream),
+            kib(v.cde_aux),
+            kib(m.cde_aux),
+            kib(v.cde_peak),
+            kib(m.cde_peak),
+            v.cde[0].avg(),
+            v.cde[1].avg(),
+            v.cde[2].avg()
         );
     }
     pl!(s, "");

@@ -2,13 +2,15 @@
 //! ([`measure`] → [`Report`]), then writes it as markdown with its plots and renders ([`write`]).
 //! Every number comes from the run; figures of the paper shown beside them are labelled as the paper's.
 //!
-//! * [`compression`]: Table 1 (mesh characteristics) and compression against meshopt.
+//! * [`compression`]: Table 1 (mesh characteristics) and compression against meshopt; format version 2
+//!   against [`draco`].
 //! * [`editing`]: Tables 2 and 3, Figures 5 and 6, add-face at scale.
 //! * [`figure7`]: editors in capped processes on subdivided dragon_vrip.
 //! * [`model`]: the cycle model on every configuration.
 //! * [`markdown`], [`plots`]: the rendering. [`machine`]: CPU, memory, load.
 
 pub mod compression;
+pub mod draco;
 pub mod editing;
 pub mod figure7;
 pub mod machine;
@@ -86,6 +88,8 @@ pub struct Renders {
 pub struct Report {
     pub conditions: Conditions,
     pub compressed: Vec<compression::Compressed>,
+    /// The Draco tools measured beside format version 2, or None when they are not installed.
+    pub draco: Option<String>,
     pub jumps: editing::Tables,
     pub addface: Option<editing::AddFaceScale>,
     pub paper: editing::Tables,
@@ -153,10 +157,18 @@ pub fn measure(o: &ReportOptions) -> Result<Report> {
     let started_utc = machine::now_utc();
     let load_start = machine::uptime();
     let paths = find_meshes(&o.meshes)?;
+    let draco = draco::available();
+    let tmp = std::env::temp_dir().join(format!("cde-report-{}", std::process::id()));
+    std::fs::create_dir_all(&tmp).map_err(|e| cannot("create", &tmp, e))?;
     let mut compressed = Vec::new();
     for (name, p) in &paths {
         let mesh = crate::files::load_mesh(p, false)?.mesh;
-        compressed.push(compression::measure(name, &mesh)?);
+        let mut c = compression::measure(name, &mesh)?;
+        if draco.is_some() {
+            let row = with_spinner(format!("Draco on {name}"), || draco::measure(name, &c.decoded, &tmp))?;
+            c.row.draco = Some(row);
+        }
+        compressed.push(c);
     }
     let jumps = editing_tables(&paths, o.stride, o.regions, Locate::Jump);
     let addface = paths.iter().find(|p| p.0 == "dragon_vrip").map(|(name, p)| {
@@ -170,11 +182,9 @@ pub fn measure(o: &ReportOptions) -> Result<Report> {
             .find(|p| p.0 == "dragon_vrip")
             .map(|p| p.1.clone())
             .ok_or_else(|| anyhow!("dragon_vrip not found"))?;
-        let tmp = std::env::temp_dir().join(format!("cde-report-{}", std::process::id()));
-        std::fs::create_dir_all(&tmp).map_err(|e| cannot("create", &tmp, e))?;
         fig7 = figure7::measure(&o.cde, &dragon, o.levels, o.cap_gib, &tmp)?;
-        let _ = std::fs::remove_dir_all(&tmp);
     }
+    let _ = std::fs::remove_dir_all(&tmp);
     let cfg_dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../traces/configs");
     let model = model::measure(compressed.iter().map(|c| (c.name.as_str(), c.stream.as_slice())), &cfg_dir)?;
     let renders = renders(&compressed)?;
@@ -189,7 +199,7 @@ pub fn measure(o: &ReportOptions) -> Result<Report> {
         load_end: machine::uptime(),
         seconds: t_all.elapsed().as_secs_f64(),
     };
-    Ok(Report { conditions, compressed, jumps, addface, paper, figure7: fig7, model, renders, fpga, recorded })
+    Ok(Report { conditions, compressed, draco, jumps, addface, paper, figure7: fig7, model, renders, fpga, recorded })
 }
 
 /// Writes the report's markdown to `o.out`, its plots and renders under `img/` beside it.
