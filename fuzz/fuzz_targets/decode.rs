@@ -19,6 +19,10 @@
 //!   p2: bits 0..=3 quant_bits - 1, bits 4..=7 vertex count bits 8..=11
 //!   p3: max_frontier (0: as large as the header allows, command_count + 3)
 //!
+//! Every stream of 2 and 3 that decodes is also re-coded as format version 2 (`to_version2`, a window
+//! from p3): it must decode to the same mesh and faces, and with one bit of its vertex section flipped
+//! it must decode or fail with a typed error.
+//!
 //! Any panic is a bug: the decoder must return a typed error for every input, a step must consume input
 //! (watchdog: steps <= 8 * input bits + 100), a failed decoder stays failed, and an Ok decode must be
 //! consistent with its header.
@@ -141,6 +145,10 @@ fn run_with_header(p: &Params, mut body_for: impl FnMut(&Header) -> (Vec<u8>, u6
         debug_assert!(buf.len() >= HEADER_LEN + CRC_LEN);
 
         match check_stream(&buf) {
+            Ok(()) => {
+                version2(&buf, p);
+                return;
+            }
             Err(StreamError::Command(CommandError { kind: CommandErrorKind::CountMismatch { what, found, .. }, .. })) => {
                 let found = found.min(u32::MAX as u64) as u32;
                 match what {
@@ -154,6 +162,35 @@ fn run_with_header(p: &Params, mut body_for: impl FnMut(&Header) -> (Vec<u8>, u6
             }
             _ => return,
         }
+    }
+}
+
+/// The stream `v1` (which decodes) as format version 2: the same mesh and faces; and with a bit of its
+/// vertex section flipped, a decode or a typed error.
+fn version2(v1: &[u8], p: &Params) {
+    let h = Header::parse(v1).expect("decoded above");
+    let varray = &v1[h.vertex_array_offset()..h.command_offset()];
+    let values: Vec<[u32; 6]> = (0..h.vertex_count)
+        .map(|i| {
+            let (q, c) = sw::decode::read_vertex_record(&h, varray, i).expect("in range");
+            let c = c as u32;
+            [q[0], q[1], q[2], (c >> 10) & 31, (c >> 5) & 31, c & 31]
+        })
+        .collect();
+    let window = 1 + (p.max_frontier % 24) as u8;
+    let v2 = sw::encode::to_version2(v1, &values, window);
+    let (a, b) = (decode_all(v1).expect("decoded above"), decode_all(&v2).expect("version 2 of a valid stream"));
+    assert!(a.mesh == b.mesh && a.faces == b.faces, "version 2 decodes differently");
+    let h2 = Header::parse(&v2).expect("version 2 header");
+    let bits = (h2.command_offset() - h2.vertex_array_offset()) * 8;
+    if bits > 0 {
+        let bit = (v1.len() * 131 + p.vertex_count as usize) % bits;
+        let mut x = v2.clone();
+        x[h2.vertex_array_offset() + bit / 8] ^= 0x80 >> (bit % 8);
+        let n = x.len() - CRC_LEN;
+        let crc = sw::format::stream_crc(&x[..n]);
+        x[n..].copy_from_slice(&crc.to_le_bytes());
+        let _ = check_stream(&x);
     }
 }
 

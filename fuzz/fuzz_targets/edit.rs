@@ -12,7 +12,8 @@
 //!     bits 5..=7 quantization bits (16, 12, 10, 8, 6, 4, 3, 2);
 //!   - byte 1: generator (`% 5`, [`sw::generate::GENERATORS`]) and size (`1 + (b / 5) % 10`; at most
 //!     about 400 triangles);
-//!   - bytes 2, 3: the generator's seed;
+//!   - bytes 2, 3: the generator's seed (its top bit also picks format version 2, whose moves are
+//!     override records);
 //!   - bytes 4..=6: editor options;
 //!   - then up to 64 ops, each a selector byte and its operands (see [`decode_op`]): vertex ids are
 //!     u16 taken mod (vertex count + 2), so some are out of range; faces can be picked from the
@@ -352,7 +353,8 @@ fn structured(data: &[u8]) {
         let n = mesh.positions.len();
         mesh.colors = Some((0..n).map(|i| [(i * 37 + seed as usize) as u8, (i * 91) as u8, (i * 13) as u8]).collect());
     }
-    let enc = EncodeOptions { status_bits, quant_bits, keep_unreferenced, ..Default::default() };
+    let format_version = 1 + (seed >> 15) as u16;
+    let enc = EncodeOptions { status_bits, quant_bits, keep_unreferenced, format_version, ..Default::default() };
     if trace() {
         eprintln!("mesh {name:?} size {size} seed {seed} colours {colours}; {enc:?}; {opts:?}");
     }

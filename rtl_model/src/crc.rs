@@ -4,6 +4,9 @@
 pub use crate::format::{crc32, update, update8, update_word, update_zeros, TABLE};
 use crate::ports::{CrcIn, CrcOut, Hdr, StreamId};
 
+/// Version 2: bytes of zero feed a cycle while at least that many are left.
+pub const ZERO_FEED_V2: u64 = 256;
+
 /// The stream checker. Engine V runs over the header and the vertex array (the bytes before the command
 /// stream) from the CRC's init value; engine C over the command stream from 0; once V has seen all its
 /// bytes it keeps running over zero bytes, one word a cycle, as many as the command stream has. By
@@ -120,7 +123,12 @@ impl CrcUnit {
                 n.v_complete = true;
                 n.zeros_left = h.len - 4 - h.cmd_off;
             } else if zero_work {
-                let k = self.zeros_left.min(wb);
+                // Version 2's vertex section streams in step with the commands, so engine V completes
+                // only near END: its zero feed runs 256 bytes a cycle (one fixed 32 x 32 GF(2) matrix,
+                // the same cost as a word's), the remainder a word a cycle. Version 1 keeps a word a
+                // cycle (its vertex array completes early and the feed overlaps the decode).
+                let step = if h.v2() && self.zeros_left >= ZERO_FEED_V2 { ZERO_FEED_V2 } else { wb };
+                let k = self.zeros_left.min(step);
                 n.v = update_zeros(self.v, k);
                 n.zeros_left -= k;
             }
