@@ -56,6 +56,12 @@ fn check_stream(bytes: &[u8]) -> Result<(), StreamError> {
             assert_eq!(a, b, "decode_all and the step loop disagree");
             all.map(|_| ())
         }
+        // The step loop decodes commands only; a version 2 stream's vertex section is decoded by
+        // decode_all (and version2_values, which must fail alike).
+        (Err(e @ StreamError::Format(sw::FormatError::BadVertex { .. })), Ok(_)) => {
+            assert_eq!(sw::decode::version2_values(bytes).err().as_ref(), Some(e), "vertex section errors disagree");
+            all.map(|_| ())
+        }
         _ => panic!("decode_all {:?} but the step loop {:?}", all.map(|_| ()), stepped.map(|_| ())),
     }
 }
