@@ -746,9 +746,7 @@ fn decode_v2_vertices(
     preds: &[crate::positions::Predictor],
 ) -> Result<Vertices, FormatError> {
     use crate::positions as pos;
-    let mut values = pos::decode_section(h, section, preds)?;
-    let o = h.override_offset();
-    let overrides = pos::decode_overrides(h, &stream[o..o + h.override_bytes() as usize])?;
+    let (mut values, overrides) = v2_sections(h, stream, section, preds)?;
     pos::apply_overrides(&mut values, &overrides);
     let step = h.step();
     let positions = values.iter().map(|v| [0, 1, 2].map(|k| format::dequantize(v[k], h.bbox_min[k], step))).collect();
@@ -767,9 +765,20 @@ pub fn version2_values(
     let h = *d.header();
     let mut intro = pos::Introductions::with_capacity((h.vertex_count as usize).min(bytes.len() * 8));
     d.run_with(|op, v, _| intro.face(op, v))?;
-    let values = pos::decode_section(&h, d.vertex_bytes, intro.predictors())?;
-    let o = h.override_offset();
-    Ok((values, pos::decode_overrides(&h, &bytes[o..o + h.override_bytes() as usize])?))
+    Ok(v2_sections(&h, bytes, d.vertex_bytes, intro.predictors())?)
+}
+
+/// A version 2 stream's vertex section (`section`, decoded with the faces' predictors) and its override
+/// records.
+fn v2_sections(
+    h: &Header,
+    stream: &[u8],
+    section: &[u8],
+    preds: &[crate::positions::Predictor],
+) -> Result<(Vec<crate::positions::Values>, Vec<crate::positions::Override>), FormatError> {
+    use crate::positions as pos;
+    let values = pos::decode_section(h, section, preds)?;
+    Ok((values, pos::decode_overrides(h, pos::override_section(h, stream))?))
 }
 
 /// A whole decoded stream.

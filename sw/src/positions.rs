@@ -246,6 +246,12 @@ pub fn override_bits(h: &Header) -> u64 {
     h.vertex_id_bits() as u64 + 3 * h.quant_bits as u64
 }
 
+/// The override section's bytes of a stream whose header `h` was checked against its length.
+pub fn override_section<'a>(h: &Header, stream: &'a [u8]) -> &'a [u8] {
+    let o = h.override_offset();
+    &stream[o..o + h.override_bytes() as usize]
+}
+
 /// Writes override records (strictly increasing ids).
 pub fn encode_overrides(h: &Header, overrides: &[Override]) -> Vec<u8> {
     let mut w = BitWriter::new();

@@ -199,8 +199,7 @@ impl Golden {
         use sw::positions as pos;
         let section = &bytes[h.vertex_array_offset()..h.command_offset()];
         let (mut values, verr) = pos::decode_section_partial(h, section, preds);
-        let o = h.override_offset();
-        let (overrides, oerr) = pos::decode_overrides_partial(h, &bytes[o..o + h.override_bytes() as usize]);
+        let (overrides, oerr) = pos::decode_overrides_partial(h, pos::override_section(h, bytes));
         let n = values.len();
         for ov in overrides.iter().filter(|ov| (ov.id as usize) < n) {
             values[ov.id as usize][..3].copy_from_slice(&ov.q);

@@ -345,8 +345,7 @@ impl Session {
     pub(super) fn load_overrides(&mut self) -> Result<(), crate::format::StreamError> {
         let h = self.header;
         self.overrides = if h.version >= 2 {
-            let o = h.override_offset();
-            crate::positions::decode_overrides(&h, &self.bytes[o..o + h.override_bytes() as usize])?
+            crate::positions::decode_overrides(&h, crate::positions::override_section(&h, &self.bytes))?
         } else {
             Vec::new()
         };
