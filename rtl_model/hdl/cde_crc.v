@@ -1,14 +1,16 @@
 `default_nettype none
 `include "cde_defs.vh"
 // CRC (rtl_model/src/crc.rs, struct CrcUnit): engine V over the header and the vertex array from the
-// init value, engine C over the command stream from 0, then V over |C| zero bytes (one word a cycle);
-// result = V ^ C ^ 0xFFFFFFFF once every byte is in. Also collects the stored CRC (the last 4 bytes).
+// init value, engine C over the command stream from 0, then V over |C| zero bytes (one word a cycle;
+// format version 2: 256 bytes a cycle while at least 256 are left); result = V ^ C ^ 0xFFFFFFFF once
+// every byte is in. Also collects the stored CRC (the last 4 bytes).
 module cde_crc #(
     parameter WORD_BYTES = 8
 ) (
     input  wire         clk,
     input  wire         rst,
     input  wire         hdr_ok,        // CrcIn.hdr is Some
+    input  wire         hdr_v2,        // Hdr::v2 (format version 2)
     input  wire [63:0]  hdr_cmd_off,   // hdr.cmd_off
     input  wire [63:0]  hdr_len,       // hdr.len
     input  wire         rsp_valid,     // edge: CrcIn.rsp is Some
@@ -78,6 +80,28 @@ module cde_crc #(
             upd_zeros = x;
         end
     endfunction
+    // Version 2's zero feed: 256 zero bytes are a fixed linear map of the register (GF(2), no constant
+    // term), column k the register after 256 zero bytes from bit k alone (format::update_zeros(1 << k,
+    // 256); generated, and checked by the co-simulation on every version 2 stream).
+    localparam [1023:0] Z256 = {
+        32'hec44_7f11, 32'h9b9a_bca8, 32'h4dcd_5e54, 32'h26e6_af2a,
+        32'h1373_5795, 32'he401_28ea, 32'h7200_9475, 32'hd4b8_c91a,
+        32'h6a5c_648d, 32'hd896_b166, 32'h6c4b_58b3, 32'hdb9d_2f79,
+        32'h8076_149c, 32'h403b_0a4e, 32'h201d_8527, 32'hfdb6_41b3,
+        32'h9363_a3f9, 32'ha409_52dc, 32'h5204_a96e, 32'h2902_54b7,
+        32'hf939_a97b, 32'h9124_579d, 32'ha52a_a8ee, 32'h5295_5477,
+        32'hc4f2_291b, 32'h8fc1_97ad, 32'haa58_48f6, 32'h552c_247b,
+        32'hc72e_911d, 32'h8e2f_cbae, 32'h4717_e5d7, 32'hce33_71cb};
+    function [31:0] zeros256(input [31:0] s);
+        integer k;
+        reg [31:0] x;
+        begin
+            x = 32'd0;
+            for (k = 0; k < 32; k = k + 1)
+                if (s[k]) x = x ^ Z256[32 * k +: 32];
+            zeros256 = x;
+        end
+    endfunction
     // CrcUnit::next's clip: the word [base, base + wb) cut to [from, to), as offsets {lo, hi}.
     function [9:0] clip(input [63:0] base, input [63:0] from, input [63:0] to);
         reg [63:0] lo, hi, e;
@@ -132,7 +156,8 @@ module cde_crc #(
 
     wire zero_work = v_complete && zeros_left_q != 64'd0;
     wire completes = !v_complete && hdr_ok && v_bytes == hdr_cmd_off;
-    wire [63:0] zk = zeros_left_q < WB64 ? zeros_left_q : WB64;   // min(zeros_left, wb)
+    wire        big = hdr_v2 && zeros_left_q >= 64'd256;              // ZERO_FEED_V2
+    wire [63:0] zk = big ? 64'd256 : (zeros_left_q < WB64 ? zeros_left_q : WB64);   // min(zeros_left, step)
 
     always @(posedge clk) begin
         if (rst) begin
@@ -154,7 +179,7 @@ module cde_crc #(
             end
             // The zero feed reads V's register (not the response's update), as the Rust does.
             if (hdr_ok && !completes && zero_work) begin
-                v <= upd_zeros(v, zk[4:0]);
+                v <= big ? zeros256(v) : upd_zeros(v, zk[4:0]);
                 zeros_left_q <= zeros_left_q - zk;
             end else if (rsp_h || rsp_v) begin
                 v <= v_rsp;

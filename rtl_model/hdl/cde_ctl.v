@@ -63,6 +63,9 @@ module cde_ctl #(
     input  wire         vtx_fire,
     input  wire [31:0]  vtx_delivered,        // <= vertex_count < 2^31
     input  wire [10:0]  vtx_fifo_count,
+    input  wire         vtx_error_valid,      // VtxOut::error is Some (version 2: vertex_invalid)
+    input  wire [63:0]  vtx_error_detail,
+    input  wire         vtx_busy,             // VtxOut::busy (holds done)
     // CtlOut
     output wire         halted,
     output wire         done,
@@ -137,6 +140,9 @@ module cde_ctl #(
         end else if (fc_error_valid) begin
             set = 1'b1; n_code = fc_error_code; n_command = fc_error_command; n_bit = fc_error_bit;
             n_detail = fc_error_detail;
+        end else if (vtx_error_valid) begin
+            set = 1'b1; n_code = `ERR_VERTEX_INVALID; n_command = fc_cmds; n_bit = dec_pos;
+            n_detail = vtx_error_detail;
         end else if (idle_n > IDLE_MAX || charged_n > budget) begin
             set = 1'b1; n_code = `ERR_WATCHDOG; n_command = fc_cmds; n_bit = dec_pos; n_detail = charged_n;
         end else if (fc_ended && hdr_ok && crc_result_valid) begin
@@ -146,7 +152,7 @@ module cde_ctl #(
             end else begin
                 // END retired, CRC good, every triangle and vertex record delivered.
                 n_done = asm_empty & ofifo_empty & ~asm_emit & (vtx_delivered == hdr_vertex_count)
-                       & (vtx_fifo_count == 11'd0);
+                       & (vtx_fifo_count == 11'd0) & ~vtx_busy;
             end
         end
     end

@@ -13,6 +13,8 @@ module cde_decoder #(
     parameter MAX_OUTSTANDING        = `CDE_MAX_OUTSTANDING,
     parameter CMD_FIFO_WORDS         = `CDE_CMD_FIFO_WORDS,
     parameter VTX_FIFO_WORDS         = `CDE_VTX_FIFO_WORDS,
+    parameter OVR_FIFO_WORDS         = `CDE_OVR_FIFO_WORDS,
+    parameter VERTEX_WINDOW_BITS     = `CDE_VERTEX_WINDOW_BITS,
     parameter CMD_QUEUE              = `CDE_CMD_QUEUE,
     parameter DEPTH                  = `CDE_DEPTH,
     parameter HEAD_WINDOW            = `CDE_HEAD_WINDOW,
@@ -69,6 +71,7 @@ module cde_decoder #(
 );
     // ---------------------------------------------------------------- CTL's registered outputs
     wire halted;
+    wire vtx_intro_room;   // VTX's: FC may send a face (version 2's introduction FIFO has room)
 
     // ---------------------------------------------------------------- HDR
     // The checked header's fields are all brought out (debug, probes); two have no reader here.
@@ -84,38 +87,48 @@ module cde_decoder #(
     wire        hdr_error_valid, hdr_active;
     wire [3:0]  hdr_error_code;
     wire [63:0] hdr_error_detail;
+    wire [15:0] hdr_version;
+    wire [7:0]  hdr_window_bits;
+    wire [63:0] hdr_vertex_bits, hdr_vtx_off, hdr_ovr_off;
+    wire [31:0] hdr_override_count, hdr_ovr_bits;
+    wire        hdr_more;
+    wire        hdr_v2 = hdr_version == 16'd2;
 
-    cde_hdr #(.WORD_BYTES(WORD_BYTES), .DEPTH(DEPTH), .READ_LATENCY(READ_LATENCY)) hdr (
+    cde_hdr #(.WORD_BYTES(WORD_BYTES), .DEPTH(DEPTH), .READ_LATENCY(READ_LATENCY),
+              .WINDOW_BITS(VERTEX_WINDOW_BITS)) hdr (
         .clk(clk), .rst(rst),
         .rsp_valid(mem_rsp_valid), .rsp_stream(mem_rsp_stream), .rsp_addr(mem_rsp_addr), .rsp_data(mem_rsp_data),
         .stream_len(stream_len),
-        .hdr_ok(hdr_ok), .hdr_flags(hdr_flags), .hdr_quant_bits(hdr_quant_bits),
+        .hdr_ok(hdr_ok), .hdr_version(hdr_version), .hdr_window_bits(hdr_window_bits),
+        .hdr_vertex_bits(hdr_vertex_bits), .hdr_override_count(hdr_override_count), .hdr_vtx_off(hdr_vtx_off),
+        .hdr_ovr_off(hdr_ovr_off), .hdr_ovr_bits(hdr_ovr_bits), .hdr_flags(hdr_flags), .hdr_quant_bits(hdr_quant_bits),
         .hdr_vertex_count(hdr_vertex_count), .hdr_triangle_count(hdr_triangle_count),
         .hdr_command_count(hdr_command_count), .hdr_component_count(hdr_component_count),
         .hdr_max_frontier(hdr_max_frontier), .hdr_isolated(hdr_isolated), .hdr_command_bits(hdr_command_bits),
         .hdr_record_bits(hdr_record_bits), .hdr_cmd_off(hdr_cmd_off), .hdr_len(hdr_len), .hdr_id_bits(hdr_id_bits),
         .hdr_traversed(hdr_traversed), .hdr_limit(hdr_limit), .hdr_budget(hdr_budget),
         .error_valid(hdr_error_valid), .error_code(hdr_error_code), .error_detail(hdr_error_detail),
-        .active(hdr_active)
+        .active(hdr_active), .more(hdr_more)
     );
 
-    // ---------------------------------------------------------------- FETCH, CFIFO, VFIFO
-    wire [10:0] cfifo_count, vfifo_count;
+    // ---------------------------------------------------------------- FETCH, CFIFO, VFIFO, RFIFO
+    wire [10:0] cfifo_count, vfifo_count, rfifo_count;
     wire [15:0] fetch_outstanding;
     cde_fetch #(.WORD_BYTES(WORD_BYTES), .MAX_OUTSTANDING(MAX_OUTSTANDING), .CMD_FIFO_WORDS(CMD_FIFO_WORDS),
-                .VTX_FIFO_WORDS(VTX_FIFO_WORDS)) fetch (
+                .VTX_FIFO_WORDS(VTX_FIFO_WORDS), .OVR_FIFO_WORDS(OVR_FIFO_WORDS)) fetch (
         .clk(clk), .rst(rst), .halted(halted), .mem_ready(mem_ready),
-        .hdr_ok(hdr_ok), .hdr_cmd_off(hdr_cmd_off), .hdr_len(hdr_len),
-        .cfifo_count(cfifo_count), .vfifo_count(vfifo_count),
+        .hdr_ok(hdr_ok), .hdr_cmd_off(hdr_cmd_off), .hdr_len(hdr_len), .hdr_ovr_off(hdr_ovr_off),
+        .hdr_override_count(hdr_override_count), .hdr_more(hdr_more),
+        .cfifo_count(cfifo_count), .vfifo_count(vfifo_count), .rfifo_count(rfifo_count),
         .rsp_valid(mem_rsp_valid), .rsp_stream(mem_rsp_stream),
         .req_valid(mem_req_valid), .req_stream(mem_req_stream), .req_addr(mem_req_addr),
         .outstanding(fetch_outstanding)
     );
 
-    wire                dec_take, vtx_take;
-    wire                cfifo_valid, vfifo_valid;
-    wire [`ADDR_W-1:0]  cfifo_addr, vfifo_addr;
-    wire [`WORD_W-1:0]  cfifo_data, vfifo_data;
+    wire                dec_take, vtx_take, vtx_take_ovr;
+    wire                cfifo_valid, vfifo_valid, rfifo_valid;
+    wire [`ADDR_W-1:0]  cfifo_addr, vfifo_addr, rfifo_addr;
+    wire [`WORD_W-1:0]  cfifo_data, vfifo_data, rfifo_data;
     cde_word_fifo #(.DEPTH_WORDS(CMD_FIFO_WORDS), .STREAM(1)  /* `STREAM_COMMAND, as the integer the FIFO takes */) cfifo (
         .clk(clk), .rst(rst),
         .rsp_valid(mem_rsp_valid), .rsp_stream(mem_rsp_stream), .rsp_addr(mem_rsp_addr), .rsp_data(mem_rsp_data),
@@ -128,13 +141,19 @@ module cde_decoder #(
         .take(vtx_take),
         .count(vfifo_count), .front_valid(vfifo_valid), .front_addr(vfifo_addr), .front_data(vfifo_data)
     );
+    cde_word_fifo #(.DEPTH_WORDS(OVR_FIFO_WORDS), .STREAM(3)  /* `STREAM_OVERRIDE */) rfifo (
+        .clk(clk), .rst(rst),
+        .rsp_valid(mem_rsp_valid), .rsp_stream(mem_rsp_stream), .rsp_addr(mem_rsp_addr), .rsp_data(mem_rsp_data),
+        .take(vtx_take_ovr),
+        .count(rfifo_count), .front_valid(rfifo_valid), .front_addr(rfifo_addr), .front_data(rfifo_data)
+    );
 
     // ---------------------------------------------------------------- CRC
     wire        crc_result_valid, crc_zero_feed;
     wire [31:0] crc_result, crc_stored;
     cde_crc #(.WORD_BYTES(WORD_BYTES)) crc (
         .clk(clk), .rst(rst),
-        .hdr_ok(hdr_ok), .hdr_cmd_off(hdr_cmd_off), .hdr_len(hdr_len),
+        .hdr_ok(hdr_ok), .hdr_v2(hdr_v2), .hdr_cmd_off(hdr_cmd_off), .hdr_len(hdr_len),
         .rsp_valid(mem_rsp_valid), .rsp_stream(mem_rsp_stream), .rsp_addr(mem_rsp_addr), .rsp_data(mem_rsp_data),
         .result_valid(crc_result_valid), .result(crc_result), .stored(crc_stored), .zero_feed(crc_zero_feed)
     );
@@ -208,7 +227,7 @@ module cde_decoder #(
         .cmd_valid(cmdq_head_valid), .cmd(cmdq_head_cmd), .cmd_next_valid(cmdq_next_valid), .cmd_next(cmdq_next_cmd),
         .ram_q0_valid(ram_q0_valid), .ram_q0_pos(ram_q0_pos), .ram_q0_data(ram_q0_data), .ram_q0_bypass(ram_q0_bypass),
         .ram_q1_valid(ram_q1_valid), .ram_q1_pos(ram_q1_pos), .ram_q1_data(ram_q1_data), .ram_q1_bypass(ram_q1_bypass),
-        .asm_ready(asm_ready),
+        .asm_ready(asm_ready & vtx_intro_room),   // version 2: room for the face's introductions
         .ports_rd0_en(rd0_en), .ports_rd0_pos(rd0_pos), .ports_wr0_en(wr0_en), .ports_wr0_pos(wr0_pos),
         .ports_wr0_data(wr0_data),
         .ports_rd1_en(rd1_en), .ports_rd1_pos(rd1_pos), .ports_wr1_en(wr1_en), .ports_wr1_pos(wr1_pos),
@@ -268,14 +287,23 @@ module cde_decoder #(
     wire [`VREC_W-1:0] vtx_record;   // VtxOut::record: CTL counts it by its valid only
     /* verilator lint_on UNUSEDSIGNAL */
     wire [10:0]        vtx_fifo_count;
-    cde_vtx #(.WORD_BYTES(WORD_BYTES), .VTX_OUT_FIFO(VTX_OUT_FIFO)) vtx (
+    wire               vtx_error_valid, vtx_busy;
+    wire [63:0]        vtx_error_detail;
+    cde_vtx #(.WORD_BYTES(WORD_BYTES), .VTX_OUT_FIFO(VTX_OUT_FIFO), .WINDOW_BITS(VERTEX_WINDOW_BITS)) vtx (
         .clk(clk), .rst(rst),
-        .hdr_ok(hdr_ok), .hdr_flags(hdr_flags), .hdr_quant_bits(hdr_quant_bits), .hdr_vertex_count(hdr_vertex_count),
-        .hdr_record_bits(hdr_record_bits), .hdr_cmd_off(hdr_cmd_off),
+        .hdr_ok(hdr_ok), .hdr_flags(hdr_flags), .hdr_quant_bits(hdr_quant_bits), .hdr_id_bits(hdr_id_bits),
+        .hdr_window_bits(hdr_window_bits), .hdr_v2(hdr_v2), .hdr_vertex_count(hdr_vertex_count),
+        .hdr_traversed(hdr_traversed), .hdr_record_bits(hdr_record_bits), .hdr_vtx_off(hdr_vtx_off),
+        .hdr_cmd_off(hdr_cmd_off), .hdr_vertex_bits(hdr_vertex_bits), .hdr_override_count(hdr_override_count),
+        .hdr_ovr_off(hdr_ovr_off), .hdr_ovr_bits(hdr_ovr_bits),
         .halted(halted), .vtx_ready(vtx_ready),
         .vfifo_valid(vfifo_valid), .vfifo_addr(vfifo_addr), .vfifo_data(vfifo_data),
-        .take(vtx_take), .record_valid(vtx_record_valid), .record(vtx_record), .valid(vtx_chan_valid),
-        .fire(vtx_fire), .head(vtx_head), .delivered(vtx_delivered), .fifo_count(vtx_fifo_count)
+        .rfifo_valid(rfifo_valid), .rfifo_addr(rfifo_addr), .rfifo_data(rfifo_data),
+        .intro_valid(fc_tri_valid), .intro_face(fc_tri),
+        .take(vtx_take), .take_ovr(vtx_take_ovr), .record_valid(vtx_record_valid), .record(vtx_record),
+        .valid(vtx_chan_valid), .fire(vtx_fire), .head(vtx_head), .delivered(vtx_delivered),
+        .fifo_count(vtx_fifo_count), .error_valid(vtx_error_valid), .error_detail(vtx_error_detail),
+        .busy(vtx_busy), .intro_room(vtx_intro_room)
     );
 
     // ---------------------------------------------------------------- CTL
@@ -312,6 +340,7 @@ module cde_decoder #(
         .ofifo_empty(ofifo_count == 11'd0),
         .vtx_record_valid(vtx_record_valid), .vtx_valid(vtx_chan_valid), .vtx_fire(vtx_fire),
         .vtx_delivered(vtx_delivered), .vtx_fifo_count(vtx_fifo_count),
+        .vtx_error_valid(vtx_error_valid), .vtx_error_detail(vtx_error_detail), .vtx_busy(vtx_busy),
         .halted(halted), .done(done), .error(error), .cycle(clk_cycle),
         .err_code(err_code), .err_cycle(err_cycle), .err_command(err_command), .err_bit(err_bit),
         .err_detail(err_detail),

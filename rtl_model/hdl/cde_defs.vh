@@ -36,6 +36,7 @@
 `define ERR_COUNT_MISMATCH     4'd11
 `define ERR_TRAILING_BITS      4'd12
 `define ERR_WATCHDOG           4'd13
+`define ERR_VERTEX_INVALID     4'd14   // format version 2 (VTX)
 
 // ---- Stall causes (rtl_model::types::Stall), 3 bits ----
 `define STALL_NONE                3'd0
@@ -50,6 +51,7 @@
 `define STREAM_HEADER  2'd0
 `define STREAM_COMMAND 2'd1
 `define STREAM_VERTEX  2'd2
+`define STREAM_OVERRIDE 2'd3   // format version 2: the override section, into RFIFO
 
 // ---- hdr.state, 2 bits ----
 `define HDR_COLLECT 2'd0
@@ -97,6 +99,13 @@
 
 // ---- The checked header (rtl_model::ports::Hdr): the `hdr_*` ports HDR drives and the stages read ----
 // hdr_ok            1   hdr.state == ok (the fields below are meaningful only then)
+// hdr_version      16   1 or 2
+// hdr_window_bits   8   version 2 (0 in version 1)
+// hdr_vertex_bits  64   version 2: the vertex section's bits
+// hdr_override_count 32 version 2: override records
+// hdr_vtx_off      64   96, or 112 in version 2
+// hdr_ovr_off      64   the override section's byte offset
+// hdr_ovr_bits     32   id_bits + 3 quant_bits
 // hdr_flags        16
 // hdr_quant_bits    8
 // hdr_vertex_count 32

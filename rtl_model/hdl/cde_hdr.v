@@ -1,12 +1,14 @@
 `default_nettype none
 `include "cde_defs.vh"
 // HDR (rtl_model/src/header.rs, struct HeaderUnit): collects the 96 header bytes from the header
-// stream's responses (Collect), checks them in one cycle (Check: check_header, combinational), then
+// stream's responses (Collect; 112 for format version 2, whose last 16 it asks FETCH for with `more`
+// once it has seen the version), checks them in one cycle (Check: check_header, combinational), then
 // holds the checked fields (Ok) or the error (Bad).
 module cde_hdr #(
     parameter [31:0] WORD_BYTES   = 32'd8,
     parameter [31:0] DEPTH        = 32'd4096,
-    parameter [31:0] READ_LATENCY = 32'd16
+    parameter [31:0] READ_LATENCY = 32'd16,
+    parameter [31:0] WINDOW_BITS  = 32'd12         // vertex_window_bits: version 2's window RAM (1..24)
 ) (
     input  wire         clk,
     input  wire         rst,
@@ -16,6 +18,13 @@ module cde_hdr #(
     input  wire [127:0] rsp_data,       // edge
     input  wire [63:0]  stream_len,     // HdrIn.stream_len (DMA descriptor length)
     output wire         hdr_ok,         // HdrOut.hdr is Some (state == ok); fields below 0 otherwise
+    output reg  [15:0]  hdr_version,    // 1 or 2
+    output reg  [7:0]   hdr_window_bits,    // version 2 (0 in version 1)
+    output reg  [63:0]  hdr_vertex_bits,    // version 2: bits of the vertex section
+    output reg  [31:0]  hdr_override_count, // version 2: override records
+    output reg  [63:0]  hdr_vtx_off,    // the vertex array's (96) or section's (112) byte offset
+    output reg  [63:0]  hdr_ovr_off,    // the override section's byte offset
+    output reg  [31:0]  hdr_ovr_bits,   // id_bits + 3 quant_bits
     output reg  [15:0]  hdr_flags,
     output reg  [7:0]   hdr_quant_bits,
     output reg  [31:0]  hdr_vertex_count,
@@ -35,7 +44,8 @@ module cde_hdr #(
     output wire         error_valid,    // HdrOut.error is Some (state == bad)
     output reg  [3:0]   error_code,
     output reg  [63:0]  error_detail,
-    output wire         active          // HdrOut.active: state is check or bad
+    output wire         active,         // HdrOut.active: state is check or bad
+    output wire         more            // HeaderUnit::more (hdr.more): FETCH goes on to byte 112
 );
     localparam [31:0] LAT32   = 32'd2 * (READ_LATENCY + 32'd4);
     localparam [31:0] DEPTH32 = DEPTH;
@@ -48,26 +58,27 @@ module cde_hdr #(
     localparam [8:0]  WB9     = WORD_BYTES[8:0];
     localparam integer WB_LOG = $clog2(WORD_BYTES);
 
-    // Registers (HeaderUnit). Probes: state, bytes (= got, <= 96).
+    // Registers (HeaderUnit). Probes: state, bytes (= got, <= 112).
     reg [1:0]   state /*verilator public_flat_rd*/;
     reg [7:0]   bytes /*verilator public_flat_rd*/;
-    reg [767:0] hbuf;        // HeaderUnit.bytes: byte j at hbuf[8j +: 8]
+    reg [895:0] hbuf;        // HeaderUnit.bytes: byte j at hbuf[8j +: 8]
 
     assign hdr_ok      = state == `HDR_OK;
     assign error_valid = state == `HDR_BAD;
     assign active      = state == `HDR_CHECK || state == `HDR_BAD;
+    assign more        = state == `HDR_COLLECT && bytes >= 8'd96 && le16(hbuf, 4) == 16'd2;
 
     // Little-endian fields of the header bytes (the vector passed in, for @* sensitivity).
-    function [7:0] hb(input [767:0] v, input integer j);
+    function [7:0] hb(input [895:0] v, input integer j);
         hb = v[8 * j +: 8];
     endfunction
-    function [15:0] le16(input [767:0] v, input integer o);
+    function [15:0] le16(input [895:0] v, input integer o);
         le16 = {v[8 * (o + 1) +: 8], v[8 * o +: 8]};
     endfunction
-    function [31:0] le32(input [767:0] v, input integer o);
+    function [31:0] le32(input [895:0] v, input integer o);
         le32 = {le16(v, o + 2), le16(v, o)};
     endfunction
-    function [63:0] le64(input [767:0] v, input integer o);
+    function [63:0] le64(input [895:0] v, input integer o);
         le64 = {le32(v, o + 4), le32(v, o)};
     endfunction
 
@@ -115,7 +126,6 @@ module cde_hdr #(
     wire [63:0] f_cbits  = le64(hbuf, 88);
     wire [31:0] f_magic  = {hb(hbuf, 0), hb(hbuf, 1), hb(hbuf, 2), hb(hbuf, 3)};   // "CDEB" in order
     wire [15:0] f_version = le16(hbuf, 4);
-    wire [55:0] f_reserved = hbuf[8 * 16 - 1 : 8 * 9];                             // bytes 9..16
     wire [63:0] bb0 = le64(hbuf, 16), bb1 = le64(hbuf, 24), bb2 = le64(hbuf, 32);  // bbox min
     wire [63:0] bb3 = le64(hbuf, 40), bb4 = le64(hbuf, 48), bb5 = le64(hbuf, 56);  // bbox max
 
@@ -124,13 +134,37 @@ module cde_hdr #(
                           || &bb5[62:52];
     wire bbox_order = f64_lt(bb3, bb0) || f64_lt(bb4, bb1) || f64_lt(bb5, bb2);
 
-    wire [31:0] record_bits = 32'd3 * {24'd0, f_quant} + (f_flags[1] ? 32'd16 : 32'd0);
+    wire        v2       = f_version == 16'd2;
+    wire [7:0]  f_window = hb(hbuf, 9);
+    wire [63:0] f_vbits  = v2 ? le64(hbuf, 96) : 64'd0;
+    wire [31:0] f_ovrc   = v2 ? le32(hbuf, 104) : 32'd0;   // (0 in version 1, as the Rust)
+    wire [47:0] f_res_lo = hbuf[8 * 16 - 1 : 8 * 10];                              // bytes 10..16
+    wire [31:0] f_res_v2 = hbuf[8 * 112 - 1 : 8 * 108];                            // bytes 108..112
+    wire        reserved_bad = (!v2 && f_window != 8'd0) || f_res_lo != 48'd0 || (v2 && f_res_v2 != 32'd0);
+    wire        colours = f_flags[1];
+    wire [31:0] ids = id_bits_f(f_vc);
+
+    wire [31:0] record_bits = 32'd3 * {24'd0, f_quant} + (colours ? 32'd16 : 32'd0);
     wire [63:0] va_prod  = {32'd0, f_vc} * {32'd0, record_bits};      // < 2^37: no overflow
-    wire [63:0] va_bytes = (va_prod >> 3) + {63'd0, |va_prod[2:0]};
+    wire [63:0] va1_bytes = (va_prod >> 3) + {63'd0, |va_prod[2:0]};
+    // Version 2: the fewest and most bits vertex_count records can take (block widths alone, every
+    // residual at its channel's widest): ceil(vc / 16) 5 ch and + vc (3 (q + 1) [+ 18]); < 2^39.
+    wire [63:0] blocks  = {32'd0, 4'd0, f_vc[31:4]} + {63'd0, |f_vc[3:0]};
+    wire [63:0] heads   = blocks * (colours ? 64'd30 : 64'd15);
+    wire [63:0] widest  = 64'd3 * ({56'd0, f_quant} + 64'd1) + (colours ? 64'd18 : 64'd0);
+    wire [63:0] vb_max  = heads + {32'd0, f_vc} * widest;
+    wire        vbits_bad = f_vbits < heads || f_vbits > vb_max;
+    wire [63:0] va2_bytes = (f_vbits >> 3) + {63'd0, |f_vbits[2:0]};
+    wire [63:0] va_bytes = v2 ? va2_bytes : va1_bytes;
+    wire [63:0] head_len = v2 ? 64'd112 : 64'd96;
     wire [63:0] cmd_bytes = (f_cbits >> 3) + {63'd0, |f_cbits[2:0]};
-    // 96 + va + cmd + 4 < 2^62: the Rust u128 sum fits 64 bits.
-    wire [63:0] expected = 64'd100 + va_bytes + cmd_bytes;
-    wire [63:0] cmd_off  = 64'd96 + va_bytes;
+    wire [31:0] ovr_bits = ids + 32'd3 * {24'd0, f_quant};
+    wire [63:0] ovr_prod = {32'd0, f_ovrc} * {32'd0, ovr_bits};        // < 2^38 once override_count <= vc
+    wire [63:0] ovr_bytes = (ovr_prod >> 3) + {63'd0, |ovr_prod[2:0]};
+    // head + va + cmd + ovr + 4 < 2^62 whenever the checks before the length's hold: the Rust u128 sum
+    // fits 64 bits.
+    wire [63:0] expected = head_len + va_bytes + cmd_bytes + ovr_bytes + 64'd4;
+    wire [63:0] cmd_off  = head_len + va_bytes;
     // budget: 65536 +sat 2(L+4)(len/wb + 16) (a plain u64 product, wrapping) +sat command_bits *sat 32
     // +sat 2 vertex_count.
     wire [63:0] lat_term = LAT4x2 * ((stream_len >> WB_LOG) + 64'd16);
@@ -146,10 +180,12 @@ module cde_hdr #(
         chk_detail = 64'd0;
         if (stream_len < 64'd100)                               chk_detail = 64'd1;
         else if (f_magic != "CDEB")                            chk_detail = 64'd2;
-        else if (f_version != 16'd1)                           chk_detail = 64'd3;
+        else if (f_version != 16'd1 && !v2)                    chk_detail = 64'd3;
+        else if (v2 && stream_len < 64'd116)                   chk_detail = 64'd1;
         else if ((f_flags & ~16'd3) != 16'd0)                   chk_detail = 64'd4;
         else if (f_quant < 8'd1 || f_quant > 8'd16)             chk_detail = 64'd5;
-        else if (f_reserved != 56'd0)                          chk_detail = 64'd6;
+        else if (reserved_bad)                                  chk_detail = 64'd6;
+        else if (v2 && (f_window < 8'd1 || f_window > 8'd24))   chk_detail = 64'd16;
         else if (bbox_nonfinite)                                chk_detail = 64'd7;
         else if (bbox_order)                                    chk_detail = 64'd8;
         else if (f_vc > 32'h7fff_fffe)                          chk_detail = 64'd9;
@@ -158,7 +194,10 @@ module cde_hdr #(
         else if (f_tc > f_cc)                                   chk_detail = 64'd12;
         else if (f_comp > f_tc)                                 chk_detail = 64'd13;
         else if ({1'b0, f_mf} > {1'b0, f_cc} + 33'd3)           chk_detail = 64'd14;
+        else if (f_ovrc > f_vc)                                 chk_detail = 64'd17;
+        else if (v2 && vbits_bad)                               chk_detail = 64'd18;
         else if (expected != stream_len)                        chk_detail = 64'd15;
+        else if (v2 && {24'd0, f_window} > WINDOW_BITS)         chk_detail = 64'd16;
 `ifdef CDE_BUG_10
         else if ({32'd0, f_mf} >= DEPTH64) begin         // BUG 10: max_frontier == depth rejected
 `else
@@ -175,13 +214,25 @@ module cde_hdr #(
     // Collect: which header bytes this response writes (byte j is byte j % wb of word j / wb).
     wire hdr_rsp = rsp_valid && rsp_stream == `STREAM_HEADER;
     wire [8:0] got_next = {1'b0, bytes} + WB9;
-
+    // The bytes with this response's written (the version bytes may be in it).
+    reg [895:0] hbuf_next;
     integer j;
+    always @* begin
+        hbuf_next = hbuf;
+        for (j = 0; j < 112; j = j + 1)
+            if (rsp_addr == j / WORD_BYTES)
+                hbuf_next[8 * j +: 8] = rsp_data[127 - 8 * (j % WORD_BYTES) -: 8];
+    end
+    // Version 1 is checked after 96 bytes, version 2 after 112.
+    wire [8:0] need = (le16(hbuf_next, 4) == 16'd2) ? 9'd112 : 9'd96;
+
     always @(posedge clk) begin
         if (rst) begin
             state <= `HDR_COLLECT;
             bytes <= 8'd0;
-            hbuf  <= 768'd0;
+            hbuf  <= 896'd0;
+            hdr_version <= 16'd0; hdr_window_bits <= 8'd0; hdr_vertex_bits <= 64'd0; hdr_override_count <= 32'd0;
+            hdr_vtx_off <= 64'd0; hdr_ovr_off <= 64'd0; hdr_ovr_bits <= 32'd0;
             hdr_flags <= 16'd0; hdr_quant_bits <= 8'd0; hdr_vertex_count <= 32'd0;
             hdr_triangle_count <= 32'd0; hdr_command_count <= 32'd0; hdr_component_count <= 32'd0;
             hdr_max_frontier <= 32'd0; hdr_isolated <= 32'd0; hdr_command_bits <= 64'd0;
@@ -191,15 +242,20 @@ module cde_hdr #(
             error_detail <= 64'd0;
         end else if (state == `HDR_COLLECT) begin
             if (hdr_rsp) begin
-                for (j = 0; j < 96; j = j + 1)
-                    if (rsp_addr == j / WORD_BYTES)
-                        hbuf[8 * j +: 8] <= rsp_data[127 - 8 * (j % WORD_BYTES) -: 8];
+                hbuf  <= hbuf_next;
                 bytes <= got_next[7:0];
-                if (got_next >= 9'd96) state <= `HDR_CHECK;
+                if (got_next >= need) state <= `HDR_CHECK;
             end
         end else if (state == `HDR_CHECK) begin
             if (chk_ok) begin
                 state <= `HDR_OK;
+                hdr_version <= f_version;
+                hdr_window_bits <= v2 ? f_window : 8'd0;
+                hdr_vertex_bits <= f_vbits;
+                hdr_override_count <= f_ovrc;
+                hdr_vtx_off <= head_len;
+                hdr_ovr_off <= cmd_off + cmd_bytes;
+                hdr_ovr_bits <= ovr_bits;
                 hdr_flags <= f_flags;
                 hdr_quant_bits <= f_quant;
                 hdr_vertex_count <= f_vc;
@@ -212,7 +268,7 @@ module cde_hdr #(
                 hdr_record_bits <= record_bits;
                 hdr_cmd_off <= cmd_off;
                 hdr_len <= stream_len;
-                hdr_id_bits <= id_bits_f(f_vc);
+                hdr_id_bits <= ids;
                 hdr_traversed <= f_vc - f_iso;
                 hdr_limit <= ({32'd0, f_mf} < DEPTH64) ? {32'd0, f_mf} : DEPTH64;
                 hdr_budget <= budget;

@@ -23,6 +23,8 @@ pub fn params(c: &Config) -> Vec<(&'static str, u64, &'static str)> {
         ("CDE_VTX_OUT_FIFO", c.vtx_out_fifo as u64, "vtx_out_fifo"),
         ("CDE_VERTEX_BEFORE_TRIANGLE", c.vertex_before_triangle as u64, "vertex_before_triangle"),
         ("CDE_WATCHDOG_IDLE_CYCLES", c.watchdog_idle_cycles, "watchdog_idle_cycles"),
+        ("CDE_VERTEX_WINDOW_BITS", c.vertex_window_bits as u64, "vertex_window_bits"),
+        ("CDE_OVR_FIFO_WORDS", c.ovr_fifo_words as u64, "ovr_fifo_words"),
     ]
 }
 
@@ -52,7 +54,7 @@ mod tests {
             assert!(h.contains(&format!("`define {name}")), "{name}");
             assert!(h.contains(&value.to_string()));
         }
-        // 15 macros for the 15 fields of Config (mem has 3, frontier 5).
-        assert_eq!(h.matches("`define CDE_").count() - 1, 15);
+        // 17 macros for the 17 fields of Config (mem has 3, frontier 5).
+        assert_eq!(h.matches("`define CDE_").count() - 1, 17);
     }
 }

@@ -15,6 +15,8 @@ pub struct SoakRun {
     pub generator: &'static str,
     pub size: u32,
     pub status_bits: bool,
+    /// The stream's format version (1 or 2).
+    pub format_version: u16,
     /// The edits the editor applied (ops that failed, e.g. on a vertex already without faces, are
     /// dropped: a failed op changes nothing).
     pub edits: Vec<EditOp>,
@@ -32,8 +34,14 @@ pub fn build_run(seed: u64) -> Result<SoakRun, String> {
     let size = 2 + r.below(23) as u32;
     let mesh = sw::generate::by_name(generator, size, r.next_u64()).ok_or("unknown generator")?;
     let status_bits = r.below(4) != 0;
+    // Format version 2 in half of the runs, with a random prediction window, from an RNG of its own
+    // (the runs that stay in version 1 are what they were for their seed).
+    let mut rv = SplitMix64(seed ^ 0x5eed_0002);
+    let format_version = if rv.below(2) == 0 { 2 } else { 1 };
+    let window_bits = 1 + rv.below(12) as u8;
     let enc =
-        sw::compress(&mesh, &sw::EncodeOptions { status_bits, ..Default::default() }).map_err(|e| e.to_string())?;
+        sw::compress(&mesh, &sw::EncodeOptions { status_bits, format_version, window_bits, ..Default::default() })
+            .map_err(|e| e.to_string())?;
     let mut stream = enc.bytes;
     let mut edits = Vec::new();
     if status_bits && !mesh.triangles.is_empty() {
@@ -74,13 +82,15 @@ pub fn build_run(seed: u64) -> Result<SoakRun, String> {
         stream = s.bytes().to_vec();
     }
     let depth = sw::Header::parse(&stream).map_err(|e| e.to_string())?.max_frontier;
-    let config = random_config(r.next_u64(), depth.max(3));
+    let mut config = random_config(r.next_u64(), depth.max(3));
+    // The window RAM: at least the stream's window, in a fifth of the runs exactly it.
+    config.vertex_window_bits = window_bits as u32 + rv.below(5) as u32;
     let stimulus = if r.below(4) == 0 {
         Stimulus { seed: r.next_u64(), ..Stimulus::ALWAYS_READY }
     } else {
         Stimulus::random(r.next_u64())
     };
-    Ok(SoakRun { seed, generator, size, status_bits, edits, config, stimulus, stream })
+    Ok(SoakRun { seed, generator, size, status_bits, format_version, edits, config, stimulus, stream })
 }
 
 /// Builds and scores the run for `seed`.

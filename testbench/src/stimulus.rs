@@ -96,6 +96,7 @@ pub fn random_config(seed: u64, min_depth: u32) -> Config {
     c.vertex_before_triangle = r.below(2) == 0;
     // Drawn last, so that the fields above stay what they were for a seed.
     c.ovr_fifo_words = 2 + r.below(14) as u32;
+    c.vertex_window_bits = 12 + r.below(5) as u32;
     debug_assert!(c.validate().is_ok(), "{c:?}");
     c
 }

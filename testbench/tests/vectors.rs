@@ -16,16 +16,33 @@ fn hex_words(text: &str) -> Vec<u128> {
 
 #[test]
 fn vectors_read_back_and_run_under_icarus() {
-    let dir = std::env::temp_dir().join(format!("cde-vectors-{}", std::process::id()));
+    vectors_on(1);
+}
+
+#[test]
+fn vectors_of_a_version2_stream_read_back_and_run_under_icarus() {
+    vectors_on(2);
+}
+
+fn vectors_on(version: u16) {
+    let dir = std::env::temp_dir().join(format!("cde-vectors-{}-v{version}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    // An edited stream: status bits, deleted faces, an appended face.
+    // An edited stream: status bits, deleted faces, an appended face (and in version 2 two override
+    // records).
     let mesh = sw::generate::torus_with_holes(24, 12, 3, 2);
-    let enc = sw::compress(&mesh, &sw::EncodeOptions { status_bits: true, ..Default::default() }).unwrap();
+    let enc = sw::compress(
+        &mesh,
+        &sw::EncodeOptions { status_bits: true, format_version: version, ..Default::default() },
+    )
+    .unwrap();
     let mut s = sw::edit::Session::open(&enc.bytes, Default::default()).unwrap();
-    let ops =
-        sw::edit::script::parse_script("[ DeleteVertex(v: 10), DeleteVertex(v: 30), AddFace(v0: 1, v1: 50, v2: 90) ]")
-            .unwrap();
+    let script = if version == 1 {
+        "[ DeleteVertex(v: 10), DeleteVertex(v: 30), AddFace(v0: 1, v1: 50, v2: 90) ]"
+    } else {
+        "[ DeleteVertex(v: 10), MoveVertex(v: 40, to: (0.5, 0.25, 0.125)), AddFace(v0: 1, v1: 50, v2: 90), MoveVertex(v: 7, to: (0.0, 0.0, 0.0)) ]"
+    };
+    let ops = sw::edit::script::parse_script(script).unwrap();
     s.apply_script(&ops).unwrap();
     let bft = dir.join("e.bft");
     std::fs::write(&bft, s.bytes()).unwrap();
@@ -76,11 +93,20 @@ fn vectors_read_back_and_run_under_icarus() {
     let byte_sum = stream.iter().fold(0u32, |a, &b| a.wrapping_add(b as u32));
     let tri_sum = tris.iter().flatten().fold(0u32, |a, &v| a.wrapping_add(v));
     let h = sw::Header::parse(&stream).unwrap();
-    let varray = &stream[h.vertex_array_offset()..h.command_offset()];
-    let vert_sum = (0..h.vertex_count).fold(0u32, |a, i| {
-        let (q, _) = sw::decode::read_vertex_record(&h, varray, i).unwrap();
-        a.wrapping_add(q[0]).wrapping_add(q[1]).wrapping_add(q[2])
-    });
+    let vert_sum = if version == 1 {
+        // Straight from the vertex array's records.
+        let varray = &stream[h.vertex_array_offset()..h.command_offset()];
+        (0..h.vertex_count).fold(0u32, |a, i| {
+            let (q, _) = sw::decode::read_vertex_record(&h, varray, i).unwrap();
+            a.wrapping_add(q[0]).wrapping_add(q[1]).wrapping_add(q[2])
+        })
+    } else {
+        // The vertex section's values with the override records applied.
+        let (mut values, overrides) = sw::decode::version2_values(&stream).unwrap();
+        assert_eq!(overrides.len(), 2);
+        sw::positions::apply_overrides(&mut values, &overrides);
+        values.iter().fold(0u32, |a, v| a.wrapping_add(v[0]).wrapping_add(v[1]).wrapping_add(v[2]))
+    };
     assert!(text.contains("magic CDEB"), "{text}");
     assert!(
         text.contains(&format!("bytes {} triangles {} suppressed {suppressed}", stream.len(), tris.len())),

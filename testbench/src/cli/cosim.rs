@@ -98,12 +98,6 @@ pub fn run(a: Args) -> Result<ExitCode> {
     }
     let cfg = load_config(a.config.as_deref())?;
     let bytes = read_stream_lenient(&input)?;
-    if !cosim::workloads::rtl_reads(&bytes) {
-        bail!(
-            "{} is a format version 2 stream; the reference RTL reads version 1 only (the cycle model reads both: cde sim, cde verify; write version 1 with cde compress --format-version 1)",
-            input.display()
-        );
-    }
     let spec = DesignSpec {
         hdl_dir: a.hdl.clone().unwrap_or_else(cosim::verilate::default_hdl_dir),
         top: a.top.clone(),

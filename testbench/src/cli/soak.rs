@@ -86,11 +86,12 @@ pub fn run(a: Args) -> Result<ExitCode> {
         if let Some(m) = &v.mismatch {
             failures += 1;
             say!(
-                "FAIL run seed {s}: {} size {}, {} edits, status bits {}: {m}",
+                "FAIL run seed {s}: {} size {}, {} edits, status bits {}, format version {}: {m}",
                 run.generator,
                 run.size,
                 run.edits.len(),
-                run.status_bits
+                run.status_bits,
+                run.format_version
             );
             say!("  replay: cde soak --seconds 60 --runs 1 --seed {s}");
             if let Some(dir) = &a.vcd_on_fail {

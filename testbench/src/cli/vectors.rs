@@ -24,12 +24,6 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let (input, out, config) = (a.input.as_path(), a.output.as_path(), a.config.as_deref());
     let cfg = load_config(config)?;
     let bytes = read_stream_lenient(input)?;
-    if !testbench::cosim::workloads::rtl_reads(&bytes) {
-        anyhow::bail!(
-            "{} is a format version 2 stream; the reference RTL's test vectors are for version 1 only (write it with cde compress --format-version 1)",
-            input.display()
-        );
-    }
     let v = testbench::vectors::vectors(&bytes, &cfg).map_err(|e| cannot("make vectors of", input, e))?;
     let paths: Vec<PathBuf> = v.files.iter().map(|(name, _)| out.join(name)).collect();
     let outs: Vec<(Option<&Path>, &str)> = paths.iter().map(|p| (Some(p.as_path()), "a vectors output")).collect();

@@ -38,7 +38,8 @@ pub fn configs(dir: &Path) -> Result<Vec<(String, Config)>, String> {
     Ok(v)
 }
 
-/// The mesh at `path` under each configuration, plain and after 200 random edits, with random
+/// The mesh at `path` under each configuration, in both format versions, plain and after 200 random
+/// edits (version 2's include move-vertex's override records), with random
 /// back-pressure and memory jitter (seeded by `seed`, the configuration and the variant). A
 /// configuration whose RAM is shallower than the frontier gets the stream compressed for it (the
 /// encoder's frontier limit set to its depth), as a user of that hardware would.
@@ -47,32 +48,42 @@ pub fn mesh_workloads(path: &Path, seed: u64, configs: &[(String, Config)]) -> R
     let name = path.file_name().unwrap_or_default().to_string_lossy().into_owned();
     let mut v = Vec::new();
     for (ci, (cname, cfg)) in configs.iter().enumerate() {
-        let s = seed * 16 + ci as u64;
-        let opts =
-            sw::EncodeOptions { status_bits: true, max_frontier: cfg.frontier.depth as usize, ..Default::default() };
-        let plain = sw::compress(&mesh, &sw::EncodeOptions { status_bits: false, ..opts.clone() })
-            .map_err(|e| format!("{name}: {e}"))?;
-        v.push(Workload {
-            name: format!("{name} plain on {cname}"),
-            config_name: cname.clone(),
-            config: cfg.clone(),
-            stream: plain.bytes,
-            stimulus: Stimulus::random(s * 2),
-        });
-        let sb = sw::compress(&mesh, &opts).map_err(|e| format!("{name}: {e}"))?;
-        let faces: Vec<[u32; 3]> = sw::decode_all(&sb.bytes).map_err(|e| format!("{name}: {e}"))?.mesh.triangles;
-        if faces.is_empty() {
-            continue;
+        // Both format versions: version 2 with its own stimuli (version 1's are what they were).
+        for version in [1u16, 2] {
+            let s = seed * 16 + ci as u64;
+            let (tag, stim) =
+                if version == 1 { (String::new(), s * 2) } else { (" v2".to_string(), (s * 2) ^ 0x2000_0000) };
+            let opts = sw::EncodeOptions {
+                status_bits: true,
+                max_frontier: cfg.frontier.depth as usize,
+                format_version: version,
+                window_bits: cfg.vertex_window_bits.min(12) as u8,
+                ..Default::default()
+            };
+            let plain = sw::compress(&mesh, &sw::EncodeOptions { status_bits: false, ..opts.clone() })
+                .map_err(|e| format!("{name}: {e}"))?;
+            v.push(Workload {
+                name: format!("{name} plain{tag} on {cname}"),
+                config_name: cname.clone(),
+                config: cfg.clone(),
+                stream: plain.bytes,
+                stimulus: Stimulus::random(stim),
+            });
+            let sb = sw::compress(&mesh, &opts).map_err(|e| format!("{name}: {e}"))?;
+            let faces: Vec<[u32; 3]> = sw::decode_all(&sb.bytes).map_err(|e| format!("{name}: {e}"))?.mesh.triangles;
+            if faces.is_empty() {
+                continue;
+            }
+            let mut sess = Session::open(&sb.bytes, EditOptions::default()).map_err(|e| format!("{name}: {e}"))?;
+            let n = random_edits(&mut sess, &faces, 200, s);
+            v.push(Workload {
+                name: format!("{name} after {n} edits{tag} on {cname}"),
+                config_name: cname.clone(),
+                config: cfg.clone(),
+                stream: sess.bytes().to_vec(),
+                stimulus: Stimulus::random(stim + 1),
+            });
         }
-        let mut sess = Session::open(&sb.bytes, EditOptions::default()).map_err(|e| format!("{name}: {e}"))?;
-        let n = random_edits(&mut sess, &faces, 200, s);
-        v.push(Workload {
-            name: format!("{name} after {n} edits on {cname}"),
-            config_name: cname.clone(),
-            config: cfg.clone(),
-            stream: sess.bytes().to_vec(),
-            stimulus: Stimulus::random(s * 2 + 1),
-        });
     }
     Ok(v)
 }
@@ -85,11 +96,6 @@ pub fn case_workloads(cases_dir: &Path, configs_dir: &Path) -> Result<Vec<Worklo
         let case = Case::parse(&path, &text).map_err(|e| e.to_string())?;
         let config = case_config(&case, configs_dir).map_err(|e| e.to_string())?;
         let stream = case.stream().map_err(|e| format!("{}: {e}", path.display()))?;
-        if !rtl_reads(&stream) {
-            // Format version 2: the reference RTL does not read it yet (docs/rtl.md); the model's
-            // cases run in `cde regress`.
-            continue;
-        }
         v.push(Workload {
             name: path.file_name().unwrap_or_default().to_string_lossy().into_owned(),
             config_name: case.config.clone(),
@@ -99,12 +105,6 @@ pub fn case_workloads(cases_dir: &Path, configs_dir: &Path) -> Result<Vec<Worklo
         });
     }
     Ok(v)
-}
-
-/// Whether the reference RTL reads the stream: format version 1 (or a header too broken to say, which
-/// both sides must reject alike). Version 2 is the model's alone until the RTL follows it.
-pub fn rtl_reads(stream: &[u8]) -> bool {
-    !(stream.len() >= 6 && stream[..4] == *b"CDEB" && u16::from_le_bytes([stream[4], stream[5]]) == 2)
 }
 
 /// A soak run's workload (`soak::build_run`): a generated mesh, random edits, a random configuration
