@@ -96,8 +96,13 @@ module cde_fetch #(
     wire [63:0] s_cmd_end  = (hdr_len >> WB_LOG) + {63'd0, |(hdr_len & WB_MASK)};
     wire [63:0] len4       = hdr_len - 64'd4;
     wire [63:0] s_ovr_next = hdr_ovr_off >> WB_LOG;
+`ifdef CDE_BUG_16
+    // BUG 16: the override stream's end rounded down, its last partial word never fetched
+    wire [63:0] s_ovr_end  = (hdr_override_count != 32'd0) ? (len4 >> WB_LOG) : s_ovr_next;
+`else
     wire [63:0] s_ovr_end  = (hdr_override_count != 32'd0)
                              ? ((len4 >> WB_LOG) + {63'd0, |(len4 & WB_MASK)}) : s_ovr_next;
+`endif
 
     wire iss_hdr = req_valid && sel_stream == `STREAM_HEADER;
     wire iss_cmd = req_valid && sel_stream == `STREAM_COMMAND;

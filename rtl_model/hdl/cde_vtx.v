@@ -84,7 +84,12 @@ module cde_vtx #(
     reg [31:0]        introduced;             // ids introduced so far
     reg [62:0]        window [0:WDEPTH-1];    // the window RAM: {b, g, r, z, y, x} by id mod depth
     reg [62:0]        last_q;                 // the last record decoded
-    reg [62:0]        qa, qb_r;               // window RAM read registers: the head introduction's a, b
+    // The window RAM's read side: registered reads (block RAM) of the head introduction's a and b, and
+    // the forward of a record written in the cycle of the read.
+    reg [62:0]        ram_a, ram_b;
+    reg               fwd_a, fwd_b;
+    reg [62:0]        fwd_v;
+    wire [62:0]       qa, qb_r;
     reg [255:0]       obuf;                   // the override stream's aligner
     reg [8:0]         obits;
     reg [31:0]        ovr_parsed;
@@ -322,8 +327,8 @@ module cde_vtx #(
     wire         ipop = step && traversed && ilen != 4'd0;
     wire [3:0]   ilen_pop = ilen - {3'd0, ipop};
     wire [2:0]   ihead_n = ihead + {2'd0, ipop};
-    // The window RAM's read registers take the next cycle's head introduction (the one left, else the
-    // one pushed now), with this cycle's record forwarded: the RAM as the next cycle sees it.
+    // The window RAM is read at the next cycle's head introduction (the one left, else the one pushed
+    // now), and this cycle's record is forwarded: the RAM as the next cycle sees it.
     /* verilator lint_off UNUSEDSIGNAL */
     wire [64:0]  nhead_e = (ilen_pop != 4'd0) ? intro_q[ihead_n] : push_e;   // a and b mod the depth
     /* verilator lint_on UNUSEDSIGNAL */
@@ -348,8 +353,9 @@ module cde_vtx #(
             ilen        <= 4'd0;
             introduced  <= 32'd0;
             last_q      <= 63'd0;
-            qa          <= 63'd0;
-            qb_r        <= 63'd0;
+            fwd_a       <= 1'b0;
+            fwd_b       <= 1'b0;
+            fwd_v       <= 63'd0;
             obuf        <= 256'd0;
             obits       <= 9'd0;
             ovr_parsed  <= 32'd0;
@@ -390,8 +396,9 @@ module cde_vtx #(
             end
             obuf  <= obuf_next;
             obits <= okept + onbits;
-            qa   <= (step && wa == ra) ? value : window[ra];
-            qb_r <= (step && wa == rb) ? value : window[rb];
+            fwd_a <= step && wa == ra;
+            fwd_b <= step && wa == rb;
+            fwd_v <= value;
         end
     end
     // The output FIFO's and the window RAM's storage (no reset: an entry is read only after it was
@@ -399,6 +406,16 @@ module cde_vtx #(
     always @(posedge clk) begin
         if (!rst && do_push) fifo_q[tail_q] <= record;
         if (!rst && step) window[wa] <= value;
+        ram_a <= window[ra];
+        ram_b <= window[rb];
     end
+`ifdef CDE_BUG_15
+    assign qa   = ram_a;                 // BUG 15: no forward of the record written in the same cycle
+    assign qb_r = ram_b;
+    wire _unused_bug15 = &{1'b0, fwd_a, fwd_b, fwd_v};
+`else
+    assign qa   = fwd_a ? fwd_v : ram_a;
+    assign qb_r = fwd_b ? fwd_v : ram_b;
+`endif
 endmodule
 `default_nettype wire

@@ -30,6 +30,8 @@ pub const BUGS: &[Bug] = &[
     Bug { number: 12, module: "cde_vtx", what: "vertex record unpacked with y and z swapped" },
     Bug { number: 13, module: "cde_dec", what: "Elias-gamma zero-run limit 31 instead of 32: a long zero run is malformed one bit early" },
     Bug { number: 14, module: "cde_fc", what: "tail-buffer write-back: the odd-position branch drives bank 0's write port (copy-paste), so of two entries written back both go to bank 0" },
+    Bug { number: 15, module: "cde_vtx", what: "format version 2's window RAM read without the forward of the record written in the same cycle: a vertex predicted from the one just unpacked reads the stale entry" },
+    Bug { number: 16, module: "cde_fetch", what: "format version 2's override stream end rounded down: the override section's last partial word is never fetched" },
 ];
 
 /// The bug numbered `n`.
