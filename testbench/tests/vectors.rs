@@ -31,11 +31,9 @@ fn vectors_on(version: u16) {
     // An edited stream: status bits, deleted faces, an appended face (and in version 2 two override
     // records).
     let mesh = sw::generate::torus_with_holes(24, 12, 3, 2);
-    let enc = sw::compress(
-        &mesh,
-        &sw::EncodeOptions { status_bits: true, format_version: version, ..Default::default() },
-    )
-    .unwrap();
+    let enc =
+        sw::compress(&mesh, &sw::EncodeOptions { status_bits: true, format_version: version, ..Default::default() })
+            .unwrap();
     let mut s = sw::edit::Session::open(&enc.bytes, Default::default()).unwrap();
     let script = if version == 1 {
         "[ DeleteVertex(v: 10), DeleteVertex(v: 30), AddFace(v0: 1, v1: 50, v2: 90) ]"

@@ -33,7 +33,8 @@ impl Session {
     /// Flips several status bits with one CRC update.
     pub(super) fn flip_status_many(&mut self, bits: &[u64]) {
         let coff = self.header.command_offset();
-        let mut changes: Vec<(u64, u8)> = Vec::with_capacity(bits.len());
+        let mut changes = std::mem::take(&mut self.crc_changes);
+        changes.clear();
         let mut tail_touched = false;
         for &bit in bits {
             let at = coff + (bit / 8) as usize;
@@ -51,7 +52,8 @@ impl Session {
             }
         }
         changes.sort_unstable_by_key(|c| c.0);
-        self.prefix_crc ^= crate::crc::delta_many(self.prefix_len as u64, &changes);
+        self.prefix_crc ^= super::crc_carry::delta_many(self.prefix_len as u64, &changes);
+        self.crc_changes = changes;
         if tail_touched {
             self.retail();
         }
@@ -81,16 +83,15 @@ impl Session {
         self.write_crc();
     }
 
-    /// Recomputes the tail's CRC and shift factor after the bytes past the prefix changed.
+    /// Recomputes the tail's CRC after the bytes past the prefix changed.
     pub(super) fn retail(&mut self) {
         let end = self.bytes.len() - CRC_LEN;
         self.tail_crc = crc32fast::hash(&self.bytes[self.prefix_len..end]);
-        self.tail_factor = crate::crc::shift_factor((end - self.prefix_len) as u64);
     }
 
     pub(super) fn write_crc(&mut self) {
         let end = self.bytes.len() - CRC_LEN;
-        let crc = crate::crc::shift(self.tail_factor, self.prefix_crc) ^ self.tail_crc;
+        let crc = super::crc_carry::shift(self.prefix_crc, (end - self.prefix_len) as u64) ^ self.tail_crc;
         self.bytes[end..].copy_from_slice(&crc.to_le_bytes());
     }
 
@@ -136,7 +137,7 @@ impl Session {
         self.maybe_recompress()
     }
 
-    pub(super) fn delete_met(&mut self, met: Vec<Met>) {
+    pub(super) fn delete_met(&mut self, met: &[Met]) {
         let bits: Vec<u64> = met.iter().map(|m| m.status_bit).collect();
         let faces = met.iter().map(|m| m.v.map(|x| self.session_id(x))).collect();
         self.flip_status_many(&bits);
@@ -146,12 +147,20 @@ impl Session {
     /// Deletes every live face of vertex `v`.
     pub fn delete_vertex(&mut self, v: u32) -> Result<(), EditError> {
         let s = self.stream_id(v)?;
-        let met: Vec<Met> = self.faces_of(&[s])?.into_iter().filter(|m| !m.deleted && m.v.contains(&s)).collect();
-        if met.is_empty() {
-            return Err(EditError::NoLiveFace { v });
-        }
-        self.delete_met(met);
-        Ok(())
+        // The faces go to a buffer the session keeps, so a delete allocates only its undo record.
+        let mut met = std::mem::take(&mut self.met);
+        let found = self.faces_of_into(&[s], &mut met);
+        met.retain(|m| !m.deleted && m.v.contains(&s));
+        let r = match found {
+            Ok(()) if met.is_empty() => Err(EditError::NoLiveFace { v }),
+            Ok(()) => {
+                self.delete_met(&met);
+                Ok(())
+            }
+            Err(e) => Err(e),
+        };
+        self.met = met;
+        r
     }
 
     /// Deletes vertices one after another (each an undo step) after locating all of them in one shared
@@ -175,7 +184,7 @@ impl Session {
             for &i in &mine {
                 taken[i] = true;
             }
-            self.delete_met(mine.into_iter().map(|i| met[i]).collect());
+            self.delete_met(&mine.into_iter().map(|i| met[i]).collect::<Vec<Met>>());
         }
         Ok(())
     }
@@ -188,7 +197,7 @@ impl Session {
         if met.is_empty() || s0 == s1 {
             return Err(EditError::NoSuchEdge { v0, v1 });
         }
-        self.delete_met(met);
+        self.delete_met(&met);
         Ok(())
     }
 
@@ -205,7 +214,7 @@ impl Session {
             return Err(EditError::NoSuchFace { v0, v1, v2 });
         }
         met.truncate(1);
-        self.delete_met(met);
+        self.delete_met(&met);
         Ok(())
     }
 

@@ -3,8 +3,8 @@
 
 use super::locate::Met;
 use super::location_map::Checkpoint;
+use super::window::{Step, Window, WindowBuffers};
 use super::{EditError, Session};
-use crate::decode::Event;
 
 /// Scratch of the jump method, kept between primitives so a delete allocates nothing in steady state.
 #[derive(Clone, Debug, Default)]
@@ -25,10 +25,12 @@ pub(super) struct JumpScratch {
     refs_of: Vec<u64>,
     /// Instances in appended components (START command indices).
     appended: Vec<u64>,
+    /// Known entries standing on the frontier where the current window resumes.
     planted: Vec<u64>,
     /// (entry, command since which the current window knows it).
     since: Vec<(u64, u64)>,
-    watch: crate::frontier::Watch,
+    /// The window decoder's ring and log.
+    pub(super) bufs: WindowBuffers,
 }
 
 impl JumpScratch {
@@ -60,16 +62,21 @@ impl Session {
     /// (as F[0], F[1] or F[2]), and (c) when a REF names it — so the editor resumes at the location-map
     /// entry just before each of those moments, with the known entries of `s` planted in the dummy
     /// frontier, and follows the entries those moments create.
-    pub(super) fn faces_of_jump(&mut self, s: u32) -> Result<Vec<Met>, EditError> {
+    /// The faces go to `out` (empty on entry).
+    pub(super) fn faces_of_jump(&mut self, s: u32, out: &mut Vec<Met>) -> Result<(), EditError> {
         let mut js = std::mem::take(&mut self.jump);
         js.clear();
-        let r = self.faces_of_jump_in(s, &mut js);
+        let r = self.faces_of_jump_in(s, &mut js, out);
         self.jump = js;
         r
     }
 
-    pub(super) fn faces_of_jump_in(&mut self, s: u32, js: &mut JumpScratch) -> Result<Vec<Met>, EditError> {
-        let mut out: Vec<Met> = Vec::new();
+    pub(super) fn faces_of_jump_in(
+        &mut self,
+        s: u32,
+        js: &mut JumpScratch,
+        out: &mut Vec<Met>,
+    ) -> Result<(), EditError> {
         if s < self.header.traversed_vertices() {
             js.starts.push((self.checkpoint_of_vertex(s), 0));
         }
@@ -86,7 +93,7 @@ impl Session {
         for i in 0..js.starts.len() {
             let (cp, until) = js.starts[i];
             let stop = if until == 0 { JumpStop::Appeared } else { JumpStop::Command(until) };
-            self.jump_window(s, &cp, stop, js, &mut out)?;
+            self.jump_window(s, &cp, stop, js, out)?;
         }
         loop {
             // Entries whose turn at the head has not been decoded, oldest first; then REFs naming known
@@ -95,7 +102,7 @@ impl Session {
             // window saw leave the frontier (that window may have begun after e-2 was at the head).
             if let Some(&e) = js.known.iter().find(|e| !js.pop_done.contains(e)) {
                 let cp = self.checkpoint_before_head(e);
-                self.jump_window(s, &cp, JumpStop::Popped(e), js, &mut out)?;
+                self.jump_window(s, &cp, JumpStop::Popped(e), js, out)?;
                 js.pop_done.push(e);
                 continue;
             }
@@ -118,7 +125,7 @@ impl Session {
             let Some(c) = pending else { break };
             js.ref_done.push(c);
             let cp = self.checkpoint_of_command(c);
-            self.jump_window(s, &cp, JumpStop::Command(c), js, &mut out)?;
+            self.jump_window(s, &cp, JumpStop::Command(c), js, out)?;
         }
         js.appended.sort_unstable();
         for &c in &js.appended {
@@ -126,7 +133,7 @@ impl Session {
                 out.push(self.appended_face(c)?);
             }
         }
-        Ok(out)
+        Ok(())
     }
 
     /// One resumed window of the jump method; see [`Self::faces_of_jump`].
@@ -138,10 +145,7 @@ impl Session {
         js: &mut JumpScratch,
         out: &mut Vec<Met>,
     ) -> Result<(), EditError> {
-        let buf = std::mem::take(&mut self.spare);
         let p = cp.point;
-        // Only the head region this window will pop is written exactly, extended as the window advances.
-        let mut d = self.resume_head_exact(cp, buf)?;
         let first_cmd = p.command;
         let start_pops = p.pops;
         let pushes0 = p.pops + p.frontier_len as u64;
@@ -150,26 +154,22 @@ impl Session {
         js.planted.clear();
         let lo = js.known.partition_point(|&e| e < p.pops);
         js.planted.extend(js.known[lo..].iter().copied().take_while(|&e| e < pushes0));
-        for &e in &js.planted {
-            d.frontier_mut().plant((e - p.pops) as usize, s);
-        }
-        let mut watch = std::mem::take(&mut js.watch);
-        watch.reset_known(s, &js.planted);
-        d.frontier_mut().install_watch(watch);
         js.since.clear();
         js.since.extend(js.planted.iter().map(|&e| (e, first_cmd)));
+        let h = self.header;
+        let exit_dead = self.exit_dead.as_raw_slice();
+        let mut w = Window::resume(&h, self.command_bytes(), &p, cp.tail_dead, exit_dead, s, &js.planted, &mut js.bufs);
         let mut decoded = 0u64;
         let mut logged = 0usize;
         loop {
-            d.frontier_mut().keep_head_exact(self.exit_dead.as_raw_slice());
-            let cmd_before = d.command_index();
-            let ev = d.step().map_err(|e| EditError::Stream(e.into()))?;
+            let cmd_before = w.command_index();
+            let step = w.step().map_err(|e| EditError::Stream(e.into()))?;
             decoded += 1;
-            if let Event::Triangle { v, deleted, op, bit, command } = ev {
-                if v.contains(&s) && !out.iter().any(|o| o.command == command) {
+            if let Step::Face { v, deleted, op, bit } = step {
+                if v.contains(&s) && !out.iter().any(|o| o.command == cmd_before) {
                     out.push(Met {
                         v,
-                        command,
+                        command: cmd_before,
                         deleted,
                         status_bit: bit + op.code_len() as u64,
                         from_instance: false,
@@ -177,9 +177,8 @@ impl Session {
                     });
                 }
             }
-            let f = d.frontier();
-            let w = f.watch().expect("watch set above");
-            for &(e, popped) in &w.log[logged..] {
+            let log = w.log();
+            for &(e, popped) in &log[logged..] {
                 if popped {
                     if let Some(i) = js.since.iter().position(|&(x, _)| x == e) {
                         let (_, a) = js.since.swap_remove(i);
@@ -196,28 +195,24 @@ impl Session {
                     js.since.push((e, cmd_before));
                 }
             }
-            logged = w.log.len();
-            if ev == Event::Finished {
+            logged = log.len();
+            if matches!(step, Step::End) {
                 break;
             }
             let done = match stop {
-                JumpStop::Command(c) => d.command_index() > c,
-                JumpStop::Popped(e) => f.pops() > e,
-                JumpStop::Appeared => w.pushes[0] > 0,
+                JumpStop::Command(c) => w.command_index() > c,
+                JumpStop::Popped(e) => w.pops() > e,
+                JumpStop::Appeared => w.s_pushes > 0,
             };
             // An entry of s pushed here stays interesting while it is the tail (CLOSE_LEFT).
-            let tail_is_s = !f.is_empty() && w.entries[0].contains(&(f.pushes() - 1));
-            if done && !tail_is_s {
+            if done && !w.tail_is_s() {
                 break;
             }
         }
-        let end = d.command_index();
+        let end = w.command_index();
         for &(e, a) in &js.since {
             js.spans.push((e, a, end));
         }
-        let mut f = d.into_frontier();
-        js.watch = f.take_watch().unwrap_or_default();
-        self.spare = f.into_dummy_buffer();
         self.stats.commands_decoded += decoded;
         self.stats.resumes += 1;
         Ok(())

@@ -36,11 +36,19 @@ impl Session {
     /// Every face that uses stream vertex `s` (live and deleted), by incremental decompression: from
     /// its first appearance until it has left the frontier, and likewise from each explicit instance.
     pub(super) fn faces_of(&mut self, targets: &[u32]) -> Result<Vec<Met>, EditError> {
+        let mut out = Vec::new();
+        self.faces_of_into(targets, &mut out)?;
+        Ok(out)
+    }
+
+    /// [`Self::faces_of`] into `out` (cleared first), so that a caller can reuse its allocation.
+    pub(super) fn faces_of_into(&mut self, targets: &[u32], out: &mut Vec<Met>) -> Result<(), EditError> {
+        out.clear();
         if self.opts.locate == Locate::Jump && targets.len() == 1 {
-            let jumped = self.faces_of_jump(targets[0])?;
+            self.faces_of_jump(targets[0], out)?;
             if self.opts.cross_check {
                 let paper = self.faces_of_paper(targets)?;
-                let mut a: Vec<u64> = jumped.iter().map(|m| m.command).collect();
+                let mut a: Vec<u64> = out.iter().map(|m| m.command).collect();
                 let mut b: Vec<u64> = paper.iter().map(|m| m.command).collect();
                 a.sort_unstable();
                 b.sort_unstable();
@@ -51,9 +59,10 @@ impl Session {
                     )));
                 }
             }
-            return Ok(jumped);
+            return Ok(());
         }
-        self.faces_of_paper(targets)
+        *out = self.faces_of_paper(targets)?;
+        Ok(())
     }
 
     /// The face of the appended component whose START is command `c` (in the appended region), read

@@ -198,20 +198,6 @@ impl Session {
         Decoder::resume(&self.bytes, &p, f).map_err(|e| EditError::Stream(e.into()))
     }
 
-    /// As [`Self::resume_at`] at a checkpoint, on a head-exact dummy frontier (see
-    /// [`Frontier::dummy_head_exact`]).
-    pub(super) fn resume_head_exact(&self, cp: &Checkpoint, buf: DummyBuffer) -> Result<Decoder<'_>, EditError> {
-        let p = cp.point;
-        let f = Frontier::dummy_head_exact(
-            p.pops,
-            p.frontier_len as usize,
-            self.exit_dead.as_raw_slice(),
-            cp.tail_dead,
-            buf,
-        );
-        Decoder::resume(&self.bytes, &p, f).map_err(|e| EditError::Stream(e.into()))
-    }
-
     /// The latest checkpoint at or after location entry `j` (and before entry `j + 1`) that `ok`
     /// accepts, the entry itself when no fine point does.
     pub(super) fn latest_checkpoint(&self, j: usize, ok: impl Fn(&ResumePoint) -> bool) -> Checkpoint {

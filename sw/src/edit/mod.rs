@@ -9,10 +9,12 @@
 //!
 //! Where each part lives: the [`Session`] struct, its options and accessors here; the location map and
 //! the indexing pass in `location_map`; locating a vertex's faces in `locate`, by the paper's method in
-//! `paper` and by jumps in `jump`; applying and undoing changes in `change`; recompression in
-//! `recompress`; the vertex instance table in `instances`.
+//! `paper` and by jumps in `jump` (whose windows decode with the window decoder in `window`); applying
+//! and undoing changes in `change` (the CRC carries of status-bit flips in `crc_carry`); recompression
+//! in `recompress`; the vertex instance table in `instances`.
 
 mod change;
+mod crc_carry;
 pub mod generic;
 pub mod halfedge;
 mod instances;
@@ -23,6 +25,7 @@ mod packed;
 mod paper;
 mod recompress;
 pub mod script;
+mod window;
 
 use crate::format::{Header, StreamError};
 use crate::frontier::{DummyBuffer, UNKNOWN};
@@ -149,10 +152,9 @@ pub struct Session {
     /// CRC-32 of the bytes before `prefix_len` (everything up to the byte where END starts).
     prefix_crc: u32,
     prefix_len: usize,
-    /// CRC of the bytes from `prefix_len` to the CRC field, and the factor that carries a CRC over
-    /// them: the stream's CRC is `shift(tail_factor, prefix_crc) ^ tail_crc`.
+    /// CRC of the bytes from `prefix_len` to the CRC field: the stream's CRC is `prefix_crc` carried
+    /// over those bytes, XOR `tail_crc`.
     tail_crc: u32,
-    tail_factor: u32,
     /// Bit offset of END in the command stream.
     end_bit: u64,
     /// Session vertex id -> stream vertex id, and back; None while they are equal.
@@ -163,9 +165,14 @@ pub struct Session {
     undo: Vec<Undo>,
     /// Version 2: the override records (moved vertices), sorted by stream id, as the stream holds them.
     overrides: Vec<crate::positions::Override>,
-    /// A frontier buffer kept between resumes.
+    /// The golden decoder's dummy-frontier buffer, kept between the paper method's windows (the jump
+    /// method's windows keep theirs in `jump`).
     spare: DummyBuffer,
     jump: JumpScratch,
+    /// The faces a delete-vertex met, and the byte changes of a status-bit flip (kept between
+    /// primitives, so a delete allocates only its undo record).
+    met: Vec<locate::Met>,
+    crc_changes: Vec<(u64, u8)>,
     /// What the session did so far.
     pub stats: SessionStats,
 }
@@ -197,7 +204,6 @@ impl Session {
             prefix_crc: 0,
             prefix_len: 0,
             tail_crc: 0,
-            tail_factor: 0,
             end_bit: 0,
             to_stream: None,
             to_session: None,
@@ -207,6 +213,8 @@ impl Session {
             overrides: Vec::new(),
             spare: DummyBuffer::new(),
             jump: JumpScratch::default(),
+            met: Vec::new(),
+            crc_changes: Vec::new(),
             stats: SessionStats::default(),
         };
         s.index()?;
@@ -253,7 +261,7 @@ impl Session {
         [
             ("location_map", self.map.bytes().0),
             ("fine_points", self.map.bytes().1),
-            ("frontier_buffer", self.spare.bytes()),
+            ("frontier_buffer", self.spare.bytes() + self.jump.bufs.bytes()),
             ("exit_flags", self.exit_dead.as_raw_slice().len() * 8),
             ("instance_table", self.instances.bytes()),
             ("ref_index", self.refs.bytes()),
