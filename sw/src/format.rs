@@ -5,8 +5,10 @@ use thiserror::Error;
 
 /// The stream's magic bytes.
 pub const MAGIC: [u8; 4] = *b"CDEB";
-/// The format version this crate writes by default.
-pub const VERSION: u16 = 1;
+/// The format version this crate writes by default: 2, the predicted vertex section (docs/format.md
+/// section 6). Version 1 is still read everywhere and written on request (`EncodeOptions::format_version`,
+/// `cde compress --format-version 1`).
+pub const VERSION: u16 = 2;
 /// The newest format version this crate reads and writes.
 pub const LATEST_VERSION: u16 = 2;
 /// Bytes of the version 1 header, and of the part every version shares.

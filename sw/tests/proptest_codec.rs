@@ -56,7 +56,15 @@ fn check(
     }
     let mesh = &mesh;
     let keep_unreferenced = max_frontier % 2 == 1;
-    let opts = EncodeOptions { quant_bits, max_frontier, status_bits, keep_unreferenced, ..Default::default() };
+    // Version 1, checked against the input; version 2 (below) against it.
+    let opts = EncodeOptions {
+        quant_bits,
+        max_frontier,
+        status_bits,
+        keep_unreferenced,
+        format_version: 1,
+        ..Default::default()
+    };
     let enc = compress(mesh, &opts).map_err(|e| TestCaseError::fail(e.to_string()))?;
     prop_assert!(enc.stats.max_frontier <= max_frontier);
     let dec = decode_all(&enc.bytes).map_err(|e| TestCaseError::fail(e.to_string()))?;

@@ -9,7 +9,8 @@ fn every_real_mesh_round_trips() {
         let name = path.display().to_string();
         let loaded = sw::io::read_mesh_file(path).unwrap_or_else(|e| panic!("{e}"));
         for status_bits in [false, true] {
-            let opts = EncodeOptions { status_bits, ..Default::default() };
+            // Version 1, checked against the input; version 2 is then checked against it.
+            let opts = EncodeOptions { status_bits, format_version: 1, ..Default::default() };
             let enc = compress(&loaded.mesh, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
             let dec = decode_all(&enc.bytes).unwrap_or_else(|e| panic!("{name}: {e}"));
             sw::verify::check_round_trip(&loaded.mesh, &enc, &dec, 16).unwrap_or_else(|e| panic!("{name}: {e}"));

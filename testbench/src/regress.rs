@@ -74,7 +74,8 @@ impl CaseCmd {
 #[serde(deny_unknown_fields)]
 pub enum Source {
     /// A mesh from `sw::generate` compressed with the default settings (and status bits, and a frontier
-    /// limit — the encoder's forced NULLs — if asked; `format_version` 2 for docs/format.md section 6).
+    /// limit — the encoder's forced NULLs — if asked; `format_version` when given, else the encoder's
+    /// default, `sw::format::VERSION`: 2 since 2026-12-18; a case that must stay version 1 says `Some(1)`).
     Mesh {
         generator: String,
         size: u32,
@@ -182,7 +183,7 @@ impl Case {
                     .ok_or_else(|| format!("unknown generator {generator}"))?;
                 let mut opts = sw::EncodeOptions {
                     status_bits: *status_bits,
-                    format_version: format_version.unwrap_or(1),
+                    format_version: format_version.unwrap_or(sw::format::VERSION),
                     ..Default::default()
                 };
                 if let Some(m) = max_frontier {

@@ -172,17 +172,18 @@ fn cosim_soak_runs() {
     eprintln!("{} soak runs, {cycles} cycles in lock-step, 0 divergences", ws.len());
 }
 
-/// The streams the bug zoo runs on, in order, until a bug is caught: the bunny (plain, then edited)
-/// on default.ron with random back-pressure, then the regression cases.
+/// The streams the bug zoo runs on, in order, until a bug is caught: the bunny's plain version 1 stream
+/// on default.ron with random back-pressure (most bugs show within a few hundred cycles), the regression
+/// cases, then the bunny's other streams (edited, and both in version 2: override records).
 fn zoo_workloads() -> Vec<workloads::Workload> {
     let t = workloads::traces_dir();
-    let mut ws = workloads::case_workloads(&t.join("cases"), &t.join("configs")).unwrap();
+    let cases = workloads::case_workloads(&t.join("cases"), &t.join("configs")).unwrap();
     let cfgs: Vec<(String, rtl_model::Config)> = configs().into_iter().filter(|(n, _)| n == "default").collect();
-    if let Ok(p) = sw::corpus::mesh_path("paper/bun_zipper.ply.gz") {
-        let mut m = workloads::mesh_workloads(&p, 3, &cfgs).unwrap();
-        m.append(&mut ws);
-        ws = m;
-    }
+    let Ok(p) = sw::corpus::mesh_path("paper/bun_zipper.ply.gz") else { return cases };
+    let mut bunny = workloads::mesh_workloads(&p, 3, &cfgs).unwrap().into_iter();
+    let mut ws: Vec<workloads::Workload> = bunny.next().into_iter().collect();
+    ws.extend(cases);
+    ws.extend(bunny);
     ws
 }
 

@@ -180,10 +180,23 @@ fn encoder_options_match_golden_decoder() {
         let cfg = Config::from_ron(&std::fs::read_to_string(dir.join(cfg_name)).unwrap()).unwrap();
         for (mi, m) in [&mesh, &soup].into_iter().enumerate() {
             for opts in [
-                EncodeOptions { quant_bits: 11, keep_unreferenced: true, ..Default::default() },
-                EncodeOptions { quant_bits: 3, status_bits: true, keep_unreferenced: true, ..Default::default() },
-                EncodeOptions { max_frontier: 12, ..Default::default() },
-                EncodeOptions { max_frontier: 5, status_bits: true, quant_bits: 1, ..Default::default() },
+                // Format version 1.
+                EncodeOptions { quant_bits: 11, keep_unreferenced: true, format_version: 1, ..Default::default() },
+                EncodeOptions {
+                    quant_bits: 3,
+                    status_bits: true,
+                    keep_unreferenced: true,
+                    format_version: 1,
+                    ..Default::default()
+                },
+                EncodeOptions { max_frontier: 12, format_version: 1, ..Default::default() },
+                EncodeOptions {
+                    max_frontier: 5,
+                    status_bits: true,
+                    quant_bits: 1,
+                    format_version: 1,
+                    ..Default::default()
+                },
                 // Format version 2: predictions through a window of 2 vertices (most fall back), and
                 // the default one with coarse quantization.
                 EncodeOptions {
@@ -252,9 +265,10 @@ fn malformed_streams_fail_at_the_same_command() {
         sw::generate::by_name("grid", 10, 3).unwrap(),
     ];
     let mut agree_fail = 0;
+    let mut vertex_first = 0;
     for mesh in &meshes {
-        for status_bits in [false, true] {
-            let enc = sw::compress(mesh, &EncodeOptions { status_bits, ..Default::default() }).unwrap();
+        for (status_bits, format_version) in [(false, 1), (true, 1), (false, 2), (true, 2)] {
+            let enc = sw::compress(mesh, &EncodeOptions { status_bits, format_version, ..Default::default() }).unwrap();
             let h = Header::parse(&enc.bytes).unwrap();
             let cmd0 = h.command_offset();
             let cmd_len = enc.bytes.len() - 4 - cmd0;
@@ -275,6 +289,22 @@ fn malformed_streams_fail_at_the_same_command() {
                         let model: Vec<[u32; 3]> = r.triangles.iter().map(|t| t.v).collect();
                         assert_eq!(model, live);
                     }
+                    // Version 2: a mutated command changes which vertices the faces introduce, so the
+                    // vertex section may turn invalid (a value off the grid) before the command error;
+                    // the model, decoding both at once, may then stop there first. The golden decoder
+                    // rejects the stream too.
+                    (Err(sw::StreamError::Command(e)), Some(me))
+                        if format_version == 2
+                            && me.code == rtl_model::ErrorCode::VertexInvalid
+                            && me.command <= e.command =>
+                    {
+                        vertex_first += 1;
+                    }
+                    (Err(sw::StreamError::Format(sw::FormatError::BadVertex { .. })), Some(me))
+                        if format_version == 2 && me.code == rtl_model::ErrorCode::VertexInvalid =>
+                    {
+                        vertex_first += 1;
+                    }
                     (Err(sw::StreamError::Command(e)), Some(me)) => {
                         assert_eq!(me.command, e.command, "golden: {e}; model: {me}");
                         agree_fail += 1;
@@ -288,7 +318,8 @@ fn malformed_streams_fail_at_the_same_command() {
             }
         }
     }
-    assert!(agree_fail > 100, "only {agree_fail} mutations failed");
+    assert!(agree_fail > 200, "only {agree_fail} mutations failed at the same command");
+    eprintln!("{agree_fail} failed at the same command, {vertex_first} in version 2's vertex section first");
 }
 
 /// Header mutations: the model rejects what the golden decoder rejects.
@@ -296,27 +327,47 @@ fn malformed_streams_fail_at_the_same_command() {
 fn hostile_headers_rejected_like_golden() {
     let cfg = Config::default();
     let mesh = sw::generate::by_name("torus", 6, 0).unwrap();
-    let enc = sw::compress(&mesh, &EncodeOptions::default()).unwrap();
+    for format_version in [1u16, 2] {
+        hostile_headers_on(
+            &cfg,
+            &sw::compress(&mesh, &EncodeOptions { format_version, ..Default::default() }).unwrap(),
+        );
+    }
+}
+
+fn hostile_headers_on(cfg: &Config, enc: &sw::Encoded) {
+    let head = if Header::parse(&enc.bytes).unwrap().version == 2 { 112 } else { 96 };
     let mut rng = SplitMix64(7);
-    for i in 0..600 {
+    for i in 0..6 * head {
         let mut b = enc.bytes.clone();
-        let byte = (i % 96) as usize;
+        let byte = i % head;
         b[byte] ^= 1 << rng.below(8);
         if i % 3 == 0 {
             b[byte] = rng.below(256) as u8;
         }
         rtl_model::stream::fix_crc(&mut b);
         let gold = sw::Decoder::new(&b);
-        let r = run_model(&cfg, &b, 256, 0);
+        let r = run_model(cfg, &b, 256, 0);
         match (gold, r.error) {
             (Err(_), Some(_)) => {}
             (Ok(_), None) => assert!(r.done),
+            // The hardware's own limit: a version 2 window larger than its window RAM (check 16).
+            (Ok(d), Some(me))
+                if me.code == rtl_model::ErrorCode::HeaderInvalid
+                    && me.detail == 16
+                    && d.header().window_bits as u32 > cfg.vertex_window_bits => {}
             (Ok(_), Some(me)) => {
                 // The golden decoder accepts the header but may fail on a command: then the model must
                 // fail at the same command.
                 match sw::decode_all(&b) {
                     Err(sw::StreamError::Command(e)) => {
                         assert_eq!(e.command, me.command, "byte {byte}: {e} / {me}")
+                    }
+                    // Version 2: or on the same vertex (vertex_bits or override_count mutated).
+                    Err(sw::StreamError::Format(sw::FormatError::BadVertex { vertex, .. }))
+                        if me.code == rtl_model::ErrorCode::VertexInvalid =>
+                    {
+                        assert_eq!(vertex as u64, me.detail, "byte {byte}: {me}")
                     }
                     other => panic!("byte {byte}: golden {:?}, model {me}", other.err()),
                 }

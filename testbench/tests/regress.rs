@@ -137,7 +137,8 @@ fn a_bounded_verify_reports_its_progress_and_stops_where_asked() {
     // A torus on a one-byte bus runs past 2^20 cycles: the progress callback sees the cycle and the
     // commands retired so far (what `cde verify` shows on a terminal), and max_cycles stops the run.
     let mesh = sw::generate::torus(160, 120);
-    let bytes = sw::compress(&mesh, &Default::default()).unwrap().bytes;
+    // Version 1: its raw vertex records keep a byte-wide bus busy past 2^20 cycles.
+    let bytes = sw::compress(&mesh, &sw::EncodeOptions { format_version: 1, ..Default::default() }).unwrap().bytes;
     let g = testbench::golden::Golden::decode(&bytes);
     let mut cfg = rtl_model::Config::default();
     cfg.mem.word_bytes = 1;

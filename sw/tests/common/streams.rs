@@ -1,5 +1,6 @@
 //! Sample streams that `sw::compress` made, and helpers to corrupt and decode them (the malformed-stream
-//! tests).
+//! tests). They are format version 1 streams: the tests address its layout (a 96-byte header, the raw
+//! vertex array); version 2's are in malformed_v2.rs.
 
 use std::collections::BTreeMap;
 
@@ -13,7 +14,7 @@ pub struct Sample {
 }
 
 pub fn encode(mesh: &Mesh, status_bits: bool, max_frontier: usize) -> Vec<u8> {
-    let opts = EncodeOptions { status_bits, max_frontier, ..Default::default() };
+    let opts = EncodeOptions { status_bits, max_frontier, format_version: 1, ..Default::default() };
     compress(mesh, &opts).expect("generated meshes compress").bytes
 }
 
@@ -21,7 +22,7 @@ pub fn encode(mesh: &Mesh, status_bits: bool, max_frontier: usize) -> Vec<u8> {
 pub fn with_isolated(status_bits: bool) -> Vec<u8> {
     let mut m = generate::sphere(3, 5);
     m.positions.extend([[0.25, 0.5, 0.75], [2.0, -1.0, 0.0], [-0.5, 0.5, 0.5]]);
-    let opts = EncodeOptions { status_bits, keep_unreferenced: true, ..Default::default() };
+    let opts = EncodeOptions { status_bits, keep_unreferenced: true, format_version: 1, ..Default::default() };
     let bytes = compress(&m, &opts).expect("compresses").bytes;
     assert_eq!(header_of(&bytes).isolated_vertices, 3);
     bytes

@@ -34,8 +34,8 @@ pub struct Args {
     /// Accept a mesh without faces (an empty stream); refused otherwise.
     #[arg(long)]
     allow_empty: bool,
-    /// Stream format version: 1 (raw 16-bit vertex records, what every tool reads) or 2 (predicted
-    /// vertex section, about half the bytes; docs/format.md §6).
+    /// Stream format version: 2 (predicted vertex section, about half the bytes of 1; docs/format.md §6)
+    /// or 1 (raw 16-bit vertex records, what tools written for version 1 read).
     #[arg(long, default_value_t = sw::format::VERSION, value_name = "1|2", value_parser = clap::value_parser!(u16).range(1..=2))]
     format_version: u16,
     /// Version 2: predictions reach back at most 2^N vertices (the decoder's position window RAM).

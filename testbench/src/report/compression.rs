@@ -56,8 +56,8 @@ pub fn best_of<T>(n: usize, mut f: impl FnMut() -> T) -> (f64, T) {
 
 /// Compresses `mesh` (best of 3), decodes it (best of 3) and runs the meshopt peer (best of 5).
 pub fn measure(name: &str, mesh: &Mesh) -> Result<Compressed> {
-    let (te, enc) =
-        with_spinner(format!("compressing {name}"), || best_of(3, || sw::compress(mesh, &Default::default())));
+    let v1 = sw::EncodeOptions { format_version: 1, ..Default::default() };
+    let (te, enc) = with_spinner(format!("compressing {name}"), || best_of(3, || sw::compress(mesh, &v1)));
     let enc = enc.map_err(|e| anyhow!("cannot compress {name}: {e}"))?;
     let (td, dec) = with_spinner(format!("decoding {name}"), || best_of(3, || sw::decode_all(&enc.bytes)));
     let dec = dec.map_err(|e| anyhow!("cannot decode {name}: {e}"))?;

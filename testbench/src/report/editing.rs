@@ -155,7 +155,7 @@ fn region(g: &GenericEditor, seed: u32, k: usize) -> Vec<u32> {
 pub fn measure(name: &str, path: &Path, stride: usize, regions: usize, locate: Locate) -> Row {
     let t0 = Instant::now();
     let input = sw::io::read_mesh_file(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())).mesh;
-    let enc = sw::compress(&input, &Default::default()).expect("compress");
+    let enc = sw::compress(&input, &sw::EncodeOptions { format_version: 1, ..Default::default() }).expect("compress");
     // Version 2 has version 1's commands, so the same vertex ids.
     let enc2 = sw::compress(&input, &sw::EncodeOptions { format_version: 2, ..Default::default() }).expect("compress");
     // The editors work on the decoded mesh, so that all three use the stream's vertex ids.
