@@ -140,14 +140,24 @@ fn cosim_meshes_plain_and_edited() {
         let name = f.file_name().unwrap().to_string_lossy().into_owned();
         // The representative part: the paper's bunny on every configuration, the small meshes of the
         // corpus (edge cases, the smaller awkward ones) on two; everything with CDE_COSIM_FULL=1.
-        let pick: Vec<(String, rtl_model::Config)> = if full || name.starts_with("bun_zipper") {
-            all.clone()
+        // The bunny runs both format versions, each small mesh one of them (alternating).
+        let (pick, both): (Vec<(String, rtl_model::Config)>, bool) = if full || name.starts_with("bun_zipper") {
+            (all.clone(), true)
         } else if std::fs::metadata(f).map(|m| m.len()).unwrap_or(u64::MAX) < 200_000 && !name.starts_with("dragon") {
-            all.iter().filter(|(n, _)| (i % 2 == 0) == (n == "default" || n == "narrow_bus")).cloned().collect()
+            (
+                all.iter().filter(|(n, _)| (i % 2 == 0) == (n == "default" || n == "narrow_bus")).cloned().collect(),
+                false,
+            )
         } else {
             continue;
         };
-        ws.extend(workloads::mesh_workloads(f, i as u64, &pick).unwrap());
+        let v2 = (i / 2) % 2 == 1;
+        ws.extend(
+            workloads::mesh_workloads(f, i as u64, &pick)
+                .unwrap()
+                .into_iter()
+                .filter(|w| both || w.name.contains(" v2 on ") == v2),
+        );
     }
     let cycles = run_all(&mut Pool::new(spec()), &ws);
     eprintln!("{} mesh runs (full: {full}), {cycles} cycles in lock-step, 0 divergences", ws.len());
@@ -174,7 +184,8 @@ fn cosim_soak_runs() {
 
 /// The streams the bug zoo runs on, in order, until a bug is caught: the bunny's plain version 1 stream
 /// on default.ron with random back-pressure (most bugs show within a few hundred cycles), the regression
-/// cases, then the bunny's other streams (edited, and both in version 2: override records).
+/// cases (shortest stream first), then the bunny's other streams (edited, and both in version 2:
+/// override records).
 fn zoo_workloads() -> Vec<workloads::Workload> {
     let t = workloads::traces_dir();
     let cases = workloads::case_workloads(&t.join("cases"), &t.join("configs")).unwrap();
@@ -182,6 +193,9 @@ fn zoo_workloads() -> Vec<workloads::Workload> {
     let Ok(p) = sw::corpus::mesh_path("paper/bun_zipper.ply.gz") else { return cases };
     let mut bunny = workloads::mesh_workloads(&p, 3, &cfgs).unwrap().into_iter();
     let mut ws: Vec<workloads::Workload> = bunny.next().into_iter().collect();
+    // The short cases first: a bug that only a case shows runs through fewer cycles before it.
+    let mut cases = cases;
+    cases.sort_by_key(|w| w.stream.len());
     ws.extend(cases);
     ws.extend(bunny);
     ws
