@@ -2,6 +2,9 @@
 //! the flip pattern alone. Carrying that pattern over the n bytes that follow it is a multiplication by
 //! x^(8n) modulo the CRC polynomial, done here in O(log n) with a table of x^(2^k) (as zlib's
 //! crc32_combine does), so an edit costs a few hundred operations however long the stream is.
+//! [`carry`] does the same carries by nibble tables, for the editor's per-delete updates.
+
+pub mod carry;
 
 const POLY: u32 = 0xEDB8_8320;
 

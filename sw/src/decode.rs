@@ -595,10 +595,7 @@ impl<'a> Decoder<'a> {
                         Corner::Old(x) => self.old_vertex(x)?,
                     };
                 }
-                if v[0] == v[1] || v[1] == v[2] || v[0] == v[2] {
-                    let vertex = if v[0] == v[1] || v[0] == v[2] { v[0] } else { v[1] };
-                    return Err(CommandErrorKind::DegenerateSeed { vertex });
-                }
+                seed_check(v)?;
                 if self.header.max_frontier < 3 {
                     return Err(CommandErrorKind::FrontierOverflow { len: 3, max: self.header.max_frontier });
                 }
@@ -871,6 +868,18 @@ pub fn decode_all(bytes: &[u8]) -> Result<Decoded, StreamError> {
         }
     }
     Ok(Decoded { mesh: Mesh { positions, colors, triangles }, faces, stats })
+}
+
+
+/// START's seed check, shared by every decoder of the dummy or real frontier: the three corners of a
+/// component's first face must be distinct vertices ([`CommandErrorKind::DegenerateSeed`] names the
+/// repeated one).
+pub(crate) fn seed_check(v: [u32; 3]) -> Result<(), CommandErrorKind> {
+    if v[0] == v[1] || v[1] == v[2] || v[0] == v[2] {
+        let vertex = if v[0] == v[1] || v[0] == v[2] { v[0] } else { v[1] };
+        return Err(CommandErrorKind::DegenerateSeed { vertex });
+    }
+    Ok(())
 }
 
 #[cfg(test)]

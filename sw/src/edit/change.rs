@@ -52,7 +52,7 @@ impl Session {
             }
         }
         changes.sort_unstable_by_key(|c| c.0);
-        self.prefix_crc ^= super::crc_carry::delta_many(self.prefix_len as u64, &changes);
+        self.prefix_crc ^= crate::crc::carry::delta_many(self.prefix_len as u64, &changes);
         self.crc_changes = changes;
         if tail_touched {
             self.retail();
@@ -91,7 +91,7 @@ impl Session {
 
     pub(super) fn write_crc(&mut self) {
         let end = self.bytes.len() - CRC_LEN;
-        let crc = super::crc_carry::shift(self.prefix_crc, (end - self.prefix_len) as u64) ^ self.tail_crc;
+        let crc = crate::crc::carry::shift(self.prefix_crc, (end - self.prefix_len) as u64) ^ self.tail_crc;
         self.bytes[end..].copy_from_slice(&crc.to_le_bytes());
     }
 

@@ -10,11 +10,10 @@
 //! Where each part lives: the [`Session`] struct, its options and accessors here; the location map and
 //! the indexing pass in `location_map`; locating a vertex's faces in `locate`, by the paper's method in
 //! `paper` and by jumps in `jump` (whose windows decode with the window decoder in `window`); applying
-//! and undoing changes in `change` (the CRC carries of status-bit flips in `crc_carry`); recompression
+//! and undoing changes in `change` (the CRC carries of status-bit flips in `crate::crc::carry`); recompression
 //! in `recompress`; the vertex instance table in `instances`.
 
 mod change;
-mod crc_carry;
 pub mod generic;
 pub mod halfedge;
 mod instances;

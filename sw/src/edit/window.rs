@@ -474,10 +474,7 @@ impl<'a> Window<'a> {
                         Corner::Old(x) => self.old_vertex(x)?,
                     };
                 }
-                if v[0] == v[1] || v[1] == v[2] || v[0] == v[2] {
-                    let vertex = if v[0] == v[1] || v[0] == v[2] { v[0] } else { v[1] };
-                    return Err(CommandErrorKind::DegenerateSeed { vertex });
-                }
+                crate::decode::seed_check(v)?;
                 if self.max_frontier < 3 {
                     return Err(CommandErrorKind::FrontierOverflow { len: 3, max: self.max_frontier });
                 }

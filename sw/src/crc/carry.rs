@@ -1,4 +1,5 @@
-//! The CRC-32 change of flipped status bits, carried to the end of the stream's prefix by tables.
+//! Table-driven CRC-32 carries: the change of flipped status bits carried to the end of the stream's
+//! prefix (the editor's per-delete CRC update).
 //!
 //! [`crate::crc`] carries a change over n bytes by a product of up to six `x^(8n)` factors, 32 shift
 //! steps each; a delete flips a handful of status bits in a stream of megabytes, so that was most of
@@ -54,7 +55,7 @@ fn carry(t: &Tables, r: u32, n: u64) -> u32 {
 
 /// As [`crate::crc::delta_many`]: the change to the CRC-32 of a `len`-byte message when each (byte
 /// `at`, XOR `x`) pair is applied, for pairs sorted by position.
-pub(super) fn delta_many(len: u64, changes: &[(u64, u8)]) -> u32 {
+pub fn delta_many(len: u64, changes: &[(u64, u8)]) -> u32 {
     let t = tables();
     let mut acc = 0u32;
     let mut last = None;
@@ -70,7 +71,7 @@ pub(super) fn delta_many(len: u64, changes: &[(u64, u8)]) -> u32 {
 }
 
 /// `crc` carried over `n` bytes, as `crate::crc::shift(crate::crc::shift_factor(n), crc)`.
-pub(super) fn shift(crc: u32, n: u64) -> u32 {
+pub fn shift(crc: u32, n: u64) -> u32 {
     carry(tables(), crc, n)
 }
 
