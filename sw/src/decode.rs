@@ -870,7 +870,6 @@ pub fn decode_all(bytes: &[u8]) -> Result<Decoded, StreamError> {
     Ok(Decoded { mesh: Mesh { positions, colors, triangles }, faces, stats })
 }
 
-
 /// START's seed check, shared by every decoder of the dummy or real frontier: the three corners of a
 /// component's first face must be distinct vertices ([`CommandErrorKind::DegenerateSeed`] names the
 /// repeated one).

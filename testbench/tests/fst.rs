@@ -307,11 +307,11 @@ impl Write for Count {
 }
 
 /// A real-size run (a torus of about 40,000 triangles under back-pressure, some 51k cycles, every cycle
-/// written): the FST against the VCD of the same run, both sizes printed. Measured 5.7x smaller
-/// (27.3 MB of VCD, 4.8 MB of FST); bun_zipper's whole run through the CLI 5.8x. `fst-writer` packs
-/// each signal's changes with LZ4 only (GTKWave's own `vcd2fst` with its default LZ4 gives the same
-/// size; its zlib packing about twice smaller), and most of the decoder's probes (cycle and
-/// command counters, addresses, data words) change every cycle: 10x is out of reach, 5x is asserted.
+/// written): the FST against the VCD of the same run, both sizes printed. Byte counts, so the same on
+/// every host: 10.3x smaller (26.4 MB of VCD, 2.57 MB of FST) with each signal's changes packed by
+/// zlib at level 3 (GTKWave's own pack type; with the crate's LZ4 it was 5.7x), and issue 12's 10x is
+/// asserted. Most of the decoder's probes (cycle and command counters, addresses, data words) change
+/// every cycle, so the margin is small: a change to the probes or their widths shows here first.
 #[test]
 fn fst_of_a_real_size_run_is_smaller_than_its_vcd() {
     let mesh = sw::generate::torus_with_holes(200, 100, 12, 4);
@@ -336,7 +336,7 @@ fn fst_of_a_real_size_run_is_smaller_than_its_vcd() {
         tf.as_secs_f64()
     );
     assert!(rv.stats.cycles >= 50_000, "{} cycles", rv.stats.cycles);
-    assert!(ratio >= 5.0, "FST only {ratio:.1}x smaller than the VCD");
+    assert!(ratio >= 10.0, "FST only {ratio:.1}x smaller than the VCD");
 }
 
 // ---------------------------------------------------------------------------------------------------

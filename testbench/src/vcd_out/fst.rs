@@ -17,8 +17,8 @@ use rtl_model::Signal;
 use std::io::{BufWriter, Seek, Write};
 
 use fst_writer::{
-    FstBodyWriter, FstFileType, FstHeaderWriter, FstInfo, FstScopeType, FstSignalId, FstSignalType, FstVarDirection,
-    FstVarType, FstWriteError,
+    FstBodyWriter, FstFileType, FstHeaderWriter, FstInfo, FstScopeType, FstSignalId, FstSignalType,
+    FstValueCompression, FstVarDirection, FstVarType, FstWriteError,
 };
 
 use super::writer::{layout, Item, Node};
@@ -26,6 +26,11 @@ use super::{time_of, TimescaleUnit, VarInfo, VcdError, VcdOptions, VcdStats, CLK
 
 /// The value-change buffer size at which [`FstWaveWriter`] writes a block out: 32 MiB.
 pub const DEFAULT_FLUSH_BOUND: usize = 32 << 20;
+
+/// How each block's value changes are packed: zlib at level 3 (GTKWave's own pack type), which takes
+/// the FST to about a tenth of the VCD's size (LZ4, the crate's default, to a sixth), at a small cost
+/// in writing time against LZ4.
+pub const VALUE_COMPRESSION: FstValueCompression = FstValueCompression::Zlib { level: 3 };
 
 /// The largest flush bound [`FstWaveWriter::set_flush_bound`] accepts: `fst-writer` addresses its
 /// buffer with 32-bit offsets.
@@ -35,6 +40,24 @@ pub const MAX_FLUSH_BOUND: usize = 1 << 30;
 /// samples give the same bytes.
 pub const FST_VERSION: &str = "cde rtl_model probe signals";
 pub const FST_DATE: &str = "-";
+
+/// `ASCII_BITS[b]`: byte `b` as eight ASCII digits, most significant first (the crate takes values
+/// as VCD-style digit strings).
+static ASCII_BITS: [[u8; 8]; 256] = {
+    let mut t = [[b'0'; 8]; 256];
+    let mut b = 0;
+    while b < 256 {
+        let mut k = 0;
+        while k < 8 {
+            if (b >> (7 - k)) & 1 == 1 {
+                t[b][k] = b'1';
+            }
+            k += 1;
+        }
+        b += 1;
+    }
+    t
+};
 
 /// The longest scope or variable name FST readers accept.
 const FST_NAME_MAX: usize = 512;
@@ -128,7 +151,10 @@ impl<W: Write + Seek> FstWaveWriter<W> {
         let mut next = 3;
         write_node(&mut h, &root, &cols, &mut ids, &mut next)?;
         h.up_scope().map_err(fst_err)?;
-        let body = h.finish().map_err(fst_err)?;
+        let mut body = h.finish().map_err(fst_err)?;
+        body.set_value_compression(VALUE_COMPRESSION);
+        // `sample` writes a signal only when its value changed, so the crate need not compare again.
+        body.set_deduplicate(false);
         let (ids, handles): (Vec<FstSignalId>, Vec<u32>) =
             ids.into_iter().map(|i| i.expect("every column is a leaf of the tree")).unzip();
         Ok(FstWaveWriter {
@@ -325,10 +351,14 @@ impl<W: Write + Seek> FstWaveWriter<W> {
 
     /// Writes signal `i`'s current value, exactly its width in ASCII bits (range-checked by `sample`).
     fn put(&mut self, i: usize) -> Result<(), VcdError> {
-        let (v, w) = (self.cur[i], self.signals[i].width as u32);
-        self.bits.clear();
-        self.bits.extend((0..w).rev().map(|b| if (v >> b) & 1 == 1 { b'1' } else { b'0' }));
-        self.body.signal_change(self.ids[i], &self.bits).map_err(fst_err)
+        let (v, w) = (self.cur[i], self.signals[i].width as usize);
+        // All 64 bits a byte at a time from the table, most significant first; the value is the last
+        // `w` of them.
+        let mut all = [0u8; 64];
+        for (k, chunk) in all.chunks_exact_mut(8).enumerate() {
+            chunk.copy_from_slice(&ASCII_BITS[((v >> (56 - 8 * k)) & 0xff) as usize]);
+        }
+        self.body.signal_change(self.ids[i], &all[64 - w.min(64)..]).map_err(fst_err)
     }
 
     fn put_unknown(&mut self, i: usize) -> Result<(), VcdError> {
