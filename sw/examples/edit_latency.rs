@@ -1,5 +1,6 @@
 //! Latency of delete-vertex applied to every STRIDE-th vertex (each undone right after), default locate
-//! method (jumps): `edit_latency MESH [STRIDE] [K]` with K commands per location-map entry.
+//! method (jumps): `edit_latency MESH [STRIDE] [K]` with K commands per location-map entry. STRIDE 0:
+//! as many ops on random vertices (seeded), in the order `cde bench-editor` takes them.
 use sw::edit::{EditOp, EditOptions, Session};
 fn main() {
     let path = std::env::args().nth(1).expect("mesh");
@@ -14,7 +15,13 @@ fn main() {
     let mut lat = Vec::new();
     let c0 = s.stats.commands_decoded;
     let r0 = s.stats.resumes;
-    for v in (0..n).step_by(stride) {
+    let order: Vec<u32> = if stride == 0 {
+        let mut r = sw::generate::SplitMix64(1);
+        (0..n).map(|_| r.below(n as u64) as u32).collect()
+    } else {
+        (0..n).step_by(stride).collect()
+    };
+    for v in order {
         let t = std::time::Instant::now();
         let r = s.apply(&EditOp::DeleteVertex { v });
         lat.push(t.elapsed().as_secs_f64() * 1e6);

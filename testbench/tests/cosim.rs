@@ -184,8 +184,8 @@ fn cosim_soak_runs() {
 
 /// The streams the bug zoo runs on, in order, until a bug is caught: the bunny's plain version 1 stream
 /// on default.ron with random back-pressure (most bugs show within a few hundred cycles), the regression
-/// cases (shortest stream first), then the bunny's other streams (edited, and both in version 2:
-/// override records).
+/// cases (those on default.ron first, then by configuration; shortest stream first in each), then the
+/// bunny's other streams (edited, and both in version 2: override records).
 fn zoo_workloads() -> Vec<workloads::Workload> {
     let t = workloads::traces_dir();
     let cases = workloads::case_workloads(&t.join("cases"), &t.join("configs")).unwrap();
@@ -193,9 +193,10 @@ fn zoo_workloads() -> Vec<workloads::Workload> {
     let Ok(p) = sw::corpus::mesh_path("paper/bun_zipper.ply.gz") else { return cases };
     let mut bunny = workloads::mesh_workloads(&p, 3, &cfgs).unwrap().into_iter();
     let mut ws: Vec<workloads::Workload> = bunny.next().into_iter().collect();
-    // The short cases first: a bug that only a case shows runs through fewer cycles before it.
+    // The cases on default.ron first (the design the bunny's run built already), each group shortest
+    // first: a bug that only a case shows runs through fewer cycles, and fewer builds, before it.
     let mut cases = cases;
-    cases.sort_by_key(|w| w.stream.len());
+    cases.sort_by_key(|w| (w.config_name != "default", w.config_name.clone(), w.stream.len()));
     ws.extend(cases);
     ws.extend(bunny);
     ws
@@ -210,13 +211,17 @@ fn cosim_bug_zoo_every_bug_is_caught() {
     let ws = zoo_workloads();
     let mut missed = Vec::new();
     for b in bugs::BUGS {
+        let t = std::time::Instant::now();
         let mut pool = Pool::new(DesignSpec { bug: Some(b.number), quick: true, ..spec() });
         let caught = ws.iter().find_map(|w| {
             let r = pool.run(w, &CosimOptions::default()).unwrap();
             r.first_divergence.map(|d| (w.name.clone(), d))
         });
+        let secs = t.elapsed().as_secs_f64();
         match caught {
-            Some((w, d)) => eprintln!("bug {:>2} ({}): caught on {w} at {d}", b.number, b.module),
+            Some((w, d)) => {
+                eprintln!("bug {:>2} ({}): caught on {w} at {d} ({secs:.1} s with the build)", b.number, b.module)
+            }
             None => missed.push(b.number),
         }
     }

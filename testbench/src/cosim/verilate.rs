@@ -36,8 +36,8 @@ pub struct BuildSpec {
     pub public: bool,
     /// The top's ports reachable without `public` (their names).
     pub ports: Vec<String>,
-    /// Compile the design's C++ without optimisation: builds in about half the time, simulates a few
-    /// times slower (for short runs such as the bug zoo's).
+    /// Compile the design's C++ at [`QUICK_CXX_OPT`] instead of [`CXX_OPT`]: builds in about 80% of
+    /// the time, simulates at about 60% of the speed (for short runs such as the bug zoo's).
     pub quick: bool,
     /// Where builds are cached.
     pub cache_dir: PathBuf,
@@ -137,13 +137,73 @@ fn cxx() -> String {
     std::env::var("CXX").unwrap_or_else(|_| "c++".into())
 }
 
-/// One build at a time in a process: parallel callers (tests) that want the same design wait and find
-/// it in the cache instead of building it twice; each build already uses every core.
-static BUILD_LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+/// The C++ optimisation of a design's build. Verilator's wide signals (the 896-bit header register,
+/// the vertex unpacker's 512-bit window) are `VlWide` arrays whose every word access is a call to a
+/// one-line member function unless it is inlined: at `-O0` or plain `-O1` that call was 50% of a
+/// lock-step run, which went at about 4,500 cycles/s (bun_zipper, `cde cosim`). Measured on this
+/// 2-core host, build (with the Verilator runtime) and lock-step speed: `-O1` 18 s, 4,600 cycles/s;
+/// `-O1 -finline-small-functions` 21 s, 66,000 cycles/s; `-O2` 27 s, 115,000 cycles/s.
+pub const CXX_OPT: &str = "-O2";
+
+/// The C++ optimisation of a quick build ([`BuildSpec::quick`]).
+pub const QUICK_CXX_OPT: &str = "-O1 -finline-small-functions";
+
+fn cxx_opt(quick: bool) -> &'static str {
+    if quick {
+        QUICK_CXX_OPT
+    } else {
+        CXX_OPT
+    }
+}
+
+/// At most [`MAX_BUILDS`] builds at a time in a process, and one per design: parallel callers (tests)
+/// that want the same design wait for its build and find it in the cache instead of building it
+/// twice. Two at a time keep both cores busy: a build spends its first seconds in Verilator alone (one
+/// core) and its last in the two largest C++ files.
+struct BuildSlots {
+    /// Builds running, and each design's lock by its cache path.
+    running: std::sync::Mutex<(usize, DesignLocks)>,
+    freed: std::sync::Condvar,
+}
+
+type DesignLocks = std::collections::BTreeMap<String, std::sync::Arc<std::sync::Mutex<()>>>;
+
+const MAX_BUILDS: usize = 2;
+
+static SLOTS: BuildSlots = BuildSlots {
+    running: std::sync::Mutex::new((0, std::collections::BTreeMap::new())),
+    freed: std::sync::Condvar::new(),
+};
+
+/// A held build slot; dropping it frees the slot.
+struct Slot;
+
+impl Drop for Slot {
+    fn drop(&mut self) {
+        let mut g = SLOTS.running.lock().unwrap_or_else(|e| e.into_inner());
+        g.0 -= 1;
+        SLOTS.freed.notify_all();
+    }
+}
+
+/// The lock of the design whose cache key is `key` (held while it is looked up and built).
+fn design_lock(key: &str) -> std::sync::Arc<std::sync::Mutex<()>> {
+    let mut g = SLOTS.running.lock().unwrap_or_else(|e| e.into_inner());
+    g.1.entry(key.to_string()).or_default().clone()
+}
+
+/// Waits for a free build slot.
+fn build_slot() -> Slot {
+    let mut g = SLOTS.running.lock().unwrap_or_else(|e| e.into_inner());
+    while g.0 >= MAX_BUILDS {
+        g = SLOTS.freed.wait(g).unwrap_or_else(|e| e.into_inner());
+    }
+    g.0 += 1;
+    Slot
+}
 
 /// Builds (or finds in the cache) the shared library of `spec`; returns its path.
 pub fn build(spec: &BuildSpec) -> Result<PathBuf, BuildError> {
-    let _one_at_a_time = BUILD_LOCK.lock().unwrap_or_else(|e| e.into_inner());
     let files = design_files(&spec.hdl_dir)?;
     let version = verilator_version()?;
     let mut h = DefaultHasher::new();
@@ -159,6 +219,7 @@ pub fn build(spec: &BuildSpec) -> Result<PathBuf, BuildError> {
         &spec.defines,
         spec.trace,
         spec.quick,
+        cxx_opt(spec.quick),
         spec.public,
         &spec.ports,
         SHIM,
@@ -169,9 +230,12 @@ pub fn build(spec: &BuildSpec) -> Result<PathBuf, BuildError> {
     let key = format!("{}-{:016x}", spec.top, h.finish());
     let done = spec.cache_dir.join(&key);
     let lib = done.join("libcde_rtl.so");
+    let this_design = design_lock(&format!("{}/{key}", spec.cache_dir.display()));
+    let _this_design = this_design.lock().unwrap_or_else(|e| e.into_inner());
     if lib.is_file() {
         return Ok(lib);
     }
+    let _slot = build_slot();
     let cache_err =
         |e: std::io::Error| BuildError::Cache { dir: spec.cache_dir.display().to_string(), reason: e.to_string() };
     std::fs::create_dir_all(&spec.cache_dir).map_err(cache_err)?;
@@ -237,7 +301,7 @@ fn build_in(spec: &BuildSpec, files: &[PathBuf], work: &Path) -> Result<(), Buil
         .collect();
     sources.sort();
     sources.push(work.join("shim.cpp"));
-    let opt = if spec.quick { "-O0" } else { "-O1" };
+    let opt = cxx_opt(spec.quick);
     let objects: Vec<PathBuf> = sources.iter().enumerate().map(|(i, _)| obj.join(format!("o{i}.o"))).collect();
     compile_all(
         &sources,
@@ -284,7 +348,8 @@ fn compile_all(
                 s.spawn(move || {
                     for &i in idx {
                         let mut c = Command::new(cxx());
-                        c.args(["-std=c++17", opt, "-fPIC", "-w", "-c"]);
+                        c.args(["-std=c++17", "-fPIC", "-w", "-c"]);
+                        c.args(opt.split_whitespace());
                         for d in includes {
                             c.arg(format!("-I{}", d.display()));
                         }

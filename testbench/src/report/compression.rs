@@ -39,6 +39,9 @@ pub struct CompressionRow {
     pub v2_decode_mtri_per_s: f64,
     /// Draco on the decoded mesh, when installed.
     pub draco: Option<super::draco::DracoRow>,
+    /// Connectivity decode of the version 1 stream against meshoptimizer's index codec on the same
+    /// triangles, as `cde stats --timing` measures them (best of 5 each).
+    pub connectivity: crate::timing::DecodeTiming,
 }
 
 /// The best time of `n` runs of `f` in seconds, and the last result.
@@ -76,6 +79,10 @@ pub fn measure(name: &str, mesh: &Mesh) -> Result<Compressed> {
         let h = sw::Header::parse(b).expect("the encoder's own stream");
         h.vertex_array_bytes() as f64 / (h.vertex_count.max(1)) as f64
     };
+    let connectivity = with_spinner(format!("timing {name}'s connectivity decode"), || {
+        crate::timing::measure(&enc.bytes, &dec.mesh.positions, 5)
+    })
+    .map_err(|e| anyhow!("cannot time {name}'s decode: {e}"))?;
     let tris = enc.stats.triangles as f64;
     let row = CompressionRow {
         bits_per_triangle: enc.stats.connectivity_bits as f64 / tris,
@@ -91,6 +98,7 @@ pub fn measure(name: &str, mesh: &Mesh) -> Result<Compressed> {
         v2_encode_mtri_per_s: tris / te2 / 1e6,
         v2_decode_mtri_per_s: tris / td2 / 1e6,
         draco: None,
+        connectivity,
     };
     let characteristics = sw::mesh::characteristics(&dec.mesh);
     Ok(Compressed { name: name.to_string(), characteristics, row, stream: enc.bytes, decoded: dec.mesh })

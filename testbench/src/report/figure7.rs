@@ -7,6 +7,10 @@ use std::process::Command;
 
 use crate::progress::with_spinner;
 
+/// Delete-vertex ops per editor and scale (random vertices, each undone): issue 12's "over 10,000
+/// random vertices".
+pub const OPS: &str = "10000";
+
 /// One editor process of Figure 7, under a memory cap.
 pub struct Fig7 {
     /// Midpoint subdivision levels (x4 triangles each).
@@ -83,7 +87,7 @@ pub fn measure(cde: &Path, dragon: &Path, levels: u32, cap_gib: u64, tmp: &Path)
                 "--subdivide",
                 &level.to_string(),
                 "--ops",
-                "2000",
+                OPS,
             ]
             .iter()
             .map(|s| s.to_string())

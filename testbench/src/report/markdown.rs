@@ -31,6 +31,7 @@ pub fn report(o: &ReportOptions, r: &Report) -> String {
     model(&mut s, r);
     fpga(&mut s, r);
     renders(&mut s, r);
+    performance_targets(&mut s, r);
     if let Some(text) = &r.recorded {
         pl!(s, "\n---\n");
         s.push_str(text);
@@ -220,7 +221,7 @@ fn delete_vertex_targets(s: &mut String, t: &Tables) {
 fn figure7(s: &mut String, o: &ReportOptions, r: &Report) {
     let rows = &r.figure7;
     pl!(s, "## 4. Figure 7 at today's scale: dragon_vrip grown by midpoint subdivision\n");
-    pl!(s, "Each editor runs in its own process (`cde bench-editor`) under `ulimit -v` of {} GiB: the adjacency and half-edge editors load the mesh and subdivide it themselves (an uncompressed editor holds the mesh anyway); the CDE editor reads the stream, compressed beforehand by another process. Peak resident memory is the process's VmHWM; data is the editor's counted structures; latency is delete-vertex on 2,000 random vertices, each undone.\n", o.cap_gib);
+    pl!(s, "Each editor runs in its own process (`cde bench-editor`) under `ulimit -v` of {} GiB: the adjacency and half-edge editors load the mesh and subdivide it themselves (an uncompressed editor holds the mesh anyway); the CDE editor reads the stream, compressed beforehand by another process. Peak resident memory is the process's VmHWM; data is the editor's counted structures; latency is delete-vertex on 10,000 random vertices, each undone.\n", o.cap_gib);
     pl!(s, "| subdivision | triangles | editor | peak resident MiB | editor data MiB | open s | delete-vertex mean µs | p99 µs |\n|---|---:|---|---:|---:|---:|---:|---:|");
     let mib = |b: Option<u64>| b.map_or("-".to_string(), |b| format!("{:.0}", b as f64 / 1048576.0));
     let tri_of = |level: u32| rows.iter().filter(|r| r.level == level).find_map(|r| r.triangles);
@@ -551,4 +552,83 @@ fn kib(b: usize) -> String {
         out.push(c);
     }
     out
+}
+
+/// The paper's meshes (Tables 2-3), the ones issue 12's per-mesh targets name.
+const PAPER_MESHES: [&str; 3] = ["bun_zipper", "horse", "dragon_vrip"];
+
+/// Issue 12's targets, each from this run's figures with its peer measured in the same run. The
+/// targets set against the code of 9427645 (decode_all, the encoder, the model, the VCD) need that
+/// build beside this one and are recorded by hand (docs/results-recorded.md); this run's absolute
+/// figures for them are shown.
+fn performance_targets(s: &mut String, r: &Report) {
+    pl!(s, "\n## 7. Performance targets (issue 12) in this run\n");
+    pl!(s, "| what | this run | peer in this run | ratio | target | met |\n|---|---|---|---:|---|---|");
+    let met = |ok: bool| if ok { "**yes**" } else { "no" };
+    let paper: Vec<&crate::report::compression::Compressed> =
+        r.compressed.iter().filter(|c| PAPER_MESHES.contains(&c.name.as_str())).collect();
+    for c in &paper {
+        let t = &c.row.connectivity;
+        pl!(
+            s,
+            "| connectivity decode, {} (`cde stats --timing`, best of 5) | {:.1} M tri/s | meshoptimizer index codec {:.1} M tri/s | {:.2}x | >= 0.75x | {} |",
+            c.name,
+            t.decode_mtri_per_s,
+            t.peer_meshopt_decode_mtri_per_s,
+            t.decode_vs_meshopt,
+            met(t.decode_vs_meshopt >= 0.75)
+        );
+    }
+    if let Some(d) = r.compressed.iter().find(|c| c.name == "dragon_vrip") {
+        pl!(s, "| `decode_all`, dragon_vrip (section 2) | {:.1} M tri/s | 9427645 side by side: docs/results-recorded.md | | >= 2.5x 9427645's | (recorded) |", d.row.decode_mtri_per_s);
+    }
+    let ns: Vec<(String, f64)> =
+        paper.iter().map(|c| (c.name.clone(), 1e3 / c.row.encode_mtri_per_s.max(1e-12))).collect();
+    if !ns.is_empty() {
+        let (lo, hi) = ns.iter().fold((f64::INFINITY, 0f64), |(lo, hi), (_, v)| (lo.min(*v), hi.max(*v)));
+        let list: Vec<String> = ns.iter().map(|(n, v)| format!("{n} {v:.0}")).collect();
+        pl!(s, "| encoder, ns per triangle (section 2, version 1) | {} | (across the paper meshes) | {:.2}x | within 1.3x | {} |", list.join(", "), hi / lo, met(hi / lo <= 1.3));
+        if let Some((_, v)) = ns.iter().find(|(n, _)| n == "dragon_vrip") {
+            pl!(s, "| encoder, dragon_vrip | {:.2} M tri/s | 9427645 side by side: docs/results-recorded.md | | >= 3x 9427645's | (recorded) |", 1e3 / v);
+        }
+    }
+    let rows: Vec<_> = r.jumps.rows.iter().filter(|w| PAPER_MESHES.contains(&w.name.as_str())).collect();
+    if !rows.is_empty() {
+        let aux: Vec<(String, f64)> =
+            rows.iter().map(|w| (w.name.clone(), 100.0 * w.mem.cde_aux as f64 / w.mem.adj_aux.max(1) as f64)).collect();
+        let worst = aux.iter().map(|a| a.1).fold(0f64, f64::max);
+        let list: Vec<String> = aux.iter().map(|(n, v)| format!("{n} {v:.2}%")).collect();
+        pl!(s, "| editor auxiliary data (Table 2) | {} | the adjacency editor's, same meshes | {:.2}% | <= 2.5% on every paper mesh | {} |", list.join(", "), worst, met(worst <= 2.5));
+        if let Some(w) = rows.iter().find(|w| w.name == "dragon_vrip") {
+            let pct = 100.0 * w.mem.cde_peak as f64 / w.mem.adj_peak.max(1) as f64;
+            pl!(
+                s,
+                "| editor peak data, dragon_vrip (Table 2) | {} KiB | adjacency {} KiB | {:.1}% | <= 10% | {} |",
+                kib(w.mem.cde_peak),
+                kib(w.mem.adj_peak),
+                pct,
+                met(pct <= 10.0)
+            );
+        }
+    }
+    let mean = |editor: &str, level: u32| {
+        r.figure7.iter().find(|f| f.editor == editor && f.level == level && f.failure.is_none()).and_then(|f| f.mean_us)
+    };
+    if let (Some(c1), Some(h1)) = (mean("cde", 0), mean("halfedge", 0)) {
+        pl!(s, "| delete-vertex on random vertices, dragon_vrip x1 (section 4, `cde bench-editor`) | {:.2} µs | half-edge editor {:.2} µs | {:.2}x | <= 0.4x | {} |", c1, h1, c1 / h1, met(c1 / h1 <= 0.4));
+        let top = r.figure7.iter().filter(|f| f.editor == "cde" && f.failure.is_none()).map(|f| f.level).max();
+        if let Some(top) = top.filter(|&l| l > 0) {
+            if let Some(ct) = mean("cde", top) {
+                pl!(s, "| delete-vertex, dragon_vrip x{} against x1 (section 4) | {:.2} µs | x1 {:.2} µs | {:.2}x | x64 within 1.5x of x1 | {} |", 1u64 << (2 * top), ct, c1, ct / c1, if top == 3 { met(ct / c1 <= 1.5) } else { "(not x64)" });
+            }
+        }
+    }
+    if let Some((cycles, t)) = r.model.speed {
+        pl!(s, "| cycle model, untraced, dragon_vrip (section 5) | {:.2} M cycles/s | 9427645 side by side: docs/results-recorded.md | | >= 2x 9427645's | (recorded) |", cycles as f64 / t / 1e6);
+    }
+    if let Some(tr) = &r.model.traced {
+        pl!(s, "| `cde sim dragon_vrip.bft --vcd` (version 1 stream, {} cycles) | {:.2} M cycles/s, {:.2} s wall, {} bytes | 9427645 side by side: docs/results-recorded.md | | >= 20x 9427645's | (recorded) |", tr.cycles, tr.vcd_cycles_per_s / 1e6, tr.vcd_seconds, tr.vcd_bytes);
+        let ratio = tr.vcd_bytes as f64 / tr.fst_bytes.max(1) as f64;
+        pl!(s, "| `cde sim dragon_vrip.bft --fst` | {} bytes, {:.2} M cycles/s, {:.2} s wall | the VCD of the same run, {} bytes | {:.1}x smaller | >= 10x smaller | {} |", tr.fst_bytes, tr.fst_cycles_per_s / 1e6, tr.fst_seconds, tr.vcd_bytes, ratio, met(ratio >= 10.0));
+    }
 }

@@ -184,9 +184,12 @@ pub fn measure(o: &ReportOptions) -> Result<Report> {
             .ok_or_else(|| anyhow!("dragon_vrip not found"))?;
         fig7 = figure7::measure(&o.cde, &dragon, o.levels, o.cap_gib, &tmp)?;
     }
-    let _ = std::fs::remove_dir_all(&tmp);
     let cfg_dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../traces/configs");
-    let model = model::measure(compressed.iter().map(|c| (c.name.as_str(), c.stream.as_slice())), &cfg_dir)?;
+    let mut model = model::measure(compressed.iter().map(|c| (c.name.as_str(), c.stream.as_slice())), &cfg_dir)?;
+    if let Some(c) = compressed.iter().find(|c| c.name == "dragon_vrip") {
+        model.traced = Some(model::traced(&o.cde, &c.stream, &tmp)?);
+    }
+    let _ = std::fs::remove_dir_all(&tmp);
     let renders = renders(&compressed)?;
     let recorded = read_text(&o.recorded(), MAX_CONFIG_BYTES).ok();
     let fpga = model::fpga_records(&o.docs().join("fpga"));

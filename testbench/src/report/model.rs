@@ -25,6 +25,58 @@ pub struct SimRow {
 pub struct ModelTable {
     pub rows: Vec<SimRow>,
     pub speed: Option<(u64, f64)>,
+    /// `cde sim` writing every probe of dragon_vrip's version 1 run as VCD, then as FST.
+    pub traced: Option<Traced>,
+}
+
+/// One traced run of `cde sim STREAM --vcd OUT --json` and one of `--fst OUT --json`: what the
+/// command printed as `sim_cycles_per_s`, its wall time (the file written and closed), and the file.
+#[derive(Clone, Debug)]
+pub struct Traced {
+    pub cycles: u64,
+    pub vcd_cycles_per_s: f64,
+    pub vcd_seconds: f64,
+    pub vcd_bytes: u64,
+    pub fst_cycles_per_s: f64,
+    pub fst_seconds: f64,
+    pub fst_bytes: u64,
+}
+
+/// Runs `cde sim` on `stream` twice, writing the VCD and then the FST into `tmp` (each removed after).
+pub fn traced(cde: &Path, stream: &[u8], tmp: &Path) -> Result<Traced> {
+    let bft = tmp.join("traced.bft");
+    std::fs::write(&bft, stream).map_err(|e| cannot("write", &bft, e))?;
+    let run = |flag: &str, out: &Path| -> Result<(u64, f64, f64, u64)> {
+        let t = std::time::Instant::now();
+        let o = std::process::Command::new(cde)
+            .arg("sim")
+            .arg(&bft)
+            .arg(flag)
+            .arg(out)
+            .arg("--json")
+            .output()
+            .map_err(|e| cannot("run", cde, e))?;
+        let secs = t.elapsed().as_secs_f64();
+        if !o.status.success() {
+            anyhow::bail!("cde sim {flag} failed: {}", String::from_utf8_lossy(&o.stderr).trim());
+        }
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout)?;
+        let cycles = v["cycles"].as_u64().ok_or_else(|| anyhow!("cde sim --json: no cycles"))?;
+        let speed = v["sim_cycles_per_s"].as_f64().ok_or_else(|| anyhow!("cde sim --json: no sim_cycles_per_s"))?;
+        let bytes = std::fs::metadata(out).map_err(|e| cannot("read", out, e))?.len();
+        let _ = std::fs::remove_file(out);
+        Ok((cycles, speed, secs, bytes))
+    };
+    let (vcd_out, fst_out) = (tmp.join("traced.vcd"), tmp.join("traced.fst"));
+    let (cycles, vcd_cycles_per_s, vcd_seconds, vcd_bytes) =
+        with_spinner("cde sim --vcd on dragon_vrip".to_string(), || run("--vcd", &vcd_out))?;
+    let (fst_cycles, fst_cycles_per_s, fst_seconds, fst_bytes) =
+        with_spinner("cde sim --fst on dragon_vrip".to_string(), || run("--fst", &fst_out))?;
+    if fst_cycles != cycles {
+        anyhow::bail!("the VCD run took {cycles} cycles, the FST run {fst_cycles}");
+    }
+    let _ = std::fs::remove_file(&bft);
+    Ok(Traced { cycles, vcd_cycles_per_s, vcd_seconds, vcd_bytes, fst_cycles_per_s, fst_seconds, fst_bytes })
 }
 
 /// Runs every (mesh, config) pair; `streams` holds (name, stream bytes).
@@ -58,7 +110,7 @@ pub fn measure<'a>(streams: impl IntoIterator<Item = (&'a str, &'a [u8])>, cfg_d
             rows.push(SimRow { mesh: name.to_string(), config: c, perf: r.perf, outcome });
         }
     }
-    Ok(ModelTable { rows, speed })
+    Ok(ModelTable { rows, speed, traced: None })
 }
 
 /// The synthesis records in `dir` (`CONFIG.json` as `synth.sh --json` writes them), sorted by name;

@@ -1,0 +1,21 @@
+//! `encode_loop MESH [N] [VERSION]`: the mesh loaded once, then encoded N times (for profiles of the encoder alone).
+fn main() {
+    let path = std::env::args().nth(1).expect("mesh");
+    let n: usize = std::env::args().nth(2).map(|s| s.parse().unwrap()).unwrap_or(10);
+    let version: u32 = std::env::args().nth(3).map(|s| s.parse().unwrap()).unwrap_or(sw::format::VERSION as u32);
+    let m = sw::io::read_mesh_file(std::path::Path::new(&path)).unwrap().mesh;
+    let opts = sw::EncodeOptions { format_version: version as _, ..Default::default() };
+    let mut best = f64::INFINITY;
+    for _ in 0..n {
+        let t = std::time::Instant::now();
+        let e = sw::compress(&m, &opts).unwrap();
+        best = best.min(t.elapsed().as_secs_f64());
+        std::hint::black_box(e);
+    }
+    println!(
+        "{path}: {} triangles, best of {n}: {:.1} ms, {:.0} ns/triangle",
+        m.triangles.len(),
+        best * 1e3,
+        best * 1e9 / m.triangles.len() as f64
+    );
+}
