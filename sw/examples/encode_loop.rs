@@ -6,14 +6,17 @@ fn main() {
     let m = sw::io::read_mesh_file(std::path::Path::new(&path)).unwrap().mesh;
     let opts = sw::EncodeOptions { format_version: version as _, ..Default::default() };
     let mut best = f64::INFINITY;
+    // FNV-1a of the stream, so two builds can be compared for identical output.
+    let mut digest = 0u64;
     for _ in 0..n {
         let t = std::time::Instant::now();
         let e = sw::compress(&m, &opts).unwrap();
         best = best.min(t.elapsed().as_secs_f64());
+        digest = e.bytes.iter().fold(0xcbf29ce484222325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x100000001b3));
         std::hint::black_box(e);
     }
     println!(
-        "{path}: {} triangles, best of {n}: {:.1} ms, {:.0} ns/triangle",
+        "{path}: {} triangles, best of {n}: {:.1} ms, {:.0} ns/triangle, stream fnv {digest:016x}",
         m.triangles.len(),
         best * 1e3,
         best * 1e9 / m.triangles.len() as f64

@@ -207,6 +207,22 @@ impl HalfEdges {
         HalfEdges { start, edges }
     }
 
+    /// Hints the processor to load where `v`'s half-edges start.
+    #[inline(always)]
+    fn prefetch_start(&self, v: u32) {
+        if let Some(s) = self.start.get(v as usize) {
+            crate::prefetch::read(s);
+        }
+    }
+
+    /// Hints the processor to load `v`'s half-edges (reads `start`, so after [`Self::prefetch_start`]).
+    #[inline(always)]
+    fn prefetch_edges(&self, v: u32) {
+        if let Some(h) = self.start.get(v as usize).and_then(|&s| self.edges.get(s as usize)) {
+            crate::prefetch::read(h);
+        }
+    }
+
     /// An unvisited face containing the directed edge a -> b, and its third vertex.
     #[inline]
     fn find(&self, a: u32, b: u32, visited: &BitSlice<u64>) -> Option<(u32, u32)> {
@@ -366,7 +382,11 @@ fn bounding_box(mesh: &Mesh, kept: impl Fn(usize) -> bool) -> Result<([f64; 3], 
 /// steps of `step` with `quant_bits` bits, plus a packed colour when the mesh has colours.
 fn vertex_array(mesh: &Mesh, order: &[u32], lo: [f64; 3], step: f64, quant_bits: u8) -> Vec<u8> {
     let mut vw = BitWriter::new();
-    for &v in order {
+    for (i, &v) in order.iter().enumerate() {
+        // Stream order is a random walk over the input's positions: ask for one a few records ahead.
+        if let Some(p) = order.get(i + PREFETCH_AHEAD).and_then(|&u| mesh.positions.get(u as usize)) {
+            crate::prefetch::read(p);
+        }
         let p = mesh.positions[v as usize];
         for i in 0..3 {
             vw.write(format::quantize(p[i], lo[i], step, quant_bits) as u64, quant_bits as u32);
@@ -378,11 +398,18 @@ fn vertex_array(mesh: &Mesh, order: &[u32], lo: [f64; 3], step: f64, quant_bits:
     vw.finish().0
 }
 
+/// How many vertex records ahead [`vertex_array`] and [`stream_values`] prefetch a position.
+const PREFETCH_AHEAD: usize = 16;
+
 /// The quantized channels of the stream's vertices, in stream order.
 fn stream_values(mesh: &Mesh, order: &[u32], lo: [f64; 3], step: f64, bits: u8) -> Vec<crate::positions::Values> {
     order
         .iter()
-        .map(|&v| {
+        .enumerate()
+        .map(|(i, &v)| {
+            if let Some(p) = order.get(i + PREFETCH_AHEAD).and_then(|&u| mesh.positions.get(u as usize)) {
+                crate::prefetch::read(p);
+            }
             let p = mesh.positions[v as usize];
             let q = |i: usize| format::quantize(p[i], lo[i], step, bits);
             let c = mesh.colors.as_ref().map_or([0; 3], |c| c[v as usize].map(|x| (x >> 3) as u32));
@@ -471,13 +498,27 @@ fn traverse(nv: usize, tris: &[[u32; 3]], max_frontier: usize, stats: &mut Encod
             }
             let a = fr.vertex(0);
             let b = fr.vertex(1);
+            // Most commands advance the head by one: F[2] and F[3] start the next two edges, whose
+            // half-edges are cache misses on a large mesh; ask for them now.
+            let len = fr.len();
+            if len > 3 {
+                he.prefetch_start(fr.vertex(3));
+            }
+            if len > 2 {
+                he.prefetch_edges(fr.vertex(2));
+                // ... and the occurrence record its pop will update.
+                fr.prefetch_occurrences(fr.vertex(2));
+            }
             let Some((f, w)) = he.find(a, b, &visited) else {
                 emit(&mut commands, Command::Null);
                 fr.null();
                 continue;
             };
-            let len = fr.len();
             let grows = |fr: &Frontier| fr.len() >= max_frontier;
+            // w's occurrence record and half-edges are read next for an old w (REF search, twin
+            // kills): let those misses overlap the one of its stream id.
+            fr.prefetch_occurrences(w);
+            he.prefetch_start(w);
             if stream_id[w as usize] == u32::MAX {
                 if grows(&fr) {
                     stats.forced_nulls += 1;

@@ -16,6 +16,7 @@ pub mod generate;
 pub mod io;
 pub mod mesh;
 pub mod positions;
+pub mod prefetch;
 pub mod verify;
 
 pub use command::{Command, Opcode};

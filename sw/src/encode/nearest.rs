@@ -10,10 +10,10 @@ use crate::frontier::{signed_offset, Frontier};
 /// Ties cannot happen (one signed distance is one offset); the smallest |d| wins, the positive on equal |d|.
 pub fn nearest_offset(f: &Frontier, v: u32) -> Option<i64> {
     let t = f.occurrences()?;
-    match t.count[v as usize] {
+    match t.count(v) {
         0 => None,
         1 => {
-            let k = (t.last_push[v as usize] - f.pops()) as usize;
+            let k = (t.last_push(v) - f.pops()) as usize;
             f.has_live_incident_edge(k).then(|| signed_offset(k, f.len()))
         }
         _ => t

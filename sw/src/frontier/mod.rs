@@ -129,6 +129,14 @@ impl Frontier {
         self.track.as_ref()
     }
 
+    /// Hints the processor to load `v`'s occurrence record, when tracking.
+    #[inline(always)]
+    pub fn prefetch_occurrences(&self, v: u32) {
+        if let Some(t) = &self.track {
+            t.prefetch(v);
+        }
+    }
+
     #[inline(always)]
     fn slot(&self, k: usize) -> usize {
         ((self.pops + k as u64) & self.mask) as usize

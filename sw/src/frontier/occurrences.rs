@@ -17,35 +17,60 @@ const NONE: u32 = u32::MAX;
 /// push number of its newest occurrence, and for a vertex there more than once, every occurrence.
 #[derive(Clone, Debug, Default)]
 pub struct Occurrences {
-    /// Entries of each vertex on the frontier.
-    pub count: Vec<u32>,
-    /// Push number of each vertex's newest entry (meaningful while its count is above 0).
-    pub last_push: Vec<u64>,
-    /// Per vertex, its list in `lists` while its count is 2 or more, else `NONE`.
-    slot: Vec<u32>,
+    /// Per vertex, one record: a push or pop touches one cache line of it (three parallel arrays were
+    /// three cache misses per frontier update on large meshes).
+    vertex: Vec<Record>,
     /// The lists: push numbers of a vertex's entries, oldest first.
     lists: Vec<VecDeque<u64>>,
     /// Lists not in use (kept for their allocation).
     free: Vec<u32>,
 }
 
+#[derive(Clone, Copy, Debug)]
+struct Record {
+    /// Push number of the vertex's newest entry (meaningful while `count` is above 0).
+    last_push: u64,
+    /// Entries of the vertex on the frontier.
+    count: u32,
+    /// Its list in `lists` while `count` is 2 or more, else `NONE`.
+    slot: u32,
+}
+
 impl Occurrences {
     /// A table for `vertices` vertices, none on the frontier.
     pub fn new(vertices: usize) -> Self {
         Occurrences {
-            count: vec![0; vertices],
-            last_push: vec![0; vertices],
-            slot: vec![NONE; vertices],
+            vertex: vec![Record { last_push: 0, count: 0, slot: NONE }; vertices],
             lists: Vec::new(),
             free: Vec::new(),
+        }
+    }
+
+    /// Entries of `v` on the frontier (0 for a vertex outside the table).
+    #[inline]
+    pub fn count(&self, v: u32) -> u32 {
+        self.vertex.get(v as usize).map_or(0, |r| r.count)
+    }
+
+    /// Push number of the newest entry of `v` (meaningful while its count is above 0).
+    #[inline]
+    pub fn last_push(&self, v: u32) -> u64 {
+        self.vertex.get(v as usize).map_or(0, |r| r.last_push)
+    }
+
+    /// Hints the processor to load the record of `v`, which the encoder will read soon.
+    #[inline(always)]
+    pub fn prefetch(&self, v: u32) {
+        if let Some(r) = self.vertex.get(v as usize) {
+            crate::prefetch::read(r);
         }
     }
 
     /// The push numbers of every entry of `v`, oldest first, when it stands on the frontier two or more
     /// times (`None` otherwise: then `last_push` is its one entry, if `count` is 1).
     pub fn entries(&self, v: u32) -> Option<&VecDeque<u64>> {
-        match self.slot.get(v as usize) {
-            Some(&s) if s != NONE => Some(&self.lists[s as usize]),
+        match self.vertex.get(v as usize) {
+            Some(r) if r.slot != NONE => Some(&self.lists[r.slot as usize]),
             _ => None,
         }
     }
@@ -53,10 +78,9 @@ impl Occurrences {
     /// Vertex `v` was pushed as the entry with push number `p`.
     #[inline]
     pub(crate) fn pushed(&mut self, v: u32, p: u64) {
-        let i = v as usize;
-        let Some(c) = self.count.get_mut(i) else { return };
-        *c += 1;
-        match *c {
+        let Some(r) = self.vertex.get_mut(v as usize) else { return };
+        r.count += 1;
+        match r.count {
             1 => {}
             2 => {
                 let s = match self.free.pop() {
@@ -68,28 +92,26 @@ impl Occurrences {
                 };
                 let l = &mut self.lists[s as usize];
                 l.clear();
-                l.push_back(self.last_push[i]);
+                l.push_back(r.last_push);
                 l.push_back(p);
-                self.slot[i] = s;
+                r.slot = s;
             }
-            _ => self.lists[self.slot[i] as usize].push_back(p),
+            _ => self.lists[r.slot as usize].push_back(p),
         }
-        self.last_push[i] = p;
+        r.last_push = p;
     }
 
     /// An entry of vertex `v` was popped (its oldest: the frontier pops in push order).
     #[inline]
     pub(crate) fn popped(&mut self, v: u32) {
-        let i = v as usize;
-        let Some(c) = self.count.get_mut(i) else { return };
-        *c -= 1;
-        if *c >= 1 {
-            let s = self.slot[i];
-            let l = &mut self.lists[s as usize];
-            l.pop_front();
-            if *c == 1 {
+        let Some(r) = self.vertex.get_mut(v as usize) else { return };
+        r.count -= 1;
+        if r.count >= 1 {
+            let s = r.slot;
+            self.lists[s as usize].pop_front();
+            if r.count == 1 {
                 // one entry left: the newest, already in last_push
-                self.slot[i] = NONE;
+                r.slot = NONE;
                 self.free.push(s);
             }
         }
@@ -121,9 +143,9 @@ mod tests {
             }
             for v in 0..nv {
                 let on: Vec<u64> = fifo.iter().filter(|e| e.0 == v).map(|e| e.1).collect();
-                assert_eq!(t.count[v as usize] as usize, on.len());
+                assert_eq!(t.count(v) as usize, on.len());
                 if let Some(&last) = on.last() {
-                    assert_eq!(t.last_push[v as usize], last);
+                    assert_eq!(t.last_push(v), last);
                 }
                 match t.entries(v) {
                     Some(l) => assert_eq!(l.iter().copied().collect::<Vec<_>>(), on),
