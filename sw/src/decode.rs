@@ -820,11 +820,23 @@ pub struct DecodeStats {
 
 /// Decodes a whole stream.
 pub fn decode_all(bytes: &[u8]) -> Result<Decoded, StreamError> {
+    decode_with(bytes, true)
+}
+
+/// As [`decode_all`] without the per-face list ([`Decoded::faces`] stays empty): the mesh and the
+/// counts, which is all a mesh writer or `cde stats` needs. A cold process pays for every page it
+/// touches first, and the list is 16 bytes per face (14 MB on dragon_vrip) written once and not read.
+pub fn decode_mesh(bytes: &[u8]) -> Result<Decoded, StreamError> {
+    decode_with(bytes, false)
+}
+
+fn decode_with(bytes: &[u8], keep_faces: bool) -> Result<Decoded, StreamError> {
     let mut d = Decoder::new(bytes)?;
     let h = *d.header();
     let cap = (h.triangle_count as usize).min(bytes.len() * 8);
-    let mut faces = Vec::with_capacity(cap);
+    let mut faces = Vec::with_capacity(if keep_faces { cap } else { 0 });
     let mut triangles = Vec::with_capacity(cap);
+    let (mut face_count, mut deleted_count) = (0u64, 0u64);
     let mut stats = DecodeStats { connectivity_bits: h.command_bits, ..Default::default() };
     let mut hist = [0u64; 9];
     let mut del_hist = [0u64; 9];
@@ -837,7 +849,11 @@ pub fn decode_all(bytes: &[u8]) -> Result<Decoded, StreamError> {
         }
         hist[op as usize] += 1;
         if op != Opcode::Null {
-            faces.push((v, deleted));
+            if keep_faces {
+                faces.push((v, deleted));
+            }
+            face_count += 1;
+            deleted_count += deleted as u64;
             if !deleted {
                 triangles.push(v);
             }
@@ -852,8 +868,8 @@ pub fn decode_all(bytes: &[u8]) -> Result<Decoded, StreamError> {
     };
     stats.vertices = h.vertex_count as u64;
     stats.isolated = h.isolated_vertices as u64;
-    stats.triangles = faces.len() as u64;
-    stats.deleted = faces.len() as u64 - triangles.len() as u64;
+    stats.triangles = face_count;
+    stats.deleted = deleted_count;
     stats.commands = d.command_index();
     stats.components = d.components();
     stats.appended_components = d.old_seeded_components();
@@ -884,6 +900,26 @@ pub(crate) fn seed_check(v: [u32; 3]) -> Result<(), CommandErrorKind> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// decode_mesh is decode_all without the face list: the same mesh and counts, on a stream with
+    /// deleted faces, in both format versions.
+    #[test]
+    fn decode_mesh_is_decode_all_without_faces() {
+        let mesh = crate::generate::torus(9, 7);
+        for version in 1..=crate::format::LATEST_VERSION {
+            let opts = crate::EncodeOptions { status_bits: true, format_version: version, ..Default::default() };
+            let enc = crate::compress(&mesh, &opts).unwrap();
+            let mut s = crate::edit::Session::open(&enc.bytes, Default::default()).unwrap();
+            for v in [3, 17, 40] {
+                s.delete_vertex(v).unwrap();
+            }
+            let all = decode_all(s.bytes()).unwrap();
+            assert!(all.stats.deleted > 0, "the edits delete faces");
+            let m = decode_mesh(s.bytes()).unwrap();
+            assert!(m.faces.is_empty());
+            assert_eq!(Decoded { faces: all.faces.clone(), ..m }, all, "version {version}");
+        }
+    }
 
     /// The windowed vertex decode against the bit-by-bit one, every quantization, with and without
     /// colours, on random bytes (every record value occurs) of every length near the window's end.

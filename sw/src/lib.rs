@@ -20,7 +20,7 @@ pub mod prefetch;
 pub mod verify;
 
 pub use command::{Command, Opcode};
-pub use decode::{decode_all, Decoded, Decoder, Event};
+pub use decode::{decode_all, decode_mesh, Decoded, Decoder, Event};
 pub use encode::{compress, EncodeOptions, Encoded};
 pub use format::{FormatError, Header, StreamError};
 pub use mesh::Mesh;

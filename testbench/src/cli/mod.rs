@@ -50,11 +50,12 @@ pub fn ms(d: Duration) -> String {
     format!("{:.1} ms", d.as_secs_f64() * 1e3)
 }
 
-/// Reads and fully decodes a stream: its bytes, the decode and the decode's time.
+/// Reads and fully decodes a stream (mesh and counts, no per-face list: [`sw::decode_mesh`]): its bytes,
+/// the decode and the decode's time.
 pub fn load_stream(path: &Path) -> Result<(Vec<u8>, sw::Decoded, Duration)> {
     let bytes = read_stream(path)?;
     let t = Instant::now();
-    let dec = with_spinner(format!("decoding {}", path.display()), || sw::decode_all(&bytes))
+    let dec = with_spinner(format!("decoding {}", path.display()), || sw::decode_mesh(&bytes))
         .map_err(|e| cannot("read", path, e))?;
     Ok((bytes, dec, t.elapsed()))
 }
