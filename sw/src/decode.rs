@@ -836,7 +836,7 @@ fn decode_with(bytes: &[u8], keep_faces: bool) -> Result<Decoded, StreamError> {
     let cap = (h.triangle_count as usize).min(bytes.len() * 8);
     let mut faces = Vec::with_capacity(if keep_faces { cap } else { 0 });
     let mut triangles = Vec::with_capacity(cap);
-    let (mut face_count, mut deleted_count) = (0u64, 0u64);
+    let mut face_count = 0u64;
     let mut stats = DecodeStats { connectivity_bits: h.command_bits, ..Default::default() };
     let mut hist = [0u64; 9];
     let mut del_hist = [0u64; 9];
@@ -853,7 +853,6 @@ fn decode_with(bytes: &[u8], keep_faces: bool) -> Result<Decoded, StreamError> {
                 faces.push((v, deleted));
             }
             face_count += 1;
-            deleted_count += deleted as u64;
             if !deleted {
                 triangles.push(v);
             }
@@ -869,7 +868,7 @@ fn decode_with(bytes: &[u8], keep_faces: bool) -> Result<Decoded, StreamError> {
     stats.vertices = h.vertex_count as u64;
     stats.isolated = h.isolated_vertices as u64;
     stats.triangles = face_count;
-    stats.deleted = deleted_count;
+    stats.deleted = face_count - triangles.len() as u64;
     stats.commands = d.command_index();
     stats.components = d.components();
     stats.appended_components = d.old_seeded_components();

@@ -383,10 +383,7 @@ fn bounding_box(mesh: &Mesh, kept: impl Fn(usize) -> bool) -> Result<([f64; 3], 
 fn vertex_array(mesh: &Mesh, order: &[u32], lo: [f64; 3], step: f64, quant_bits: u8) -> Vec<u8> {
     let mut vw = BitWriter::new();
     for (i, &v) in order.iter().enumerate() {
-        // Stream order is a random walk over the input's positions: ask for one a few records ahead.
-        if let Some(p) = order.get(i + PREFETCH_AHEAD).and_then(|&u| mesh.positions.get(u as usize)) {
-            crate::prefetch::read(p);
-        }
+        prefetch_position(mesh, order, i);
         let p = mesh.positions[v as usize];
         for i in 0..3 {
             vw.write(format::quantize(p[i], lo[i], step, quant_bits) as u64, quant_bits as u32);
@@ -401,15 +398,22 @@ fn vertex_array(mesh: &Mesh, order: &[u32], lo: [f64; 3], step: f64, quant_bits:
 /// How many vertex records ahead [`vertex_array`] and [`stream_values`] prefetch a position.
 const PREFETCH_AHEAD: usize = 16;
 
+/// Stream order is a random walk over the input's positions: asks for the one `PREFETCH_AHEAD`
+/// records after record `i`.
+#[inline(always)]
+fn prefetch_position(mesh: &Mesh, order: &[u32], i: usize) {
+    if let Some(p) = order.get(i + PREFETCH_AHEAD).and_then(|&u| mesh.positions.get(u as usize)) {
+        crate::prefetch::read(p);
+    }
+}
+
 /// The quantized channels of the stream's vertices, in stream order.
 fn stream_values(mesh: &Mesh, order: &[u32], lo: [f64; 3], step: f64, bits: u8) -> Vec<crate::positions::Values> {
     order
         .iter()
         .enumerate()
         .map(|(i, &v)| {
-            if let Some(p) = order.get(i + PREFETCH_AHEAD).and_then(|&u| mesh.positions.get(u as usize)) {
-                crate::prefetch::read(p);
-            }
+            prefetch_position(mesh, order, i);
             let p = mesh.positions[v as usize];
             let q = |i: usize| format::quantize(p[i], lo[i], step, bits);
             let c = mesh.colors.as_ref().map_or([0; 3], |c| c[v as usize].map(|x| (x >> 3) as u32));

@@ -41,24 +41,6 @@ pub const MAX_FLUSH_BOUND: usize = 1 << 30;
 pub const FST_VERSION: &str = "cde rtl_model probe signals";
 pub const FST_DATE: &str = "-";
 
-/// `ASCII_BITS[b]`: byte `b` as eight ASCII digits, most significant first (the crate takes values
-/// as VCD-style digit strings).
-static ASCII_BITS: [[u8; 8]; 256] = {
-    let mut t = [[b'0'; 8]; 256];
-    let mut b = 0;
-    while b < 256 {
-        let mut k = 0;
-        while k < 8 {
-            if (b >> (7 - k)) & 1 == 1 {
-                t[b][k] = b'1';
-            }
-            k += 1;
-        }
-        b += 1;
-    }
-    t
-};
-
 /// The longest scope or variable name FST readers accept.
 const FST_NAME_MAX: usize = 512;
 
@@ -356,7 +338,7 @@ impl<W: Write + Seek> FstWaveWriter<W> {
         // `w` of them.
         let mut all = [0u8; 64];
         for (k, chunk) in all.chunks_exact_mut(8).enumerate() {
-            chunk.copy_from_slice(&ASCII_BITS[((v >> (56 - 8 * k)) & 0xff) as usize]);
+            chunk.copy_from_slice(&super::writer::BINARY[((v >> (56 - 8 * k)) & 0xff) as usize]);
         }
         self.body.signal_change(self.ids[i], &all[64 - w.min(64)..]).map_err(fst_err)
     }

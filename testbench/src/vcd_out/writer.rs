@@ -625,8 +625,8 @@ fn scalar_line(buf: &mut Vec<u8>, pos: &mut usize, v: u8, id: &IdLine) {
     put_id(buf, pos, id);
 }
 
-/// Each byte as its eight binary digits, MSB first.
-static BINARY: [[u8; 8]; 256] = {
+/// Each byte as its eight binary digits, MSB first (ASCII: the VCD's digits and the FST writer's input).
+pub(super) static BINARY: [[u8; 8]; 256] = {
     let mut t = [[b'0'; 8]; 256];
     let mut i = 0;
     while i < 256 {
