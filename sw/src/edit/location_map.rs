@@ -224,7 +224,10 @@ impl Session {
     pub(super) fn checkpoint_before_head(&self, e: u64) -> Checkpoint {
         let j = match self.tail.last_where(|m| m.point.pops + 2 <= e) {
             Some(i) => self.map.len() + i as usize,
-            None => self.map.partition_by_pops(|pops| pops + 2 <= e).saturating_sub(1),
+            None => match e.checked_sub(2) {
+                Some(x) => self.map.count_pops_at_most(x).saturating_sub(1),
+                None => 0,
+            },
         };
         self.latest_checkpoint(j, |p| p.pops + 2 <= e)
     }
@@ -232,7 +235,7 @@ impl Session {
     /// Location-map entry of the substream holding stream vertex `s`'s first appearance (`s` below
     /// the traversed vertices, so never in the appended region, which introduces no vertex).
     pub(super) fn entry_of_vertex(&self, s: u32) -> usize {
-        self.map.partition_by_vertex(|v| v <= s).saturating_sub(1)
+        self.map.count_vertex_at_most(s).saturating_sub(1)
     }
 
     /// Location entry of the substream (or appended component) holding command `c`.

@@ -138,15 +138,76 @@ pub struct LocationMap {
     /// dead entries), sorted: absent, and so are the later ones of the same entry (each is a delta from
     /// the one before).
     fine_absent: Vec<usize>,
-    /// Every `TOP`-th entry's pops and next_vertex, dense: a search first looks here, then among `TOP`
-    /// packed entries, so a lookup on a large map misses the cache a few times rather than at every
-    /// level of a binary search over the packed entries (delete-vertex at 64 times dragon_vrip).
-    top_pops: Vec<u64>,
-    top_vertex: Vec<u32>,
+    /// Where the entries of each range of pops and of next_vertex start: a search reads two adjacent
+    /// words here and then binary-searches only the few packed entries between them, so a lookup on a
+    /// large map misses the cache about as often as on a small one (delete-vertex at 64 times
+    /// dragon_vrip), where a binary search over the whole map misses at most of its levels.
+    by_pops: Buckets,
+    by_vertex: Buckets,
 }
 
-/// Entries per sample of the top-level search arrays.
-const TOP: usize = 32;
+/// Entries per bucket of [`Buckets`], on average.
+const PER_BUCKET: usize = 32;
+
+/// A radix index over the non-decreasing keys of `n` entries: bucket `b` holds the keys `k` with
+/// `k >> shift == b`, and `first[b]` is its first entry, so the entries whose key is at most `x` are
+/// all those before bucket `x >> shift` and a prefix of that bucket.
+#[derive(Clone, Debug)]
+struct Buckets {
+    shift: u32,
+    /// One word per bucket and one more (`n`); about one bucket per [`PER_BUCKET`] entries.
+    first: Vec<u32>,
+}
+
+impl Default for Buckets {
+    /// The index of no entry.
+    fn default() -> Self {
+        Buckets { shift: 0, first: vec![0] }
+    }
+}
+
+impl Buckets {
+    /// The index of the `n` keys `key(0)..key(n - 1)` (non-decreasing).
+    fn new(n: usize, key: impl Fn(usize) -> u64) -> Buckets {
+        if n == 0 {
+            return Buckets::default();
+        }
+        let max = key(n - 1);
+        let want = n.div_ceil(PER_BUCKET) as u64;
+        // The smallest shift that puts every key in one of at most `want` buckets.
+        let mut shift = 0;
+        while shift < 63 && (max >> shift) >= want {
+            shift += 1;
+        }
+        let buckets = (max >> shift) as usize + 1;
+        let mut first = Vec::with_capacity(buckets + 1);
+        let mut j = 0usize;
+        for b in 0..buckets as u64 {
+            while j < n && (key(j) >> shift) < b {
+                j += 1;
+            }
+            first.push(j as u32);
+        }
+        first.push(n as u32);
+        Buckets { shift, first }
+    }
+
+    /// The entries `lo..hi` among which the count of keys at most `x` ends: every entry before `lo`
+    /// has a key at most `x`, none from `hi` on.
+    #[inline]
+    fn range(&self, x: u64) -> (usize, usize) {
+        let b = x >> self.shift;
+        let last = self.first.len() - 1;
+        if b >= last as u64 {
+            return (self.first[last] as usize, self.first[last] as usize);
+        }
+        (self.first[b as usize] as usize, self.first[b as usize + 1] as usize)
+    }
+
+    fn bytes(&self) -> usize {
+        self.first.capacity() * 4
+    }
+}
 
 /// Collects the checkpoints of one indexing pass, in command order, into a [`LocationMap`].
 #[derive(Debug, Default)]
@@ -217,8 +278,8 @@ impl LocationMapBuilder {
             fine_per,
             fine: Packed::new(&self.fine),
             fine_absent: self.fine_absent,
-            top_pops: self.entries.iter().step_by(TOP).map(|e| e[E_POPS]).collect(),
-            top_vertex: self.entries.iter().step_by(TOP).map(|e| e[E_VERTEX] as u32).collect(),
+            by_pops: Buckets::new(self.entries.len(), |j| self.entries[j][E_POPS]),
+            by_vertex: Buckets::new(self.entries.len(), |j| self.entries[j][E_VERTEX]),
         }
     }
 }
@@ -259,22 +320,24 @@ impl LocationMap {
     pub fn iter(&self) -> impl Iterator<Item = MapEntry> + '_ {
         (0..self.len()).map(|j| self.get(j))
     }
-    /// Bytes held (entries with the component starts and the top-level search arrays, and fine points).
+    /// Bytes held (entries with the component starts and the search buckets, and fine points).
     pub fn bytes(&self) -> (usize, usize) {
-        let top = self.top_pops.capacity() * 8 + self.top_vertex.capacity() * 4;
+        let top = self.by_pops.bytes() + self.by_vertex.bytes();
         (self.entries.bytes() + self.starts.capacity() * 8 + top, self.fine.bytes() + self.fine_absent.capacity() * 8)
     }
-    /// The number of leading entries whose pops `ok` accepts (`ok` true up to some entry, false after).
-    pub(super) fn partition_by_pops(&self, ok: impl Fn(u64) -> bool) -> usize {
-        two_level(self.len(), |t| ok(self.top_pops[t]), |j| ok(self.entries.field(j, E_POPS)))
+    /// The number of leading entries whose pops is at most `x`.
+    pub(super) fn count_pops_at_most(&self, x: u64) -> usize {
+        let (lo, hi) = self.by_pops.range(x);
+        lo + partition(hi - lo, |k| self.entries.field(lo + k, E_POPS) <= x)
     }
     /// The same on the entries' commands (`j * interval`, nothing decoded).
     pub(super) fn partition_by_command(&self, ok: impl Fn(u64) -> bool) -> usize {
         partition(self.len(), |j| ok(j as u64 * self.interval))
     }
-    /// The same on the entries' `next_vertex`.
-    pub(super) fn partition_by_vertex(&self, ok: impl Fn(u32) -> bool) -> usize {
-        two_level(self.len(), |t| ok(self.top_vertex[t]), |j| ok(self.entries.field(j, E_VERTEX) as u32))
+    /// The number of leading entries whose `next_vertex` is at most `x`.
+    pub(super) fn count_vertex_at_most(&self, x: u32) -> usize {
+        let (lo, hi) = self.by_vertex.range(x as u64);
+        lo + partition(hi - lo, |k| self.entries.field(lo + k, E_VERTEX) <= x as u64)
     }
     /// The latest of entry `j` and its fine points that `ok` accepts (the entry when none does):
     /// its point and tail flag.
@@ -310,18 +373,6 @@ impl LocationMap {
     }
 }
 
-/// [`partition`] over `n` entries through the samples of every `TOP`-th (`top(t)` is `entry(t * TOP)`).
-fn two_level(n: usize, top: impl Fn(usize) -> bool, entry: impl Fn(usize) -> bool) -> usize {
-    let t = partition(n.div_ceil(TOP), top);
-    if t == 0 {
-        return 0;
-    }
-    // entry (t - 1) * TOP is accepted, entry t * TOP (if any) is not
-    let lo = (t - 1) * TOP + 1;
-    let hi = (t * TOP).min(n);
-    lo + partition(hi - lo, |k| entry(lo + k))
-}
-
 /// The number of leading indices in `0..n` that `pred` accepts (`pred` true up to some index, false
 /// after it).
 fn partition(n: usize, pred: impl Fn(usize) -> bool) -> usize {
@@ -350,6 +401,9 @@ pub(super) struct RefIndex {
     blocks: Vec<RefBlock>,
     words: Box<[u64]>,
     late: Vec<(u64, u64)>,
+    /// The blocks by their first entry (a binary search over every block misses the cache at most of
+    /// its levels on a large mesh).
+    by_first: Buckets,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -392,7 +446,8 @@ impl RefIndex {
         blocks.shrink_to_fit();
         late.sort_unstable();
         late.shrink_to_fit();
-        RefIndex { blocks, words: padded(bits), late }
+        let by_first = Buckets::new(blocks.len(), |b| blocks[b].first);
+        RefIndex { blocks, words: padded(bits), late, by_first }
     }
 
     /// REFs stored.
@@ -403,6 +458,7 @@ impl RefIndex {
 
     pub(super) fn bytes(&self) -> usize {
         self.blocks.len() * std::mem::size_of::<RefBlock>()
+            + self.by_first.bytes()
             + self.words.len() * 8
             + self.late.len() * std::mem::size_of::<(u64, u64)>()
     }
@@ -414,7 +470,15 @@ impl RefIndex {
         let mut head = Some(head);
         let mut h = 0;
         // A run of e's REFs may begin in the last block that starts before e.
-        let mut b = self.blocks.partition_point(|b| b.first < e).saturating_sub(1);
+        let before = match e.checked_sub(1) {
+            Some(x) => {
+                let (lo, hi) = self.by_first.range(x);
+                lo + partition(hi - lo, |k| self.blocks[lo + k].first <= x)
+            }
+            None => 0,
+        };
+        debug_assert_eq!(before, self.blocks.partition_point(|b| b.first < e));
+        let mut b = before.saturating_sub(1);
         while let Some(blk) = self.blocks.get(b).filter(|blk| blk.first <= e) {
             let off = e - blk.first;
             let entry = |i: usize| blk.at as usize + i * blk.stride();
@@ -479,14 +543,25 @@ mod tests {
         assert_eq!(m.latest(1, |p| p.command <= 5).0, pt(5, (1 << 17) + 5));
     }
 
+    /// A bucket range holds the partition point of every key, on even, clustered, repeated and
+    /// gapped keys (what pops and next_vertex look like over a map with appended components).
     #[test]
-    fn two_level_search_is_a_partition_point() {
+    fn bucket_range_holds_the_partition_point() {
+        let shapes: [fn(u64) -> u64; 5] =
+            [|i| i * 5 + (i % 3), |i| i / 7, |i| if i < 40 { i } else { 1 << 30 }, |i| i * i, |_| 9];
         for n in [0usize, 1, 2, 31, 32, 33, 64, 65, 100, 1000] {
-            let keys: Vec<u64> = (0..n as u64).map(|i| i * 5 + (i % 3)).collect();
-            for x in 0..(n as u64 * 5 + 10) {
-                let want = keys.partition_point(|&k| k <= x);
-                let got = two_level(n, |t| keys[t * TOP] <= x, |j| keys[j] <= x);
-                assert_eq!(got, want, "n {n} x {x}");
+            for shape in shapes {
+                let keys: Vec<u64> = (0..n as u64).map(shape).collect();
+                let b = Buckets::new(n, |j| keys[j]);
+                assert!(b.first.len() <= n.div_ceil(PER_BUCKET).max(1) + 1, "n {n}: {} buckets", b.first.len());
+                let mut probes: Vec<u64> = keys.iter().flat_map(|&k| [k.saturating_sub(1), k, k + 1]).collect();
+                probes.extend([0, u64::MAX, 1 << 31]);
+                for x in probes {
+                    let want = keys.partition_point(|&k| k <= x);
+                    let (lo, hi) = b.range(x);
+                    assert!(lo <= want && want <= hi && hi <= n, "n {n} x {x}: {want} not in {lo}..{hi}");
+                    assert_eq!(lo + partition(hi - lo, |k| keys[lo + k] <= x), want, "n {n} x {x}");
+                }
             }
         }
     }

@@ -121,6 +121,14 @@ impl<'a> Window<'a> {
         planted: &'a [u64],
         bufs: &'a mut WindowBuffers,
     ) -> Self {
+        // The two cache misses of every resume on a large stream, asked for together: the command
+        // bits at the resume point and the exit flags from its head (read last, by `first_live`).
+        if let Some(b) = cmds.get((p.bit / 8) as usize) {
+            crate::prefetch::read(b);
+        }
+        if let Some(d) = exit_dead.get((p.pops / 64) as usize) {
+            crate::prefetch::read(d);
+        }
         let len = p.frontier_len as u64;
         let ring = &mut bufs.ring;
         if ring.len() < 64 {
