@@ -75,6 +75,88 @@ impl StagedWriter {
     }
 }
 
+impl StagedWriter {
+    /// [`StagedWriter::close`] without the sync: for files a run can write again from its inputs (a
+    /// waveform), where waiting for the disk would be most of the run (0.6 s of a 2 s `cde sim --vcd`
+    /// writing 663 MB). The rename is atomic all the same: an interrupted run leaves no partial file,
+    /// and after a power loss the file is the old one, the new one or (on file systems without
+    /// ext4's rename-over-file flush) possibly empty, never a mix.
+    pub fn close_unsynced(self) -> io::Result<Staged> {
+        let StagedWriter { staged, mut out } = self;
+        out.flush()?;
+        Ok(staged)
+    }
+}
+
+/// The bytes of a [`write_in_background`] producer: gathered into large chunks and handed to the
+/// thread that writes them.
+pub struct BackgroundWriter {
+    buf: Vec<u8>,
+    full: std::sync::mpsc::SyncSender<Vec<u8>>,
+    empty: std::sync::mpsc::Receiver<Vec<u8>>,
+}
+
+/// The chunk a [`BackgroundWriter`] hands over, and how many may wait.
+const CHUNK: usize = 1 << 20;
+const CHUNKS_WAITING: usize = 3;
+
+impl BackgroundWriter {
+    fn hand_over(&mut self) -> io::Result<()> {
+        let next = self.empty.try_recv().unwrap_or_else(|_| Vec::with_capacity(CHUNK));
+        let chunk = std::mem::replace(&mut self.buf, next);
+        self.full.send(chunk).map_err(|_| io::Error::other("the writing thread stopped"))
+    }
+}
+
+impl Write for BackgroundWriter {
+    fn write(&mut self, data: &[u8]) -> io::Result<usize> {
+        let n = data.len().min(CHUNK - self.buf.len());
+        self.buf.extend_from_slice(&data[..n]);
+        if self.buf.len() == CHUNK {
+            self.hand_over()?;
+        }
+        Ok(n)
+    }
+
+    /// Hands over what is gathered (without waiting for it to be written).
+    fn flush(&mut self) -> io::Result<()> {
+        if self.buf.is_empty() {
+            return Ok(());
+        }
+        self.hand_over()
+    }
+}
+
+/// Runs `produce` with a writer whose bytes a second thread writes to `out`, so that the producer (a
+/// simulation formatting its waveform) computes while the kernel copies the previous chunk: on two
+/// cores the write's system time leaves the producer's path. Returns what `produce` returned and
+/// whether everything it wrote reached `out` (the first write error; `produce` then saw its writes
+/// fail from the next chunk on).
+pub fn write_in_background<W: Write + Send, T>(
+    out: W,
+    produce: impl FnOnce(&mut BackgroundWriter) -> T,
+) -> (T, io::Result<()>) {
+    std::thread::scope(|s| {
+        let (full, chunks) = std::sync::mpsc::sync_channel::<Vec<u8>>(CHUNKS_WAITING);
+        let (give_back, empty) = std::sync::mpsc::channel::<Vec<u8>>();
+        let writer = s.spawn(move || -> io::Result<()> {
+            let mut out = out;
+            for mut chunk in chunks {
+                out.write_all(&chunk)?;
+                chunk.clear();
+                let _ = give_back.send(chunk);
+            }
+            out.flush()
+        });
+        let mut w = BackgroundWriter { buf: Vec::with_capacity(CHUNK), full, empty };
+        let t = produce(&mut w);
+        let handed = w.flush();
+        drop(w);
+        let written = writer.join().unwrap_or_else(|_| Err(io::Error::other("the writing thread panicked")));
+        (t, written.and(handed))
+    })
+}
+
 impl Drop for Staged {
     fn drop(&mut self) {
         if !self.committed {
@@ -329,6 +411,70 @@ pub fn check_paths(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Everything written through the background writer arrives in order, whatever the write sizes
+    /// (one byte, a chunk and a half, a flush between), and the producer's value comes back.
+    #[test]
+    fn background_writes_arrive_whole_and_in_order() {
+        let mut expect = Vec::new();
+        let mut got = Vec::new();
+        let (n, written) = write_in_background(&mut got, |w| {
+            let mut x = 7u32;
+            for round in 0..40usize {
+                let len = [1, 13, CHUNK / 2 + 3, CHUNK + CHUNK / 2, 0][round % 5];
+                let piece: Vec<u8> = (0..len)
+                    .map(|_| {
+                        x = x.wrapping_mul(1_103_515_245).wrapping_add(12_345);
+                        (x >> 16) as u8
+                    })
+                    .collect();
+                w.write_all(&piece).unwrap();
+                expect.extend_from_slice(&piece);
+                if round % 7 == 0 {
+                    w.flush().unwrap();
+                }
+            }
+            expect.len()
+        });
+        written.unwrap();
+        assert_eq!(n, expect.len());
+        assert!(got == expect, "{} bytes arrived, {} written", got.len(), expect.len());
+    }
+
+    /// A sink that fails after `left` bytes.
+    struct Failing {
+        left: usize,
+    }
+    impl Write for Failing {
+        fn write(&mut self, data: &[u8]) -> io::Result<usize> {
+            if self.left == 0 {
+                return Err(io::Error::other("disk full"));
+            }
+            let n = data.len().min(self.left);
+            self.left -= n;
+            Ok(n)
+        }
+        fn flush(&mut self) -> io::Result<()> {
+            Ok(())
+        }
+    }
+
+    /// The sink's error comes back (not the producer's view of it), and the producer's writes start
+    /// failing soon after instead of running on into a sink that is gone.
+    #[test]
+    fn background_write_errors_reach_the_caller() {
+        let (failed_at, written) = write_in_background(Failing { left: 3 * CHUNK + 5 }, |w| {
+            for i in 0..10_000 {
+                if w.write_all(&[0u8; 4096]).is_err() {
+                    return Some(i);
+                }
+            }
+            None
+        });
+        assert_eq!(written.unwrap_err().to_string(), "disk full");
+        let i = failed_at.expect("the producer saw its writes fail");
+        assert!(i * 4096 <= (3 + CHUNKS_WAITING + 3) * CHUNK, "failed only after {i} writes");
+    }
 
     fn scratch(tag: &str) -> PathBuf {
         let d = std::env::temp_dir().join(format!("cde-output-{tag}-{}", std::process::id()));

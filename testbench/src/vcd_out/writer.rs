@@ -169,7 +169,15 @@ pub struct VcdWriter<W: Write> {
     /// with fixed-size copies.
     buf: Vec<u8>,
     pos: usize,
+    /// Per column, where its value comes from: the signal's index and the gate's ([`NO_GATE`] for
+    /// none), dense, for the per-cycle comparison.
+    sources: Vec<(u32, u32)>,
+    /// The columns that changed in the cycle being written (room for all).
+    changed: Vec<u32>,
 }
+
+/// A column without a gate (its value is its signal's).
+const NO_GATE: u32 = u32::MAX;
 
 /// The longest text one wire change takes (`b`, 64 digits, a space, an identifier and its newline in
 /// their 16 bytes), plus the 8-byte stores' overhang.
@@ -223,6 +231,13 @@ impl<W: Write> VcdWriter<W> {
         w.enddefinitions()?;
         let n = cols.len();
         let ids = cols.iter().map(|c| IdLine::new(c.id)).collect();
+        let sources = cols
+            .iter()
+            .map(|c| match c.kind {
+                ColKind::Wire { src } => (src as u32, NO_GATE),
+                ColKind::Name { src, gate, .. } => (src as u32, gate.map_or(NO_GATE, |g| g as u32)),
+            })
+            .collect();
         Ok(VcdWriter {
             w,
             opts: opts.clone(),
@@ -239,6 +254,8 @@ impl<W: Write> VcdWriter<W> {
             rst_id: IdLine::new(rst),
             buf: vec![0; SPILL_AT + 4 * MAX_CHANGE],
             pos: 0,
+            sources,
+            changed: vec![0; n],
         })
     }
 
@@ -373,14 +390,22 @@ impl<W: Write> VcdWriter<W> {
         } else {
             self.ts(t)?;
             self.scalar_clk(b'1')?;
-            for i in 0..self.cols.len() {
-                let v = self.col_value(i, values);
-                if v != self.cur[i] {
-                    self.cur[i] = v;
-                    self.write_col(i)?;
-                    self.stats.changes += 1;
-                }
+            // First the columns that changed, without a branch per column (which changes is what a
+            // predictor cannot guess), then their lines.
+            let mut n = 0;
+            for (i, (&(src, gate), cur)) in self.sources.iter().zip(self.cur.iter_mut()).enumerate() {
+                let v = match values.get(gate as usize) {
+                    Some(0) => u64::MAX,
+                    _ => values[src as usize],
+                };
+                self.changed[n] = i as u32;
+                n += (v != *cur) as usize;
+                *cur = v;
             }
+            for k in 0..n {
+                self.write_col(self.changed[k] as usize)?;
+            }
+            self.stats.changes += n as u64;
         }
         self.ts(th)?;
         self.scalar_clk(b'0')?;
