@@ -464,12 +464,7 @@ mod tests {
     #[test]
     fn background_write_errors_reach_the_caller() {
         let (failed_at, written) = write_in_background(Failing { left: 3 * CHUNK + 5 }, |w| {
-            for i in 0..10_000 {
-                if w.write_all(&[0u8; 4096]).is_err() {
-                    return Some(i);
-                }
-            }
-            None
+            (0..10_000).find(|_| w.write_all(&[0u8; 4096]).is_err())
         });
         assert_eq!(written.unwrap_err().to_string(), "disk full");
         let i = failed_at.expect("the producer saw its writes fail");
