@@ -11,6 +11,11 @@ use crate::progress::with_spinner;
 /// random vertices".
 pub const OPS: &str = "10000";
 
+/// Processes per editor and scale: the row is the one with the median mean latency. On a shared
+/// machine single runs of the same binary move by up to 60% from one minute to the next (dragon_vrip
+/// x1: 3.3 to 5.5 µs), which decides a target set as a ratio of two such runs.
+pub const RUNS: usize = 3;
+
 /// One editor process of Figure 7, under a memory cap.
 pub struct Fig7 {
     /// Midpoint subdivision levels (x4 triangles each).
@@ -58,6 +63,20 @@ fn run_capped(cde: &Path, args: &[String], cap_gib: u64) -> (Option<serde_json::
     }
 }
 
+/// The run with the median mean latency of `runs` (the lower middle one of an even count), or the
+/// first failure when one failed.
+fn median_run(mut runs: Vec<(Option<serde_json::Value>, String)>) -> (Option<serde_json::Value>, String) {
+    if let Some(i) = runs.iter().position(|(v, _)| v.is_none()) {
+        return runs.swap_remove(i);
+    }
+    let mean = |r: &(Option<serde_json::Value>, String)| {
+        r.0.as_ref().and_then(|v| v["mean_us"].as_f64()).unwrap_or(f64::INFINITY)
+    };
+    runs.sort_by(|a, b| mean(a).total_cmp(&mean(b)));
+    let mid = (runs.len() - 1) / 2;
+    runs.swap_remove(mid)
+}
+
 /// Runs the three editors on `dragon` subdivided 0..=`levels` times, each in its own capped process
 /// (streams are prepared in `tmp`). `cde` is the path of the `cde` binary.
 pub fn measure(cde: &Path, dragon: &Path, levels: u32, cap_gib: u64, tmp: &Path) -> Result<Vec<Fig7>> {
@@ -92,10 +111,22 @@ pub fn measure(cde: &Path, dragon: &Path, levels: u32, cap_gib: u64, tmp: &Path)
             .iter()
             .map(|s| s.to_string())
             .collect();
-            let (v, why) = with_spinner(
-                format!("figure 7: {editor} on dragon_vrip x{} under {cap_gib} GiB", 1u64 << (2 * level)),
-                || run_capped(cde, &args, cap_gib),
-            );
+            let mut runs = Vec::new();
+            for run in 1..=RUNS {
+                let (v, why) = with_spinner(
+                    format!(
+                        "figure 7: {editor} on dragon_vrip x{} under {cap_gib} GiB (run {run} of {RUNS})",
+                        1u64 << (2 * level)
+                    ),
+                    || run_capped(cde, &args, cap_gib),
+                );
+                let failed = v.is_none();
+                runs.push((v, why));
+                if failed {
+                    break; // out of memory, say: the next runs would fail the same way
+                }
+            }
+            let (v, why) = median_run(runs);
             let g = |k: &str| v.as_ref().and_then(|v| v[k].as_f64());
             rows.push(Fig7 {
                 level,
@@ -112,4 +143,23 @@ pub fn measure(cde: &Path, dragon: &Path, levels: u32, cap_gib: u64, tmp: &Path)
         let _ = std::fs::remove_file(&bft);
     }
     Ok(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run(mean: f64) -> (Option<serde_json::Value>, String) {
+        (Some(serde_json::json!({ "mean_us": mean })), String::new())
+    }
+
+    #[test]
+    fn the_row_is_the_median_run_or_the_failure() {
+        let pick = |runs| median_run(runs).0.and_then(|v| v["mean_us"].as_f64());
+        assert_eq!(pick(vec![run(5.5), run(3.3), run(3.9)]), Some(3.9));
+        assert_eq!(pick(vec![run(3.3), run(5.5)]), Some(3.3));
+        assert_eq!(pick(vec![run(4.0)]), Some(4.0));
+        let (v, why) = median_run(vec![run(3.0), (None, "out of memory under the 3 GiB cap".into())]);
+        assert!(v.is_none() && why.contains("out of memory"));
+    }
 }

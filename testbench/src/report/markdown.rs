@@ -221,7 +221,7 @@ fn delete_vertex_targets(s: &mut String, t: &Tables) {
 fn figure7(s: &mut String, o: &ReportOptions, r: &Report) {
     let rows = &r.figure7;
     pl!(s, "## 4. Figure 7 at today's scale: dragon_vrip grown by midpoint subdivision\n");
-    pl!(s, "Each editor runs in its own process (`cde bench-editor`) under `ulimit -v` of {} GiB: the adjacency and half-edge editors load the mesh and subdivide it themselves (an uncompressed editor holds the mesh anyway); the CDE editor reads the stream, compressed beforehand by another process. Peak resident memory is the process's VmHWM; data is the editor's counted structures; latency is delete-vertex on 10,000 random vertices, each undone.\n", o.cap_gib);
+    pl!(s, "Each editor runs in its own process (`cde bench-editor`) under `ulimit -v` of {} GiB: the adjacency and half-edge editors load the mesh and subdivide it themselves (an uncompressed editor holds the mesh anyway); the CDE editor reads the stream, compressed beforehand by another process. Peak resident memory is the process's VmHWM; data is the editor's counted structures; latency is delete-vertex on 10,000 random vertices, each undone. Each editor runs {} times at each scale and the row is the run with the median mean latency (single runs on this shared machine move by up to 60% from one minute to the next).\n", o.cap_gib, crate::report::figure7::RUNS);
     pl!(s, "| subdivision | triangles | editor | peak resident MiB | editor data MiB | open s | delete-vertex mean µs | p99 µs |\n|---|---:|---|---:|---:|---:|---:|---:|");
     let mib = |b: Option<u64>| b.map_or("-".to_string(), |b| format!("{:.0}", b as f64 / 1048576.0));
     let tri_of = |level: u32| rows.iter().filter(|r| r.level == level).find_map(|r| r.triangles);
