@@ -275,6 +275,15 @@ fn writer_rejects_bad_input() {
     assert!(w.sample(4, &[7]).unwrap());
     assert!(matches!(w.sample(4, &[7]), Err(VcdError::CycleOrder { prev: 4, got: 4 })));
     assert!(matches!(w.sample(u64::MAX, &[7]), Err(VcdError::TimeOverflow(_))));
+    // After the first cycle (the per-cycle comparison's own check): refused, nothing of it written.
+    let mut buf = Vec::new();
+    let mut w2 = VcdWriter::new(&mut buf, &sigs, &o).unwrap();
+    assert!(w2.sample(0, &[3]).unwrap());
+    assert!(matches!(w2.sample(1, &[8]), Err(VcdError::ValueTooWide { width: 3, value: 8, .. })));
+    assert!(w2.sample(2, &[5]).unwrap());
+    w2.finish().unwrap();
+    let text = String::from_utf8(buf).unwrap();
+    assert!(text.contains("b101 ") && !text.contains("b1000 "), "{text}");
     // A bad configuration is a typed error too, and an io::Error of kind InvalidInput through write_run_vcd.
     let cfg = Config { cmd_queue: 99, ..Config::default() };
     let e = write_run_vcd(&cfg, &tetra(), always, None, &mut Vec::new()).unwrap_err();

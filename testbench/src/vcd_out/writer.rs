@@ -169,11 +169,12 @@ pub struct VcdWriter<W: Write> {
     /// with fixed-size copies.
     buf: Vec<u8>,
     pos: usize,
-    /// Per column, where its value comes from: the signal's index and the gate's ([`NO_GATE`] for
-    /// none), dense, for the per-cycle comparison.
-    sources: Vec<(u32, u32)>,
-    /// The columns that changed in the cycle being written (room for all).
-    changed: Vec<u32>,
+    /// Per column, where its value comes from: the signal's index, the gate's ([`NO_GATE`] for none)
+    /// and the bits above the signal's width (zero for a name column), dense, for the per-cycle
+    /// comparison.
+    sources: Vec<(u32, u32, u64)>,
+    /// The columns that changed in the cycle being written, and their new values (room for all).
+    changed: Vec<(u32, u64)>,
 }
 
 /// A column without a gate (its value is its signal's).
@@ -234,8 +235,8 @@ impl<W: Write> VcdWriter<W> {
         let sources = cols
             .iter()
             .map(|c| match c.kind {
-                ColKind::Wire { src } => (src as u32, NO_GATE),
-                ColKind::Name { src, gate, .. } => (src as u32, gate.map_or(NO_GATE, |g| g as u32)),
+                ColKind::Wire { src } => (src as u32, NO_GATE, if c.width < 64 { u64::MAX << c.width } else { 0 }),
+                ColKind::Name { src, gate, .. } => (src as u32, gate.map_or(NO_GATE, |g| g as u32), 0),
             })
             .collect();
         Ok(VcdWriter {
@@ -255,7 +256,7 @@ impl<W: Write> VcdWriter<W> {
             buf: vec![0; SPILL_AT + 4 * MAX_CHANGE],
             pos: 0,
             sources,
-            changed: vec![0; n],
+            changed: vec![(0, 0); n],
         })
     }
 
@@ -336,10 +337,10 @@ impl<W: Write> VcdWriter<W> {
         if !self.opts.in_window(cycle) {
             return Ok(false);
         }
-        for (s, &v) in self.signals.iter().zip(values) {
-            if s.width < 64 && v >> s.width != 0 {
-                return Err(VcdError::ValueTooWide { cycle, name: s.name.to_string(), value: v, width: s.width });
-            }
+        // Every signal has one wire column, so the steady-state comparison below checks the widths too;
+        // the first cycle written checks them here.
+        if !self.started {
+            self.check_widths(cycle, values)?;
         }
         let t = time_of(&self.opts, cycle).ok_or(VcdError::TimeOverflow(cycle))?;
         let half = self.opts.period / 2;
@@ -388,22 +389,29 @@ impl<W: Write> VcdWriter<W> {
                 self.w.end()?;
             }
         } else {
-            self.ts(t)?;
-            self.scalar_clk(b'1')?;
             // First the columns that changed, without a branch per column (which changes is what a
-            // predictor cannot guess), then their lines.
+            // predictor cannot guess), and any bit above a signal's width; then their lines.
             let mut n = 0;
-            for (i, (&(src, gate), cur)) in self.sources.iter().zip(self.cur.iter_mut()).enumerate() {
+            let mut too_wide = 0u64;
+            for (i, (&(src, gate, above), &cur)) in self.sources.iter().zip(self.cur.iter()).enumerate() {
+                let raw = values[src as usize];
+                too_wide |= raw & above;
                 let v = match values.get(gate as usize) {
                     Some(0) => u64::MAX,
-                    _ => values[src as usize],
+                    _ => raw,
                 };
-                self.changed[n] = i as u32;
-                n += (v != *cur) as usize;
-                *cur = v;
+                self.changed[n] = (i as u32, v);
+                n += (v != cur) as usize;
             }
+            if too_wide != 0 {
+                self.check_widths(cycle, values)?;
+            }
+            self.ts(t)?;
+            self.scalar_clk(b'1')?;
             for k in 0..n {
-                self.write_col(self.changed[k] as usize)?;
+                let (i, v) = self.changed[k];
+                self.cur[i as usize] = v;
+                self.write_col(i as usize)?;
             }
             self.stats.changes += n as u64;
         }
@@ -452,6 +460,16 @@ impl<W: Write> VcdWriter<W> {
         self.spill()?;
         self.w.flush()?;
         Ok(self.stats)
+    }
+
+    /// The first signal of `values` with a bit above its width, as the error.
+    fn check_widths(&self, cycle: u64, values: &[u64]) -> Result<(), VcdError> {
+        for (s, &v) in self.signals.iter().zip(values) {
+            if s.width < 64 && v >> s.width != 0 {
+                return Err(VcdError::ValueTooWide { cycle, name: s.name.to_string(), value: v, width: s.width });
+            }
+        }
+        Ok(())
     }
 
     /// A column's value in a sample: the signal's value, or for a name column the source's value
