@@ -693,7 +693,7 @@ pub fn decode_vertices(h: &Header, bytes: &[u8]) -> Vertices {
 fn decode_vertices_with(h: &Header, bytes: &[u8], fast: bool) -> (Vec<[f64; 3]>, Option<Vec<[u8; 3]>>) {
     let n = h.vertex_count as usize;
     let step = h.step();
-    let mut positions = Vec::with_capacity(n);
+    let mut positions = crate::hugepage::with_capacity(n);
     let mut colors = h.colours().then(|| Vec::with_capacity(n));
     let q = h.quant_bits as u32;
     let rb = h.vertex_record_bits();
@@ -834,8 +834,8 @@ fn decode_with(bytes: &[u8], keep_faces: bool) -> Result<Decoded, StreamError> {
     let mut d = Decoder::new(bytes)?;
     let h = *d.header();
     let cap = (h.triangle_count as usize).min(bytes.len() * 8);
-    let mut faces = Vec::with_capacity(if keep_faces { cap } else { 0 });
-    let mut triangles = Vec::with_capacity(cap);
+    let mut faces = crate::hugepage::with_capacity(if keep_faces { cap } else { 0 });
+    let mut triangles = crate::hugepage::with_capacity(cap);
     let mut face_count = 0u64;
     let mut stats = DecodeStats { connectivity_bits: h.command_bits, ..Default::default() };
     let mut hist = [0u64; 9];

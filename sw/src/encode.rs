@@ -185,7 +185,7 @@ struct HalfEdge {
 
 impl HalfEdges {
     fn new(vertices: usize, tris: &[[u32; 3]]) -> Self {
-        let mut start = vec![0u32; vertices + 1];
+        let mut start = crate::hugepage::filled(vertices + 1, 0u32);
         for t in tris {
             for &v in t {
                 start[v as usize + 1] += 1;
@@ -195,7 +195,7 @@ impl HalfEdges {
             start[i + 1] += start[i];
         }
         let mut fill = start.clone();
-        let mut edges = vec![HalfEdge::default(); tris.len() * 3];
+        let mut edges = crate::hugepage::filled(tris.len() * 3, HalfEdge::default());
         for (f, t) in tris.iter().enumerate() {
             for i in 0..3 {
                 let a = t[i] as usize;
@@ -467,9 +467,9 @@ fn traverse(nv: usize, tris: &[[u32; 3]], max_frontier: usize, stats: &mut Encod
     let he = HalfEdges::new(nv, tris);
     // A bit per face (a byte each was 8x the cache footprint of these random reads).
     let mut visited: BitVec<u64> = BitVec::repeat(false, tris.len());
-    let mut stream_id = vec![u32::MAX; nv];
+    let mut stream_id = crate::hugepage::filled(nv, u32::MAX);
     let mut order: Vec<u32> = Vec::new();
-    let mut commands = Vec::with_capacity(tris.len() + tris.len() / 8 + 2);
+    let mut commands = crate::hugepage::with_capacity(tris.len() + tris.len() / 8 + 2);
     let mut fr = Frontier::with_tracking(nv);
     let mut next_seed = 0usize;
     // Per opcode (an array: a map lookup per command showed in the encoder's profile).

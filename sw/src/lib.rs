@@ -13,6 +13,7 @@ pub mod encode;
 pub mod format;
 pub mod frontier;
 pub mod generate;
+pub mod hugepage;
 pub mod io;
 pub mod mesh;
 pub mod positions;

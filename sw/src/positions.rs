@@ -51,7 +51,7 @@ pub struct Introductions {
 impl Introductions {
     /// Room for `n` vertices (`n` from a checked count).
     pub fn with_capacity(n: usize) -> Self {
-        Introductions { preds: Vec::with_capacity(n) }
+        Introductions { preds: crate::hugepage::with_capacity(n) }
     }
     /// One face event.
     #[inline]
@@ -179,7 +179,7 @@ pub fn decode_section(h: &Header, bytes: &[u8], preds: &[Predictor]) -> Result<V
 /// [`decode_section`] that keeps the records decoded before an error (a hardware decoder delivers
 /// them before it stops).
 pub fn decode_section_partial(h: &Header, bytes: &[u8], preds: &[Predictor]) -> (Vec<Values>, Option<FormatError>) {
-    let mut out: Vec<Values> = Vec::with_capacity(h.vertex_count as usize);
+    let mut out: Vec<Values> = crate::hugepage::with_capacity(h.vertex_count as usize);
     let e = decode_section_into(h, bytes, preds, &mut out).err();
     (out, e)
 }

@@ -40,7 +40,7 @@ impl Occurrences {
     /// A table for `vertices` vertices, none on the frontier.
     pub fn new(vertices: usize) -> Self {
         Occurrences {
-            vertex: vec![Record { last_push: 0, count: 0, slot: NONE }; vertices],
+            vertex: crate::hugepage::filled(vertices, Record { last_push: 0, count: 0, slot: NONE }),
             lists: Vec::new(),
             free: Vec::new(),
         }

@@ -1,0 +1,61 @@
+//! Transparent huge pages for the codec's large arrays. The encoder's traversal and the decoder's
+//! output walk arrays of tens of megabytes (dragon_vrip's half-edges are 31 MB), first touching them
+//! one 4 KB page at a time: a page fault each, and then a TLB miss on most random reads. Asked with
+//! `madvise(MADV_HUGEPAGE)` before the first touch, Linux backs them with 2 MB pages where it can
+//! (this machine, like most distributions, runs THP in its `madvise` mode). A hint only: it never
+//! changes a result, and is a no-op elsewhere, for small arrays, or when the kernel declines.
+
+/// Arrays below this many bytes are left alone (they span less than two huge pages).
+const MIN_BYTES: usize = 4 << 20;
+
+/// An empty Vec with room for `n` elements, its pages advised as huge.
+pub fn with_capacity<T>(n: usize) -> Vec<T> {
+    let v = Vec::with_capacity(n);
+    advise(v.as_ptr(), v.capacity() * std::mem::size_of::<T>());
+    v
+}
+
+/// `n` copies of `x`, written after the advice (`vec![x; n]` would touch every page first).
+pub fn filled<T: Clone>(n: usize, x: T) -> Vec<T> {
+    let mut v = with_capacity(n);
+    v.resize(n, x);
+    v
+}
+
+fn advise<T>(ptr: *const T, bytes: usize) {
+    #[cfg(target_os = "linux")]
+    {
+        const PAGE: usize = 4096;
+        if bytes < MIN_BYTES {
+            return;
+        }
+        let start = (ptr as usize).next_multiple_of(PAGE);
+        let end = (ptr as usize + bytes) & !(PAGE - 1);
+        if end > start {
+            // SAFETY: MADV_HUGEPAGE changes only how the kernel backs the pages of a range inside an
+            // allocation this function's caller owns (page-aligned inward, so no byte outside it);
+            // it never changes their contents or their validity, and a failure (another page size,
+            // THP off) leaves everything as it was.
+            unsafe {
+                libc::madvise(start as *mut libc::c_void, end - start, libc::MADV_HUGEPAGE);
+            }
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = (ptr, bytes);
+}
+
+#[cfg(test)]
+mod tests {
+    /// The helpers give what `Vec::with_capacity` and `vec!` give, large or small.
+    #[test]
+    fn advised_vectors_are_plain_vectors() {
+        for n in [0usize, 1, 1000, 3 << 20] {
+            let v: Vec<u32> = super::filled(n, 7);
+            assert_eq!(v.len(), n);
+            assert!(v.iter().all(|&x| x == 7));
+            let w: Vec<[u32; 3]> = super::with_capacity(n);
+            assert!(w.is_empty() && w.capacity() >= n);
+        }
+    }
+}
