@@ -831,7 +831,30 @@ pub fn decode_mesh(bytes: &[u8]) -> Result<Decoded, StreamError> {
 }
 
 fn decode_with(bytes: &[u8], keep_faces: bool) -> Result<Decoded, StreamError> {
-    let mut d = Decoder::new(bytes)?;
+    let d = Decoder::new(bytes)?;
+    let h = *d.header();
+    let v2 = h.version >= 2;
+    // A version 1 vertex array does not depend on the commands: a large one is decoded on a second
+    // thread while this one runs the connectivity (about 5 and 24 ms on dragon_vrip).
+    let vertex_bytes = d.vertex_bytes;
+    std::thread::scope(|scope| {
+        let v1_vertices = (!v2 && h.vertex_count >= PARALLEL_VERTICES)
+            .then(|| scope.spawn(move || decode_vertices(&h, vertex_bytes)));
+        decode_commands(d, bytes, keep_faces, v1_vertices)
+    })
+}
+
+/// Vertices from which a version 1 vertex array is decoded beside the commands.
+const PARALLEL_VERTICES: u32 = 1 << 16;
+
+/// The rest of [`decode_with`]: the commands, then the vertices (`v1_vertices`: being decoded on a
+/// second thread).
+fn decode_commands(
+    mut d: Decoder<'_>,
+    bytes: &[u8],
+    keep_faces: bool,
+    v1_vertices: Option<std::thread::ScopedJoinHandle<'_, Vertices>>,
+) -> Result<Decoded, StreamError> {
     let h = *d.header();
     let cap = (h.triangle_count as usize).min(bytes.len() * 8);
     let mut faces = crate::hugepage::with_capacity(if keep_faces { cap } else { 0 });
@@ -863,7 +886,10 @@ fn decode_with(bytes: &[u8], keep_faces: bool) -> Result<Decoded, StreamError> {
     let (positions, colors) = if v2 {
         decode_v2_vertices(&h, bytes, d.vertex_bytes, intro.predictors())?
     } else {
-        decode_vertices(&h, d.vertex_bytes)
+        match v1_vertices {
+            Some(t) => t.join().unwrap_or_else(|p| std::panic::resume_unwind(p)),
+            None => decode_vertices(&h, d.vertex_bytes),
+        }
     };
     stats.vertices = h.vertex_count as u64;
     stats.isolated = h.isolated_vertices as u64;
@@ -922,6 +948,26 @@ mod tests {
 
     /// The windowed vertex decode against the bit-by-bit one, every quantization, with and without
     /// colours, on random bytes (every record value occurs) of every length near the window's end.
+    /// A version 1 vertex array large enough to be decoded on the second thread gives the positions
+    /// and colours that the decoder's per-record reads give, with and without the face list.
+    #[test]
+    fn parallel_vertex_decode_matches_the_records() {
+        let mut mesh = crate::generate::torus(300, 230);
+        assert!(mesh.positions.len() as u32 >= PARALLEL_VERTICES);
+        mesh.colors = Some((0..mesh.positions.len()).map(|i| [i as u8, (i >> 8) as u8, 9]).collect());
+        let opts = crate::EncodeOptions { format_version: 1, ..Default::default() };
+        let enc = crate::compress(&mesh, &opts).unwrap();
+        let d = Decoder::new(&enc.bytes).unwrap();
+        let n = d.header().vertex_count;
+        let want: Vec<[f64; 3]> = (0..n).map(|i| d.position(i).unwrap()).collect();
+        let want_colours: Vec<[u8; 3]> = (0..n).map(|i| format::unpack_colour(d.vertex_record(i).unwrap().1)).collect();
+        for got in [decode_all(&enc.bytes).unwrap(), decode_mesh(&enc.bytes).unwrap()] {
+            assert!(got.mesh.positions == want, "positions differ");
+            assert_eq!(got.mesh.colors.as_deref(), Some(&want_colours[..]));
+            assert_eq!(got.mesh.triangles.len(), enc.stats.triangles);
+        }
+    }
+
     #[test]
     fn windowed_vertex_decode_matches_bit_by_bit() {
         let mesh = crate::generate::torus(6, 5);
