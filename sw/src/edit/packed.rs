@@ -204,6 +204,13 @@ impl Buckets {
         (self.first[b as usize] as usize, self.first[b as usize + 1] as usize)
     }
 
+    /// The number of entries whose key is at most `x`, reading `key(j)` only inside `x`'s bucket.
+    #[inline]
+    fn count_at_most(&self, x: u64, key: impl Fn(usize) -> u64) -> usize {
+        let (lo, hi) = self.range(x);
+        lo + partition(hi - lo, |k| key(lo + k) <= x)
+    }
+
     fn bytes(&self) -> usize {
         self.first.capacity() * 4
     }
@@ -327,8 +334,7 @@ impl LocationMap {
     }
     /// The number of leading entries whose pops is at most `x`.
     pub(super) fn count_pops_at_most(&self, x: u64) -> usize {
-        let (lo, hi) = self.by_pops.range(x);
-        lo + partition(hi - lo, |k| self.entries.field(lo + k, E_POPS) <= x)
+        self.by_pops.count_at_most(x, |j| self.entries.field(j, E_POPS))
     }
     /// The same on the entries' commands (`j * interval`, nothing decoded).
     pub(super) fn partition_by_command(&self, ok: impl Fn(u64) -> bool) -> usize {
@@ -336,8 +342,7 @@ impl LocationMap {
     }
     /// The number of leading entries whose `next_vertex` is at most `x`.
     pub(super) fn count_vertex_at_most(&self, x: u32) -> usize {
-        let (lo, hi) = self.by_vertex.range(x as u64);
-        lo + partition(hi - lo, |k| self.entries.field(lo + k, E_VERTEX) <= x as u64)
+        self.by_vertex.count_at_most(x as u64, |j| self.entries.field(j, E_VERTEX))
     }
     /// The latest of entry `j` and its fine points that `ok` accepts (the entry when none does):
     /// its point and tail flag.
@@ -470,13 +475,7 @@ impl RefIndex {
         let mut head = Some(head);
         let mut h = 0;
         // A run of e's REFs may begin in the last block that starts before e.
-        let before = match e.checked_sub(1) {
-            Some(x) => {
-                let (lo, hi) = self.by_first.range(x);
-                lo + partition(hi - lo, |k| self.blocks[lo + k].first <= x)
-            }
-            None => 0,
-        };
+        let before = e.checked_sub(1).map_or(0, |x| self.by_first.count_at_most(x, |b| self.blocks[b].first));
         debug_assert_eq!(before, self.blocks.partition_point(|b| b.first < e));
         let mut b = before.saturating_sub(1);
         while let Some(blk) = self.blocks.get(b).filter(|blk| blk.first <= e) {
@@ -560,7 +559,7 @@ mod tests {
                     let want = keys.partition_point(|&k| k <= x);
                     let (lo, hi) = b.range(x);
                     assert!(lo <= want && want <= hi && hi <= n, "n {n} x {x}: {want} not in {lo}..{hi}");
-                    assert_eq!(lo + partition(hi - lo, |k| keys[lo + k] <= x), want, "n {n} x {x}");
+                    assert_eq!(b.count_at_most(x, |j| keys[j]), want, "n {n} x {x}");
                 }
             }
         }

@@ -180,6 +180,15 @@ pub struct VcdWriter<W: Write> {
 /// A column without a gate (its value is its signal's).
 const NO_GATE: u32 = u32::MAX;
 
+/// A column's value from its signal's value `raw` and its gate: `u64::MAX` while the gate is zero.
+#[inline(always)]
+fn source_value(raw: u64, gate: u32, values: &[u64]) -> u64 {
+    match values.get(gate as usize) {
+        Some(0) => u64::MAX,
+        _ => raw,
+    }
+}
+
 /// The longest text one wire change takes (`b`, 64 digits, a space, an identifier and its newline in
 /// their 16 bytes), plus the 8-byte stores' overhang.
 const MAX_CHANGE: usize = 1 + 64 + 1 + 16 + 8;
@@ -396,10 +405,7 @@ impl<W: Write> VcdWriter<W> {
             for (i, (&(src, gate, above), &cur)) in self.sources.iter().zip(self.cur.iter()).enumerate() {
                 let raw = values[src as usize];
                 too_wide |= raw & above;
-                let v = match values.get(gate as usize) {
-                    Some(0) => u64::MAX,
-                    _ => raw,
-                };
+                let v = source_value(raw, gate, values);
                 self.changed[n] = (i as u32, v);
                 n += (v != cur) as usize;
             }
@@ -476,13 +482,8 @@ impl<W: Write> VcdWriter<W> {
     /// (`u64::MAX` while the gate is zero).
     #[inline]
     fn col_value(&self, i: usize, values: &[u64]) -> u64 {
-        match self.cols[i].kind {
-            ColKind::Wire { src } => values[src],
-            ColKind::Name { src, gate, .. } => match gate {
-                Some(g) if values[g] == 0 => u64::MAX,
-                _ => values[src],
-            },
-        }
+        let (src, gate, _) = self.sources[i];
+        source_value(values[src as usize], gate, values)
     }
 
     // The value-change body is built here byte by byte, a cycle at a time, in exactly the text the `vcd` crate's
