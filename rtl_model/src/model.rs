@@ -91,6 +91,8 @@ pub struct Model {
     /// controller's next-state buffer need not be refilled: after each clock edge it equals the
     /// registers (the edge copies it into them). Not state: any other way of clocking drops it.
     pub(crate) scratch: Option<Box<Wires>>,
+    /// Scratch for [`Model::clock_probed`]'s samples, kept between cycles. Not state.
+    pub(crate) probe_buf: Vec<u64>,
 }
 
 /// The stages, for evaluation-order experiments (`clock_in_order`).
@@ -119,6 +121,7 @@ impl Model {
             vtx: VertexChannel::new(c.vtx_out_fifo, c.vertex_window_bits),
             ctl: Control::default(),
             scratch: None,
+            probe_buf: Vec::new(),
             cycle: Cycle(0),
             image: stream.to_vec(),
             cfg: c,

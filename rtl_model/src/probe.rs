@@ -41,7 +41,7 @@ fn b(x: bool) -> u64 {
 }
 
 /// Visits every signal in a fixed order with its value: scope by scope, in pipeline order.
-fn visit(m: &Model, w: &Wires, f: &mut dyn FnMut(&'static str, u8, u64)) {
+fn visit(m: &Model, w: &Wires, f: &mut impl FnMut(&'static str, u8, u64)) {
     visit_fetch(m, w, f);
     visit_decoder(m, w, f);
     visit_frontier(m, w, f);
@@ -50,7 +50,7 @@ fn visit(m: &Model, w: &Wires, f: &mut dyn FnMut(&'static str, u8, u64)) {
 }
 
 /// Clock, top-level status, memory port, FETCH, HDR and CRC.
-fn visit_fetch(m: &Model, w: &Wires, f: &mut dyn FnMut(&'static str, u8, u64)) {
+fn visit_fetch(m: &Model, w: &Wires, f: &mut impl FnMut(&'static str, u8, u64)) {
     f("clk.cycle", 64, m.cycle.0);
     f("top.done", 1, b(m.ctl.done));
     f("top.error", 1, b(m.ctl.err.code as u8 != 0));
@@ -83,7 +83,7 @@ fn visit_fetch(m: &Model, w: &Wires, f: &mut dyn FnMut(&'static str, u8, u64)) {
 }
 
 /// CFIFO, DEC and CMDQ.
-fn visit_decoder(m: &Model, w: &Wires, f: &mut dyn FnMut(&'static str, u8, u64)) {
+fn visit_decoder(m: &Model, w: &Wires, f: &mut impl FnMut(&'static str, u8, u64)) {
     f("cfifo.count", 11, m.cfifo.len() as u64);
     f("cfifo.valid", 1, b(!m.cfifo.is_empty()));
     f("cfifo.pop", 1, b(w.dec.take && !m.cfifo.is_empty()));
@@ -104,7 +104,7 @@ fn visit_decoder(m: &Model, w: &Wires, f: &mut dyn FnMut(&'static str, u8, u64))
 }
 
 /// FC, the frontier registers as the execute stage sees them, and FRAM's two banks.
-fn visit_frontier(m: &Model, w: &Wires, f: &mut dyn FnMut(&'static str, u8, u64)) {
+fn visit_frontier(m: &Model, w: &Wires, f: &mut impl FnMut(&'static str, u8, u64)) {
     let r = &m.fc.regs;
     let pos_mask = m.cfg.frontier.depth as u64 - 1;
     f("fc.retire", 1, b(w.fc.out.retired.is_some()));
@@ -154,7 +154,7 @@ fn visit_frontier(m: &Model, w: &Wires, f: &mut dyn FnMut(&'static str, u8, u64)
 }
 
 /// ASM, OFIFO and the triangle port, VFIFO and the vertex port.
-fn visit_output(m: &Model, w: &Wires, f: &mut dyn FnMut(&'static str, u8, u64)) {
+fn visit_output(m: &Model, w: &Wires, f: &mut impl FnMut(&'static str, u8, u64)) {
     f("asm.valid", 1, b(m.asm.slot.is_some()));
     f("asm.ready", 1, b(w.asm.ready));
     f("asm.deleted", 1, m.asm.slot.map_or(0, |t| b(t.deleted)));
@@ -181,7 +181,7 @@ fn visit_output(m: &Model, w: &Wires, f: &mut dyn FnMut(&'static str, u8, u64)) 
 }
 
 /// CTL: the error register and counters.
-fn visit_ctl(m: &Model, f: &mut dyn FnMut(&'static str, u8, u64)) {
+fn visit_ctl(m: &Model, f: &mut impl FnMut(&'static str, u8, u64)) {
     f("err.code", 4, m.ctl.err.code as u64);
     f("err.cycle", 64, m.ctl.err.cycle.0);
     f("err.command", 32, m.ctl.err.command);
@@ -200,12 +200,14 @@ impl Model {
         }
         let mut w = Wires::hold(inp, self);
         let mut o = Outputs::default();
+        // The sample buffer is kept between cycles (scratch, as `Model::scratch`).
+        let mut vals = std::mem::take(&mut self.probe_buf);
         self.step(&mut w, |m, w| {
-            let mut vals = Vec::with_capacity(signals().len());
             sample(m, w, &mut vals);
             sink(m.cycle, &vals);
             o = m.transfers(w);
         });
+        self.probe_buf = vals;
         self.registered(o)
     }
 }

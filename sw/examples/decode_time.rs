@@ -6,9 +6,11 @@ fn main() {
     let path = std::env::args().nth(1).expect("usage: decode_time STREAM.bft [N]");
     let reps: usize = std::env::args().nth(2).map(|s| s.parse().expect("N")).unwrap_or(5);
     let bytes = std::fs::read(&path).expect("read stream");
+    let f0 = minor_faults();
     let t = Instant::now();
     let d = sw::decode_mesh(&bytes).expect("decode");
     let cold = t.elapsed();
+    let cold_faults = minor_faults() - f0;
     let tris = d.mesh.triangles.len();
     drop(d);
     let mut warm = f64::MAX;
@@ -39,7 +41,7 @@ fn main() {
     }
     println!("connectivity without the output array: best {:.1} ms", count_only * 1e3);
     println!(
-        "{tris} triangles: cold {:.1} ms, warm best {:.1} ms, connectivity best {:.1} ms ({:.1} M tri/s)",
+        "{tris} triangles: cold {:.1} ms ({cold_faults} page faults), warm best {:.1} ms, connectivity best {:.1} ms ({:.1} M tri/s)",
         cold.as_secs_f64() * 1e3,
         warm * 1e3,
         conn * 1e3,
@@ -57,4 +59,19 @@ fn count_only_pass(bytes: &[u8]) -> u64 {
     })
     .expect("decode");
     n
+}
+
+/// Minor page faults of this process so far.
+fn minor_faults() -> i64 {
+    #[cfg(target_os = "linux")]
+    {
+        let mut u = std::mem::MaybeUninit::<libc::rusage>::zeroed();
+        // SAFETY: getrusage writes one rusage into the zeroed buffer it is given.
+        unsafe {
+            libc::getrusage(libc::RUSAGE_SELF, u.as_mut_ptr());
+            u.assume_init().ru_minflt
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    0
 }

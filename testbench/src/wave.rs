@@ -9,7 +9,8 @@ use crate::output::{commit_together, write_bytes_atomic, write_in_background, Ba
 use crate::scoreboard::Mismatch;
 use crate::stimulus::Stimulus;
 use crate::vcd_out::{
-    run_with_sink, FstWaveWriter, Recorded, RunOptions, VcdError, VcdOptions, VcdRun, VcdStats, VcdWriter, WaveFormat,
+    run_with_sink_threaded, FstWaveWriter, Recorded, RunOptions, VcdError, VcdOptions, VcdRun, VcdStats, VcdWriter,
+    WaveFormat,
 };
 use std::io::{Seek, Write};
 
@@ -77,8 +78,9 @@ pub fn write_wave_files(
     let mut pat = stim.pattern();
     let run_opts = RunOptions { vcd: opts.clone(), max_cycles, ..RunOptions::default() };
     let fst_writer = fst_out.as_mut().map(|o| o.writer());
-    // The VCD's bytes are written by a second thread while the run goes on (the FST writer seeks, and
-    // compresses in its own blocks: it stays on this one).
+    // Three threads: the model runs on this one, the writers format its samples on a second (see
+    // `run_writers`), and the VCD's bytes are written by a third while the run goes on (the FST writer
+    // seeks, and compresses in its own blocks: it writes from the second).
     let (run, written) = match vcd_out.as_mut() {
         Some(o) => write_in_background(o.writer(), |w| {
             run_writers(cfg, bytes, |_| pat.next_cycle(), &run_opts, Some(w), fst_writer)
@@ -113,7 +115,7 @@ pub fn write_wave_files(
 }
 
 /// One run into the writers given; an error says whether it is the FST's (creating or finishing it).
-fn run_writers<V: Write, W: Write + Seek, I: Into<rtl_model::Inputs>>(
+fn run_writers<V: Write + Send, W: Write + Seek + Send, I: Into<rtl_model::Inputs>>(
     cfg: &rtl_model::Config,
     bytes: &[u8],
     ready: impl FnMut(u64) -> I,
@@ -124,9 +126,10 @@ fn run_writers<V: Write, W: Write + Seek, I: Into<rtl_model::Inputs>>(
     let sigs = rtl_model::signals();
     let vw = vcd.map(|o| VcdWriter::new(o, sigs, &opts.vcd)).transpose().map_err(|e| (e, false))?;
     let fw = fst.map(|o| FstWaveWriter::new(o, sigs, &opts.vcd)).transpose().map_err(|e| (e, true))?;
-    let mut sink = (vw, fw);
-    let (result, recorded) = run_with_sink(cfg, bytes, ready, opts, &mut sink).map_err(|e| (e, false))?;
-    let (vw, fw) = sink;
+    // The model runs here, the writers format its samples on a second thread (and the VCD's bytes
+    // go out from a third, see `write_wave_files`).
+    let (result, recorded, (vw, fw)) =
+        run_with_sink_threaded(cfg, bytes, ready, opts, &opts.vcd, (vw, fw)).map_err(|e| (e, false))?;
     let vstats = vw.map(|w| w.finish()).transpose().map_err(|e| (e, false))?;
     let fstats = fw.map(|w| w.finish()).transpose().map_err(|e| (e, true))?;
     Ok((result, recorded, vstats.or(fstats).unwrap_or_default()))

@@ -49,6 +49,7 @@
 
 mod fst;
 mod run;
+mod threaded;
 mod writer;
 
 pub use fst::{write_fst, FstWaveWriter, DEFAULT_FLUSH_BOUND, FST_DATE, FST_VERSION, MAX_FLUSH_BOUND};
@@ -56,6 +57,7 @@ pub use run::{
     run_with_fst, run_with_sink, run_with_vcd, write_run_vcd, write_run_vcd_bounded, Record, Recorded, RunOptions,
     VcdRun, WaveSink,
 };
+pub use threaded::run_with_sink_threaded;
 pub use writer::{write_vcd, VarInfo, VcdStats, VcdWriter};
 
 use rtl_model::{ConfigError, ErrorCode, Op, Stall};

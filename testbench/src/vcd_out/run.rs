@@ -195,7 +195,7 @@ pub fn run_with_sink<S: WaveSink + ?Sized, I: Into<Inputs>>(
     drive(&mut m, ready, opts, sink)
 }
 
-fn drive<S: WaveSink + ?Sized, I: Into<Inputs>>(
+pub(super) fn drive<S: WaveSink + ?Sized, I: Into<Inputs>>(
     m: &mut Model,
     mut ready: impl FnMut(u64) -> I,
     opts: &RunOptions,

@@ -169,12 +169,21 @@ pub struct VcdWriter<W: Write> {
     /// with fixed-size copies.
     buf: Vec<u8>,
     pos: usize,
-    /// Per column, where its value comes from: the signal's index, the gate's ([`NO_GATE`] for none)
-    /// and the bits above the signal's width (zero for a name column), dense, for the per-cycle
-    /// comparison.
-    sources: Vec<(u32, u32, u64)>,
-    /// The columns that changed in the cycle being written, and their new values (room for all).
-    changed: Vec<(u32, u64)>,
+    /// Per column, where its value comes from: the signal's index and the gate's ([`NO_GATE`] for
+    /// none).
+    sources: Vec<(u32, u32)>,
+    /// Per signal, the bits above its width (for the per-cycle width check).
+    above: Vec<u64>,
+    /// The sample of the cycle written last (compared with the next, signal by signal).
+    prev: Vec<u64>,
+    /// Per signal, the columns whose value it feeds (its wire column, name columns of it and name
+    /// columns it gates) as a bit set over the columns in groups of 256: signal `i`'s group `g` is
+    /// `affects[i * groups + g]`.
+    affects: Vec<[u64; 4]>,
+    groups: usize,
+    /// Scratch bit sets: the signals that changed this cycle, and the columns they feed.
+    sig_mask: Vec<u64>,
+    col_mask: Vec<u64>,
 }
 
 /// A column without a gate (its value is its signal's).
@@ -241,13 +250,23 @@ impl<W: Write> VcdWriter<W> {
         w.enddefinitions()?;
         let n = cols.len();
         let ids = cols.iter().map(|c| IdLine::new(c.id)).collect();
-        let sources = cols
+        let sources: Vec<(u32, u32)> = cols
             .iter()
             .map(|c| match c.kind {
-                ColKind::Wire { src } => (src as u32, NO_GATE, if c.width < 64 { u64::MAX << c.width } else { 0 }),
-                ColKind::Name { src, gate, .. } => (src as u32, gate.map_or(NO_GATE, |g| g as u32), 0),
+                ColKind::Wire { src } => (src as u32, NO_GATE),
+                ColKind::Name { src, gate, .. } => (src as u32, gate.map_or(NO_GATE, |g| g as u32)),
             })
             .collect();
+        let above = signals.iter().map(|s| if s.width < 64 { u64::MAX << s.width } else { 0 }).collect();
+        let groups = n.div_ceil(256);
+        let mut affects = vec![[0u64; 4]; signals.len() * groups];
+        for (c, &(src, gate)) in sources.iter().enumerate() {
+            for sig in [src, gate] {
+                if let Some(set) = affects.get_mut(sig as usize * groups + c / 256) {
+                    set[c % 256 / 64] |= 1 << (c % 64);
+                }
+            }
+        }
         Ok(VcdWriter {
             w,
             opts: opts.clone(),
@@ -265,7 +284,12 @@ impl<W: Write> VcdWriter<W> {
             buf: vec![0; SPILL_AT + 4 * MAX_CHANGE],
             pos: 0,
             sources,
-            changed: vec![(0, 0); n],
+            above,
+            prev: vec![0; signals.len()],
+            affects,
+            groups,
+            sig_mask: vec![0; signals.len().div_ceil(64)],
+            col_mask: vec![0; groups * 4],
         })
     }
 
@@ -357,6 +381,7 @@ impl<W: Write> VcdWriter<W> {
         if !self.started {
             self.started = true;
             self.stats.first = Some(cycle);
+            self.prev.copy_from_slice(values);
             if cycle == 0 && self.opts.reset_cycles > 0 {
                 // Reset prologue from time 0: rst high, every signal unknown.
                 self.ts(0)?;
@@ -398,28 +423,50 @@ impl<W: Write> VcdWriter<W> {
                 self.w.end()?;
             }
         } else {
-            // First the columns that changed, without a branch per column (which changes is what a
-            // predictor cannot guess), and any bit above a signal's width; then their lines.
-            let mut n = 0;
-            let mut too_wide = 0u64;
-            for (i, (&(src, gate, above), &cur)) in self.sources.iter().zip(self.cur.iter()).enumerate() {
-                let raw = values[src as usize];
-                too_wide |= raw & above;
-                let v = source_value(raw, gate, values);
-                self.changed[n] = (i as u32, v);
-                n += (v != cur) as usize;
-            }
+            // The signals that changed (compared a word of 64 at a time, without a branch per
+            // signal: which changes is what a predictor cannot guess) and any bit above a signal's
+            // width; then the columns they feed, in column order, each written if its value moved.
+            let too_wide = values.iter().zip(&self.above).fold(0, |a, (&v, &m)| a | (v & m));
             if too_wide != 0 {
                 self.check_widths(cycle, values)?;
             }
+            for ((m, v), p) in self.sig_mask.iter_mut().zip(values.chunks(64)).zip(self.prev.chunks(64)) {
+                *m = v.iter().zip(p).enumerate().fold(0, |m, (j, (a, b))| m | (((a != b) as u64) << j));
+            }
+            // The union of the changed signals' column sets, a group at a time in registers.
+            for g in 0..self.groups {
+                let mut acc = [0u64; 4];
+                for (k, &word) in self.sig_mask.iter().enumerate() {
+                    let mut bits = word;
+                    while bits != 0 {
+                        let sig = k * 64 + bits.trailing_zeros() as usize;
+                        bits &= bits - 1;
+                        let set = &self.affects[sig * self.groups + g];
+                        for (a, &x) in acc.iter_mut().zip(set) {
+                            *a |= x;
+                        }
+                    }
+                }
+                self.col_mask[g * 4..g * 4 + 4].copy_from_slice(&acc);
+            }
+            self.prev.copy_from_slice(values);
             self.ts(t)?;
             self.scalar_clk(b'1')?;
-            for k in 0..n {
-                let (i, v) = self.changed[k];
-                self.cur[i as usize] = v;
-                self.write_col(i as usize)?;
+            let mut n = 0u64;
+            for k in 0..self.col_mask.len() {
+                let mut bits = self.col_mask[k];
+                while bits != 0 {
+                    let i = k * 64 + bits.trailing_zeros() as usize;
+                    bits &= bits - 1;
+                    let v = self.col_value(i, values);
+                    if v != self.cur[i] {
+                        self.cur[i] = v;
+                        self.write_col(i)?;
+                        n += 1;
+                    }
+                }
             }
-            self.stats.changes += n as u64;
+            self.stats.changes += n;
         }
         self.ts(th)?;
         self.scalar_clk(b'0')?;
@@ -482,7 +529,7 @@ impl<W: Write> VcdWriter<W> {
     /// (`u64::MAX` while the gate is zero).
     #[inline]
     fn col_value(&self, i: usize, values: &[u64]) -> u64 {
-        let (src, gate, _) = self.sources[i];
+        let (src, gate) = self.sources[i];
         source_value(values[src as usize], gate, values)
     }
 
