@@ -77,6 +77,13 @@ pub trait WaveSink {
     fn skip(&mut self, c: u64) -> Result<(), VcdError>;
     /// Cycle `c`'s sample; returns whether it was written.
     fn sample(&mut self, c: u64, values: &[u64]) -> Result<bool, VcdError>;
+    /// [`WaveSink::sample`] with a hint: bit `i % 64` of `changed[i / 64]` is set exactly when
+    /// `values[i]` differs from its value in the previous `sample` or `sample_changed` call on this
+    /// sink. A sink may use it instead of comparing; the default ignores it.
+    fn sample_changed(&mut self, c: u64, values: &[u64], changed: &[u64]) -> Result<bool, VcdError> {
+        let _ = changed;
+        self.sample(c, values)
+    }
 }
 
 impl<W: Write> WaveSink for VcdWriter<W> {
@@ -88,6 +95,9 @@ impl<W: Write> WaveSink for VcdWriter<W> {
     }
     fn sample(&mut self, c: u64, values: &[u64]) -> Result<bool, VcdError> {
         VcdWriter::sample(self, c, values)
+    }
+    fn sample_changed(&mut self, c: u64, values: &[u64], changed: &[u64]) -> Result<bool, VcdError> {
+        VcdWriter::sample_changed(self, c, values, changed)
     }
 }
 
@@ -113,6 +123,9 @@ impl<S: WaveSink + ?Sized> WaveSink for &mut S {
     fn sample(&mut self, c: u64, values: &[u64]) -> Result<bool, VcdError> {
         (**self).sample(c, values)
     }
+    fn sample_changed(&mut self, c: u64, values: &[u64], changed: &[u64]) -> Result<bool, VcdError> {
+        (**self).sample_changed(c, values, changed)
+    }
 }
 
 impl<S: WaveSink> WaveSink for Option<S> {
@@ -124,6 +137,9 @@ impl<S: WaveSink> WaveSink for Option<S> {
     }
     fn sample(&mut self, c: u64, values: &[u64]) -> Result<bool, VcdError> {
         self.as_mut().map_or(Ok(false), |s| s.sample(c, values))
+    }
+    fn sample_changed(&mut self, c: u64, values: &[u64], changed: &[u64]) -> Result<bool, VcdError> {
+        self.as_mut().map_or(Ok(false), |s| s.sample_changed(c, values, changed))
     }
 }
 
@@ -140,6 +156,11 @@ impl<A: WaveSink, B: WaveSink> WaveSink for (A, B) {
     fn sample(&mut self, c: u64, values: &[u64]) -> Result<bool, VcdError> {
         let a = self.0.sample(c, values)?;
         let b = self.1.sample(c, values)?;
+        Ok(a || b)
+    }
+    fn sample_changed(&mut self, c: u64, values: &[u64], changed: &[u64]) -> Result<bool, VcdError> {
+        let a = self.0.sample_changed(c, values, changed)?;
+        let b = self.1.sample_changed(c, values, changed)?;
         Ok(a || b)
     }
 }

@@ -15,10 +15,12 @@ use super::{VcdError, VcdOptions};
 const CHUNK_WORDS: usize = 1 << 17;
 const CHUNKS_WAITING: usize = 3;
 
-/// Record tags in a chunk: a sample (`SAMPLE, cycle, values...`) or a run of unsampled cycles
-/// (`SKIP, first, last`).
+/// Record tags in a chunk: a whole sample (`SAMPLE, cycle, values...`), a sample as its changes from
+/// the previous one (`CHANGES, cycle, the changed-signal bit set's words, the changed values...`), or
+/// a run of unsampled cycles (`SKIP, first, last`).
 const SAMPLE: u64 = 0;
-const SKIP: u64 = 1;
+const CHANGES: u64 = 1;
+const SKIP: u64 = 2;
 
 /// The run loop's side: a [`WaveSink`] that records the calls and hands them to the sink's thread.
 struct Forward<'a> {
@@ -26,6 +28,9 @@ struct Forward<'a> {
     /// Values per sample (the signal count).
     n: usize,
     buf: Vec<u64>,
+    /// The previous sample (after the first) and the bit set of what changed from it.
+    prev: Option<Vec<u64>>,
+    mask: Vec<u64>,
     /// Unsampled cycles not yet recorded: `first..=last`.
     skipped: Option<(u64, u64)>,
     full: SyncSender<Vec<u64>>,
@@ -80,23 +85,61 @@ impl WaveSink for Forward<'_> {
             return Err(VcdError::SampleLength { cycle: c, expected: self.n, got: values.len() });
         }
         self.flush_skipped();
-        self.buf.extend_from_slice(&[SAMPLE, c]);
-        self.buf.extend_from_slice(values);
-        if self.buf.len() + self.n + 5 > CHUNK_WORDS {
+        // After the first, a sample goes as its changes: about half the words, and the sink's
+        // thread (the busier one) need not compare.
+        match &mut self.prev {
+            Some(prev) => {
+                super::writer::changed_signals(&mut self.mask, values, prev);
+                self.buf.extend_from_slice(&[CHANGES, c]);
+                self.buf.extend_from_slice(&self.mask);
+                for (k, &word) in self.mask.iter().enumerate() {
+                    let mut bits = word;
+                    while bits != 0 {
+                        let i = k * 64 + bits.trailing_zeros() as usize;
+                        bits &= bits - 1;
+                        self.buf.push(values[i]);
+                    }
+                }
+                prev.copy_from_slice(values);
+            }
+            None => {
+                self.buf.extend_from_slice(&[SAMPLE, c]);
+                self.buf.extend_from_slice(values);
+                self.prev = Some(values.to_vec());
+            }
+        }
+        if self.buf.len() + self.n + self.mask.len() + 5 > CHUNK_WORDS {
             self.hand_over()?;
         }
         Ok(true)
     }
 }
 
-/// Replays one chunk's records into `sink`.
-fn replay<S: WaveSink>(sink: &mut S, chunk: &[u64], n: usize) -> Result<(), VcdError> {
+/// Replays one chunk's records into `sink`; `row` holds the previous sample (the changes apply to it).
+fn replay<S: WaveSink>(sink: &mut S, chunk: &[u64], row: &mut [u64]) -> Result<(), VcdError> {
+    let n = row.len();
+    let words = n.div_ceil(64);
     let mut at = 0;
     while at < chunk.len() {
         match chunk[at] {
             SAMPLE => {
-                sink.sample(chunk[at + 1], &chunk[at + 2..at + 2 + n])?;
+                row.copy_from_slice(&chunk[at + 2..at + 2 + n]);
+                sink.sample(chunk[at + 1], row)?;
                 at += 2 + n;
+            }
+            CHANGES => {
+                let mask = &chunk[at + 2..at + 2 + words];
+                let mut v = at + 2 + words;
+                for (k, &word) in mask.iter().enumerate() {
+                    let mut bits = word;
+                    while bits != 0 {
+                        row[k * 64 + bits.trailing_zeros() as usize] = chunk[v];
+                        bits &= bits - 1;
+                        v += 1;
+                    }
+                }
+                sink.sample_changed(chunk[at + 1], row, mask)?;
+                at = v;
             }
             _ => {
                 for c in chunk[at + 1]..=chunk[at + 2] {
@@ -129,14 +172,24 @@ pub fn run_with_sink_threaded<S: WaveSink + Send, I: Into<Inputs>>(
         let (give_back, empty) = channel::<Vec<u64>>();
         let consumer = scope.spawn(move || -> Result<S, VcdError> {
             let mut sink = sink;
+            let mut row = vec![0; n];
             for mut chunk in chunks {
-                replay(&mut sink, &chunk, n)?;
+                replay(&mut sink, &chunk, &mut row)?;
                 chunk.clear();
                 let _ = give_back.send(chunk);
             }
             Ok(sink)
         });
-        let mut fwd = Forward { window, n, buf: Vec::with_capacity(CHUNK_WORDS), skipped: None, full, empty };
+        let mut fwd = Forward {
+            window,
+            n,
+            buf: Vec::with_capacity(CHUNK_WORDS),
+            prev: None,
+            mask: vec![0; n.div_ceil(64)],
+            skipped: None,
+            full,
+            empty,
+        };
         let run = drive(&mut m, ready, opts, &mut fwd);
         let handed = fwd.flush();
         drop(fwd);

@@ -176,6 +176,9 @@ pub struct VcdWriter<W: Write> {
     above: Vec<u64>,
     /// The sample of the cycle written last (compared with the next, signal by signal).
     prev: Vec<u64>,
+    /// `prev` is the sample of the last `sample` call (no call outside the window since): a caller's
+    /// [`VcdWriter::sample_changed`] hint then says what changed from it.
+    prev_is_last: bool,
     /// Per signal, the columns whose value it feeds (its wire column, name columns of it and name
     /// columns it gates) as a bit set over the columns in groups of 256: signal `i`'s group `g` is
     /// `affects[i * groups + g]`.
@@ -286,6 +289,7 @@ impl<W: Write> VcdWriter<W> {
             sources,
             above,
             prev: vec![0; signals.len()],
+            prev_is_last: false,
             affects,
             groups,
             sig_mask: vec![0; signals.len().div_ceil(64)],
@@ -358,6 +362,17 @@ impl<W: Write> VcdWriter<W> {
     /// is in the window; returns whether it was written. Cycles must increase from call to call (gaps
     /// are allowed: the clock then stays low across them).
     pub fn sample(&mut self, cycle: u64, values: &[u64]) -> Result<bool, VcdError> {
+        self.sample_with(cycle, values, None)
+    }
+
+    /// [`VcdWriter::sample`] with the signals that changed since the previous `sample` or
+    /// `sample_changed` call (bit `i % 64` of `changed[i / 64]` for `values[i]`), so that the writer
+    /// need not compare them itself. The file is the same as `sample`'s.
+    pub fn sample_changed(&mut self, cycle: u64, values: &[u64], changed: &[u64]) -> Result<bool, VcdError> {
+        self.sample_with(cycle, values, Some(changed))
+    }
+
+    fn sample_with(&mut self, cycle: u64, values: &[u64], changed: Option<&[u64]>) -> Result<bool, VcdError> {
         if values.len() != self.signals.len() {
             return Err(VcdError::SampleLength { cycle, expected: self.signals.len(), got: values.len() });
         }
@@ -367,6 +382,7 @@ impl<W: Write> VcdWriter<W> {
             }
         }
         self.last_seen = Some(cycle);
+        let hinted = std::mem::replace(&mut self.prev_is_last, false);
         if !self.opts.in_window(cycle) {
             return Ok(false);
         }
@@ -423,15 +439,15 @@ impl<W: Write> VcdWriter<W> {
                 self.w.end()?;
             }
         } else {
-            // The signals that changed (compared a word of 64 at a time, without a branch per
-            // signal: which changes is what a predictor cannot guess) and any bit above a signal's
-            // width; then the columns they feed, in column order, each written if its value moved.
+            // Any bit above a signal's width; the signals that changed (the caller's hint, or compared
+            // here); then the columns they feed, in column order, each written if its value moved.
             let too_wide = values.iter().zip(&self.above).fold(0, |a, (&v, &m)| a | (v & m));
             if too_wide != 0 {
                 self.check_widths(cycle, values)?;
             }
-            for ((m, v), p) in self.sig_mask.iter_mut().zip(values.chunks(64)).zip(self.prev.chunks(64)) {
-                *m = v.iter().zip(p).enumerate().fold(0, |m, (j, (a, b))| m | (((a != b) as u64) << j));
+            match changed {
+                Some(hint) if hinted && hint.len() == self.sig_mask.len() => self.sig_mask.copy_from_slice(hint),
+                _ => changed_signals(&mut self.sig_mask, values, &self.prev),
             }
             // The union of the changed signals' column sets, a group at a time in registers.
             for g in 0..self.groups {
@@ -468,6 +484,7 @@ impl<W: Write> VcdWriter<W> {
             }
             self.stats.changes += n;
         }
+        self.prev_is_last = true;
         self.ts(th)?;
         self.scalar_clk(b'0')?;
         self.stats.cycles += 1;
@@ -684,6 +701,15 @@ pub fn write_vcd<'a, W: Write>(
     w.finish()
 }
 
+/// The signals whose values differ between two samples, as a bit set (bit `i % 64` of `mask[i / 64]`),
+/// compared 64 at a time without a branch per signal (which changes is what a predictor cannot guess).
+#[inline]
+pub(super) fn changed_signals(mask: &mut [u64], values: &[u64], prev: &[u64]) {
+    for ((m, v), p) in mask.iter_mut().zip(values.chunks(64)).zip(prev.chunks(64)) {
+        *m = v.iter().zip(p).enumerate().fold(0, |m, (j, (a, b))| m | (((a != b) as u64) << j));
+    }
+}
+
 /// Makes room for `n` more bytes at `pos` in `buf`.
 #[inline]
 fn room(buf: &mut Vec<u8>, pos: usize, n: usize) {
@@ -744,6 +770,49 @@ mod emit_tests {
             let (mut buf, mut pos) = (Vec::new(), 0);
             scalar_line(&mut buf, &mut pos, b'1', &line);
             assert_eq!(&buf[..pos], format!("1{id}\n").as_bytes());
+        }
+    }
+
+    /// `sample_changed` with true hints writes the file `sample` writes, with the probe signals
+    /// and their name variables, and ignores a hint that is relative to a sample outside the window
+    /// (its writer did not keep that sample).
+    #[test]
+    fn hinted_samples_write_the_same_file() {
+        let sigs = rtl_model::signals();
+        let n = sigs.len();
+        let mut r = 0x9e37_79b9_7f4a_7c15u64;
+        let mut rows: Vec<Vec<u64>> = Vec::new();
+        let mut row = vec![0u64; n];
+        for _ in 0..200 {
+            for (i, s) in sigs.iter().enumerate() {
+                r ^= r << 13;
+                r ^= r >> 7;
+                r ^= r << 17;
+                if r.is_multiple_of(3) {
+                    row[i] = if s.width == 64 { r } else { (r >> 5) & ((1 << s.width) - 1) };
+                }
+            }
+            rows.push(row.clone());
+        }
+        for window in [None, Some((50, 120))] {
+            let opts = VcdOptions { window, ..VcdOptions::default() };
+            let (mut plain, mut hinted) = (Vec::new(), Vec::new());
+            let mut a = VcdWriter::new(&mut plain, sigs, &opts).unwrap();
+            let mut b = VcdWriter::new(&mut hinted, sigs, &opts).unwrap();
+            let mut mask = vec![0u64; n.div_ceil(64)];
+            for (c, v) in rows.iter().enumerate() {
+                a.sample(c as u64, v).unwrap();
+                if c == 0 {
+                    b.sample(0, v).unwrap();
+                } else {
+                    changed_signals(&mut mask, v, &rows[c - 1]);
+                    b.sample_changed(c as u64, v, &mask).unwrap();
+                }
+            }
+            a.finish().unwrap();
+            b.finish().unwrap();
+            assert!(plain.len() > 10_000);
+            assert!(plain == hinted, "window {window:?}");
         }
     }
 }
