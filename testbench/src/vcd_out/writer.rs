@@ -2,7 +2,6 @@
 //! sample per cycle, only the variables that changed.
 
 use rtl_model::Signal;
-use std::borrow::Cow;
 use std::io::{self, BufWriter, Write};
 use vcd::{IdCode, SimulationCommand, VarType};
 
@@ -187,6 +186,18 @@ pub struct VcdWriter<W: Write> {
     /// Scratch bit sets: the signals that changed this cycle, and the columns they feed.
     sig_mask: Vec<u64>,
     col_mask: Vec<u64>,
+    /// Per column, how its value change is written (dense, for the per-cycle loop).
+    lines: Vec<LineKind>,
+    /// The longest value-change line any column can take (with the stores' overhang).
+    max_line: usize,
+}
+
+/// How a column's value change is written: `0ID`/`1ID`, `bDIGITS ID`, or `sNAME ID`.
+#[derive(Clone, Copy, Debug)]
+enum LineKind {
+    Scalar,
+    Vector,
+    Name(NameTable),
 }
 
 /// A column without a gate (its value is its signal's).
@@ -270,6 +281,26 @@ impl<W: Write> VcdWriter<W> {
                 }
             }
         }
+        let lines: Vec<LineKind> = cols
+            .iter()
+            .map(|c| match c.kind {
+                ColKind::Wire { .. } if c.width == 1 => LineKind::Scalar,
+                ColKind::Wire { .. } => LineKind::Vector,
+                ColKind::Name { table, .. } => LineKind::Name(table),
+            })
+            .collect();
+        // `s`, the longest name (or `?` and 20 digits for a value without one), ` `, the identifier.
+        let longest_name = lines
+            .iter()
+            .filter_map(|l| match l {
+                LineKind::Name(t) => t.entries().iter().map(|(_, n)| n.len()).max(),
+                _ => None,
+            })
+            .max()
+            .unwrap_or(0)
+            .max(NO_NAME.len())
+            .max(21);
+        let max_line = MAX_CHANGE.max(1 + longest_name + 1 + 16);
         Ok(VcdWriter {
             w,
             opts: opts.clone(),
@@ -294,6 +325,8 @@ impl<W: Write> VcdWriter<W> {
             groups,
             sig_mask: vec![0; signals.len().div_ceil(64)],
             col_mask: vec![0; groups * 4],
+            lines,
+            max_line,
         })
     }
 
@@ -468,20 +501,7 @@ impl<W: Write> VcdWriter<W> {
             self.prev.copy_from_slice(values);
             self.ts(t)?;
             self.scalar_clk(b'1')?;
-            let mut n = 0u64;
-            for k in 0..self.col_mask.len() {
-                let mut bits = self.col_mask[k];
-                while bits != 0 {
-                    let i = k * 64 + bits.trailing_zeros() as usize;
-                    bits &= bits - 1;
-                    let v = self.col_value(i, values);
-                    if v != self.cur[i] {
-                        self.cur[i] = v;
-                        self.write_col(i)?;
-                        n += 1;
-                    }
-                }
-            }
+            let n = self.write_changes(values);
             self.stats.changes += n;
         }
         self.prev_is_last = true;
@@ -592,53 +612,36 @@ impl<W: Write> VcdWriter<W> {
     }
 
     fn write_col(&mut self, i: usize) -> io::Result<()> {
-        let c = &self.cols[i];
-        let v = self.cur[i];
-        match c.kind {
-            ColKind::Wire { .. } if c.width == 1 => {
-                scalar_line(&mut self.buf, &mut self.pos, if v & 1 == 1 { b'1' } else { b'0' }, &self.ids[i]);
-            }
-            ColKind::Wire { .. } => {
-                // `b`, the binary digits without leading zeros (at least one), ` `, the id, `\n`, each
-                // piece an 8-byte store: the top byte's digits shifted down to its `r` significant ones
-                // (the stores overhang into what the next one overwrites).
-                room(&mut self.buf, self.pos, MAX_CHANGE);
-                let n = (64 - v.leading_zeros()).max(1) as usize;
-                let k = n.div_ceil(8);
-                let r = n - 8 * (k - 1);
-                let buf = &mut self.buf;
-                let mut p = self.pos;
-                buf[p] = b'b';
-                p += 1;
-                let top = u64::from_le_bytes(BINARY[(v >> (8 * (k - 1))) as u8 as usize]) >> (8 * (8 - r));
-                buf[p..p + 8].copy_from_slice(&top.to_le_bytes());
-                p += r;
-                for j in (0..k - 1).rev() {
-                    buf[p..p + 8].copy_from_slice(&BINARY[(v >> (8 * j)) as u8 as usize]);
-                    p += 8;
+        room(&mut self.buf, self.pos, self.max_line);
+        self.pos = put_line(&mut self.buf, self.pos, self.lines[i], self.cur[i], &self.ids[i]);
+        Ok(())
+    }
+
+    /// Writes the line of each column of `col_mask` whose value moved from `cur` (updating it) and
+    /// returns how many. Room for every column's longest line is made once, so that each line is a
+    /// few fixed-size stores.
+    fn write_changes(&mut self, values: &[u64]) -> u64 {
+        room(&mut self.buf, self.pos, self.cols.len() * self.max_line);
+        let VcdWriter { buf, pos, ids, cur, sources, col_mask, lines, .. } = self;
+        let mut p = *pos;
+        let mut n = 0;
+        for (k, &word) in col_mask.iter().enumerate() {
+            let mut bits = word;
+            while bits != 0 {
+                let i = k * 64 + bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                let (src, gate) = sources[i];
+                let v = source_value(values[src as usize], gate, values);
+                if v == cur[i] {
+                    continue;
                 }
-                buf[p] = b' ';
-                p += 1;
-                let id = &self.ids[i];
-                buf[p..p + 16].copy_from_slice(&id.bytes);
-                self.pos = p + id.len;
-            }
-            ColKind::Name { table, .. } => {
-                let s: Cow<'static, str> = if v == u64::MAX {
-                    Cow::Borrowed(NO_NAME)
-                } else {
-                    match table.name(v) {
-                        Some(n) => Cow::Borrowed(n),
-                        None => Cow::Owned(format!("?{v}")),
-                    }
-                };
-                self.put(b"s");
-                self.put(s.as_bytes());
-                self.put(b" ");
-                put_id(&mut self.buf, &mut self.pos, &self.ids[i]);
+                cur[i] = v;
+                n += 1;
+                p = put_line(buf, p, lines[i], v, &ids[i]);
             }
         }
-        Ok(())
+        *pos = p;
+        n
     }
 
     fn write_unknown(&mut self, i: usize) -> io::Result<()> {
@@ -708,6 +711,66 @@ pub(super) fn changed_signals(mask: &mut [u64], values: &[u64], prev: &[u64]) {
     for ((m, v), p) in mask.iter_mut().zip(values.chunks(64)).zip(prev.chunks(64)) {
         *m = v.iter().zip(p).enumerate().fold(0, |m, (j, (a, b))| m | (((a != b) as u64) << j));
     }
+}
+
+/// Column value `v`'s line, written as `kind` says, at `p` (room for the writer's `max_line` bytes
+/// there); returns the position after it.
+#[inline(always)]
+fn put_line(buf: &mut [u8], mut p: usize, kind: LineKind, v: u64, id: &IdLine) -> usize {
+    match kind {
+        LineKind::Scalar => {
+            buf[p] = b'0' + (v & 1) as u8;
+            p += 1;
+        }
+        LineKind::Vector => p = put_binary(buf, p, v),
+        LineKind::Name(table) => p = put_name(buf, p, table, v),
+    }
+    buf[p..p + 16].copy_from_slice(&id.bytes);
+    p + id.len
+}
+
+/// `b`, the binary digits of `v` without leading zeros (at least one) and ` ` at `p` (room for
+/// [`MAX_CHANGE`] bytes there); returns the position after them. Each piece is an 8-byte store: the
+/// top byte's digits shifted down to its `r` significant ones (the stores overhang into what the next
+/// one overwrites).
+#[inline(always)]
+fn put_binary(buf: &mut [u8], mut p: usize, v: u64) -> usize {
+    let n = (64 - v.leading_zeros()).max(1) as usize;
+    let k = n.div_ceil(8);
+    let r = n - 8 * (k - 1);
+    buf[p] = b'b';
+    p += 1;
+    let top = u64::from_le_bytes(BINARY[(v >> (8 * (k - 1))) as u8 as usize]) >> (8 * (8 - r));
+    buf[p..p + 8].copy_from_slice(&top.to_le_bytes());
+    p += r;
+    for j in (0..k - 1).rev() {
+        buf[p..p + 8].copy_from_slice(&BINARY[(v >> (8 * j)) as u8 as usize]);
+        p += 8;
+    }
+    buf[p] = b' ';
+    p + 1
+}
+
+/// `s`, the name of `v` in `table` ([`NO_NAME`] for `u64::MAX`, the gate off; `?` and the value for
+/// a value without a name) and ` ` at `p`; returns the position after them.
+#[inline]
+fn put_name(buf: &mut [u8], mut p: usize, table: NameTable, v: u64) -> usize {
+    buf[p] = b's';
+    p += 1;
+    let name = if v == u64::MAX { Some(NO_NAME) } else { table.name(v) };
+    match name {
+        Some(s) => {
+            buf[p..p + s.len()].copy_from_slice(s.as_bytes());
+            p += s.len();
+        }
+        None => {
+            let text = format!("?{v}");
+            buf[p..p + text.len()].copy_from_slice(text.as_bytes());
+            p += text.len();
+        }
+    }
+    buf[p] = b' ';
+    p + 1
 }
 
 /// Makes room for `n` more bytes at `pos` in `buf`.
