@@ -582,22 +582,14 @@ impl<W: Write> VcdWriter<W> {
 
     /// `#t`
     fn ts(&mut self, t: u64) -> io::Result<()> {
-        let mut digits = [0u8; 21];
-        let mut i = digits.len();
-        digits[i - 1] = b'\n';
-        i -= 1;
-        let mut x = t;
-        loop {
-            i -= 1;
-            digits[i] = b'0' + (x % 10) as u8;
-            x /= 10;
-            if x == 0 {
-                break;
-            }
-        }
-        i -= 1;
-        digits[i] = b'#';
-        self.put(&digits[i..]);
+        let mut digits = itoa::Buffer::new();
+        let text = digits.format(t).as_bytes();
+        room(&mut self.buf, self.pos, text.len() + 2);
+        let buf = &mut self.buf;
+        buf[self.pos] = b'#';
+        buf[self.pos + 1..self.pos + 1 + text.len()].copy_from_slice(text);
+        buf[self.pos + 1 + text.len()] = b'\n';
+        self.pos += text.len() + 2;
         Ok(())
     }
 
