@@ -88,12 +88,53 @@ impl StagedWriter {
     }
 }
 
+/// The producer's end of a pipe of chunks to a consuming thread: full chunks go over (at most a
+/// few waiting), and the consumer gives them back emptied, for reuse. The background writer's bytes
+/// and the threaded waveform run's samples both travel this way.
+pub(crate) struct ChunkPipe<T> {
+    full: std::sync::mpsc::SyncSender<Vec<T>>,
+    empty: std::sync::mpsc::Receiver<Vec<T>>,
+    capacity: usize,
+}
+
+/// The consumer's end of a [`ChunkPipe`]: the chunks, in order, and where to give each back.
+pub(crate) struct ChunkSource<T> {
+    pub(crate) chunks: std::sync::mpsc::Receiver<Vec<T>>,
+    give_back: std::sync::mpsc::Sender<Vec<T>>,
+}
+
+/// A pipe of chunks of `capacity` elements, `waiting` of them at most in flight.
+pub(crate) fn chunk_pipe<T>(capacity: usize, waiting: usize) -> (ChunkPipe<T>, ChunkSource<T>) {
+    let (full, chunks) = std::sync::mpsc::sync_channel(waiting);
+    let (give_back, empty) = std::sync::mpsc::channel();
+    (ChunkPipe { full, empty, capacity }, ChunkSource { chunks, give_back })
+}
+
+impl<T> ChunkPipe<T> {
+    /// An empty chunk: a given-back one, or a new one.
+    pub(crate) fn fresh(&self) -> Vec<T> {
+        self.empty.try_recv().unwrap_or_else(|_| Vec::with_capacity(self.capacity))
+    }
+    /// Sends `buf`'s chunk and leaves an empty one in its place; false once the consumer has stopped.
+    pub(crate) fn send(&self, buf: &mut Vec<T>) -> bool {
+        let chunk = std::mem::replace(buf, self.fresh());
+        self.full.send(chunk).is_ok()
+    }
+}
+
+impl<T> ChunkSource<T> {
+    /// Gives a consumed chunk back (emptied) for reuse.
+    pub(crate) fn give_back(&self, mut chunk: Vec<T>) {
+        chunk.clear();
+        let _ = self.give_back.send(chunk);
+    }
+}
+
 /// The bytes of a [`write_in_background`] producer: gathered into large chunks and handed to the
 /// thread that writes them.
 pub struct BackgroundWriter {
     buf: Vec<u8>,
-    full: std::sync::mpsc::SyncSender<Vec<u8>>,
-    empty: std::sync::mpsc::Receiver<Vec<u8>>,
+    pipe: ChunkPipe<u8>,
 }
 
 /// The chunk a [`BackgroundWriter`] hands over, and how many may wait.
@@ -102,9 +143,11 @@ const CHUNKS_WAITING: usize = 3;
 
 impl BackgroundWriter {
     fn hand_over(&mut self) -> io::Result<()> {
-        let next = self.empty.try_recv().unwrap_or_else(|_| Vec::with_capacity(CHUNK));
-        let chunk = std::mem::replace(&mut self.buf, next);
-        self.full.send(chunk).map_err(|_| io::Error::other("the writing thread stopped"))
+        if self.pipe.send(&mut self.buf) {
+            Ok(())
+        } else {
+            Err(io::Error::other("the writing thread stopped"))
+        }
     }
 }
 
@@ -137,18 +180,16 @@ pub fn write_in_background<W: Write + Send, T>(
     produce: impl FnOnce(&mut BackgroundWriter) -> T,
 ) -> (T, io::Result<()>) {
     std::thread::scope(|s| {
-        let (full, chunks) = std::sync::mpsc::sync_channel::<Vec<u8>>(CHUNKS_WAITING);
-        let (give_back, empty) = std::sync::mpsc::channel::<Vec<u8>>();
+        let (pipe, source) = chunk_pipe(CHUNK, CHUNKS_WAITING);
         let writer = s.spawn(move || -> io::Result<()> {
             let mut out = out;
-            for mut chunk in chunks {
+            for chunk in source.chunks.iter() {
                 out.write_all(&chunk)?;
-                chunk.clear();
-                let _ = give_back.send(chunk);
+                source.give_back(chunk);
             }
             out.flush()
         });
-        let mut w = BackgroundWriter { buf: Vec::with_capacity(CHUNK), full, empty };
+        let mut w = BackgroundWriter { buf: pipe.fresh(), pipe };
         let t = produce(&mut w);
         let handed = w.flush();
         drop(w);

@@ -129,7 +129,7 @@ fn run_writers<V: Write + Send, W: Write + Seek + Send, I: Into<rtl_model::Input
     // The model runs here, the writers format its samples on a second thread (and the VCD's bytes
     // go out from a third, see `write_wave_files`).
     let (result, recorded, (vw, fw)) =
-        run_with_sink_threaded(cfg, bytes, ready, opts, &opts.vcd, (vw, fw)).map_err(|e| (e, false))?;
+        run_with_sink_threaded(cfg, bytes, ready, opts, (vw, fw)).map_err(|e| (e, false))?;
     let vstats = vw.map(|w| w.finish()).transpose().map_err(|e| (e, false))?;
     let fstats = fw.map(|w| w.finish()).transpose().map_err(|e| (e, true))?;
     Ok((result, recorded, vstats.or(fstats).unwrap_or_default()))

@@ -6,7 +6,8 @@
 //! the sink in the same order, so that the sink sees exactly the calls it would see on this thread.
 
 use rtl_model::{Config, Inputs, Model, RunResult};
-use std::sync::mpsc::{channel, sync_channel, Receiver, SyncSender};
+
+use crate::output::{chunk_pipe, ChunkPipe};
 
 use super::run::{drive, Recorded, RunOptions, WaveSink};
 use super::{VcdError, VcdOptions};
@@ -33,8 +34,7 @@ struct Forward<'a> {
     mask: Vec<u64>,
     /// Unsampled cycles not yet recorded: `first..=last`.
     skipped: Option<(u64, u64)>,
-    full: SyncSender<Vec<u64>>,
-    empty: Receiver<Vec<u64>>,
+    pipe: ChunkPipe<u64>,
 }
 
 /// What the run loop sees once the sink's thread has stopped (its own error is returned instead).
@@ -44,9 +44,11 @@ fn stopped() -> VcdError {
 
 impl Forward<'_> {
     fn hand_over(&mut self) -> Result<(), VcdError> {
-        let next = self.empty.try_recv().unwrap_or_else(|_| Vec::with_capacity(CHUNK_WORDS));
-        let chunk = std::mem::replace(&mut self.buf, next);
-        self.full.send(chunk).map_err(|_| stopped())
+        if self.pipe.send(&mut self.buf) {
+            Ok(())
+        } else {
+            Err(stopped())
+        }
     }
 
     /// Records the pending run of unsampled cycles.
@@ -153,7 +155,7 @@ fn replay<S: WaveSink>(sink: &mut S, chunk: &[u64], row: &mut [u64]) -> Result<(
 }
 
 /// [`super::run_with_sink`] with `sink` on a second thread: a model with configuration `cfg` runs
-/// `stream` here, and every cycle that `window` holds is probed and its values handed to the sink
+/// `stream` here, and every cycle of `opts.vcd`'s window is probed and its values handed to the sink
 /// (the others as skipped cycles), in order; the sink must be made with the same window. Returns the
 /// model's result, the recorded samples and the sink (to finish it), or the first error, the sink's
 /// own when it failed (the run then stops within a chunk).
@@ -162,33 +164,29 @@ pub fn run_with_sink_threaded<S: WaveSink + Send, I: Into<Inputs>>(
     stream: &[u8],
     ready: impl FnMut(u64) -> I,
     opts: &RunOptions,
-    window: &VcdOptions,
     sink: S,
 ) -> Result<(RunResult, Recorded, S), VcdError> {
     let mut m = Model::new(cfg, stream)?;
     let n = rtl_model::signals().len();
     std::thread::scope(|scope| {
-        let (full, chunks) = sync_channel::<Vec<u64>>(CHUNKS_WAITING);
-        let (give_back, empty) = channel::<Vec<u64>>();
+        let (pipe, source) = chunk_pipe(CHUNK_WORDS, CHUNKS_WAITING);
         let consumer = scope.spawn(move || -> Result<S, VcdError> {
             let mut sink = sink;
             let mut row = vec![0; n];
-            for mut chunk in chunks {
+            for chunk in source.chunks.iter() {
                 replay(&mut sink, &chunk, &mut row)?;
-                chunk.clear();
-                let _ = give_back.send(chunk);
+                source.give_back(chunk);
             }
             Ok(sink)
         });
         let mut fwd = Forward {
-            window,
+            window: &opts.vcd,
             n,
-            buf: Vec::with_capacity(CHUNK_WORDS),
+            buf: pipe.fresh(),
             prev: None,
             mask: vec![0; n.div_ceil(64)],
             skipped: None,
-            full,
-            empty,
+            pipe,
         };
         let run = drive(&mut m, ready, opts, &mut fwd);
         let handed = fwd.flush();
@@ -245,7 +243,7 @@ mod tests {
             let mut here = Log { window: vo.clone(), ..Log::default() };
             let (r1, _) = run_with_sink(&cfg, &bytes, |_| (true, true), &opts, &mut here).unwrap();
             let there = Log { window: vo.clone(), ..Log::default() };
-            let (r2, _, there) = run_with_sink_threaded(&cfg, &bytes, |_| (true, true), &opts, &vo, there).unwrap();
+            let (r2, _, there) = run_with_sink_threaded(&cfg, &bytes, |_| (true, true), &opts, there).unwrap();
             assert!(r1.done && r2.done);
             assert_eq!(r1.perf, r2.perf);
             assert!(here.calls.len() as u64 == r1.perf.cycles && here.calls.len() > 2 * CHUNK_WORDS / 117);
@@ -260,7 +258,7 @@ mod tests {
         let vo = VcdOptions::default();
         let opts = RunOptions { vcd: vo.clone(), ..RunOptions::default() };
         let log = Log { fail_at: Some(500), window: vo.clone(), ..Log::default() };
-        let got = run_with_sink_threaded(&Config::default(), &bytes, |_| (true, true), &opts, &vo, log);
+        let got = run_with_sink_threaded(&Config::default(), &bytes, |_| (true, true), &opts, log);
         assert!(matches!(got, Err(VcdError::TimeOverflow(500))), "{:?}", got.err());
     }
 
@@ -279,7 +277,7 @@ mod tests {
             w.finish().unwrap();
             let mut b = Vec::new();
             let w = VcdWriter::new(&mut b, sigs, &vo).unwrap();
-            let (_, _, w) = run_with_sink_threaded(&cfg, &bytes, |_| (true, true), &opts, &vo, w).unwrap();
+            let (_, _, w) = run_with_sink_threaded(&cfg, &bytes, |_| (true, true), &opts, w).unwrap();
             w.finish().unwrap();
             assert!(a.len() > 100_000);
             assert!(a == b, "window {window:?}");

@@ -164,8 +164,8 @@ pub struct VcdWriter<W: Write> {
     clk_id: IdLine,
     rst_id: IdLine,
     /// The value-change text being built (`buf[..pos]`), written out in large pieces; `buf` is kept
-    /// at least [`MAX_CHANGE`] bytes longer than `pos` before each change, so each change is written
-    /// with fixed-size copies.
+    /// at least `max_line` bytes longer than `pos` before each change (every column's before a
+    /// cycle's changes), so each change is written with fixed-size copies.
     buf: Vec<u8>,
     pos: usize,
     /// Per column, where its value comes from: the signal's index and the gate's ([`NO_GATE`] for
@@ -203,12 +203,14 @@ enum LineKind {
 /// A column without a gate (its value is its signal's).
 const NO_GATE: u32 = u32::MAX;
 
-/// A column's value from its signal's value `raw` and its gate: `u64::MAX` while the gate is zero.
+/// Column `i`'s value in a sample, from its source (`sources[i]`): the signal's value, or for a name
+/// column gated off (its gate signal zero) `u64::MAX`.
 #[inline(always)]
-fn source_value(raw: u64, gate: u32, values: &[u64]) -> u64 {
+fn column_value(sources: &[(u32, u32)], i: usize, values: &[u64]) -> u64 {
+    let (src, gate) = sources[i];
     match values.get(gate as usize) {
         Some(0) => u64::MAX,
-        _ => raw,
+        _ => values[src as usize],
     }
 }
 
@@ -566,8 +568,7 @@ impl<W: Write> VcdWriter<W> {
     /// (`u64::MAX` while the gate is zero).
     #[inline]
     fn col_value(&self, i: usize, values: &[u64]) -> u64 {
-        let (src, gate) = self.sources[i];
-        source_value(values[src as usize], gate, values)
+        column_value(&self.sources, i, values)
     }
 
     // The value-change body is built here byte by byte, a cycle at a time, in exactly the text the `vcd` crate's
@@ -622,8 +623,7 @@ impl<W: Write> VcdWriter<W> {
             while bits != 0 {
                 let i = k * 64 + bits.trailing_zeros() as usize;
                 bits &= bits - 1;
-                let (src, gate) = sources[i];
-                let v = source_value(values[src as usize], gate, values);
+                let v = column_value(sources, i, values);
                 if v == cur[i] {
                     continue;
                 }
@@ -828,9 +828,8 @@ mod emit_tests {
         }
     }
 
-    /// `sample_changed` with true hints writes the file `sample` writes, with the probe signals
-    /// and their name variables, and ignores a hint that is relative to a sample outside the window
-    /// (its writer did not keep that sample).
+    /// `sample_changed` with true hints writes the file `sample` writes, with the probe signals and
+    /// their name variables, over a whole run and a window (the samples before it unwritten).
     #[test]
     fn hinted_samples_write_the_same_file() {
         let sigs = rtl_model::signals();
