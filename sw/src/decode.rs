@@ -274,179 +274,233 @@ impl<'a> Decoder<'a> {
     /// implementation. A frontier with hooks (an editor's watch, the encoder's tracking) or a dummy
     /// frontier's bookkeeping always takes `step`.
     pub fn run_with(&mut self, mut on: impl FnMut(Opcode, [u32; 3], bool)) -> Result<(), CommandError> {
-        use crate::command::{REF_NEAR, REF_SHORT};
-        use crate::frontier::DEAD;
-        // Per leading-ones count: the opcode and its code length (as parse_head's table).
-        const OPS: [Opcode; 9] = Opcode::ALL;
-        let status_bits = self.ctx.status_bits;
-        let traversed = self.header.traversed_vertices();
-        let max_frontier = self.header.max_frontier as u64;
         loop {
             if self.halted || self.frontier.hooked || self.frontier.tracks_written() {
                 return self.run_slow(&mut on);
             }
-            // The locals (written back before every `step` and at the end).
-            let (data, mut pos, limit) = self.reader.raw();
-            let f = &mut self.frontier;
-            let buf = &mut f.buf[..];
-            let cap = buf.len() as u64;
-            let mask = f.mask;
-            let (mut pops, mut pushes, mut live) = (f.pops, f.pushes, f.live);
-            let mut in_component = self.in_component;
-            let mut next_vertex = self.next_vertex;
-            let (mut command, mut triangles, mut deleted) = (self.command, self.triangles, self.deleted);
-            let mut max_len = self.max_frontier as u64;
-            loop {
-                // Implicit steps (Frontier::settle without hooks).
-                while live > 0 && buf[(pops & mask) as usize] & DEAD != 0 {
-                    let head = buf[(pops & mask) as usize];
-                    if buf[(pushes.wrapping_sub(1) & mask) as usize] & DEAD == 0 {
-                        buf[(pushes & mask) as usize] = head;
-                        pushes += 1;
-                    }
-                    pops += 1;
-                }
-                if in_component && live == 0 {
-                    in_component = false;
-                }
-                let byte = (pos >> 3) as usize;
-                if byte + 8 > data.len() || !in_component {
-                    break;
-                }
-                let w = u64::from_be_bytes(data[byte..byte + 8].try_into().unwrap()) << (pos & 7);
-                let rank = (!w).leading_zeros().min(8);
-                let op = OPS[rank as usize];
-                let code_len = if rank == 8 { 8 } else { rank + 1 };
-                let len = pushes - pops;
-                let has_status = status_bits && !matches!(op, Opcode::Null | Opcode::End);
-                let status = has_status && (w << code_len) >> 63 != 0;
-                let head_len = (code_len + has_status as u32) as u64;
-                if pos + head_len > limit || len < 2 {
-                    break;
-                }
-                let a = buf[(pops & mask) as usize];
-                let b = buf[((pops + 1) & mask) as usize] & !DEAD;
-                let third = match op {
-                    Opcode::New => {
-                        if len + 1 > max_frontier || len + 1 > cap || next_vertex >= traversed {
-                            break;
-                        }
-                        max_len = max_len.max(len + 1);
-                        let v = next_vertex;
-                        next_vertex += 1;
-                        // extend: pop a, push a, push v (a is live: the head after the implicit steps)
-                        buf[(pushes & mask) as usize] = a;
-                        buf[((pushes + 1) & mask) as usize] = v;
-                        pushes += 2;
-                        pops += 1;
-                        live += 1;
-                        pos += head_len;
-                        v
-                    }
-                    Opcode::CloseRight => {
-                        if len < 3 {
-                            break;
-                        }
-                        let e1 = buf[((pops + 1) & mask) as usize];
-                        let v = buf[((pops + 2) & mask) as usize] & !DEAD;
-                        // pop a, pop b, push a
-                        live -= (e1 & DEAD == 0) as usize;
-                        buf[(pushes & mask) as usize] = a;
-                        pushes += 1;
-                        pops += 2;
-                        pos += head_len;
-                        v
-                    }
-                    Opcode::CloseLeft => {
-                        if len < 3 {
-                            break;
-                        }
-                        let ti = (pushes - 1) & mask;
-                        let t = buf[ti as usize];
-                        // pop a; the tail's edge becomes live
-                        pops += 1;
-                        live -= 1;
-                        if t & DEAD != 0 {
-                            buf[ti as usize] = t & !DEAD;
-                            live += 1;
-                        }
-                        pos += head_len;
-                        t & !DEAD
-                    }
-                    Opcode::Null => {
-                        // pop a, push a dead
-                        buf[(pushes & mask) as usize] = a | DEAD;
-                        pushes += 1;
-                        pops += 1;
-                        live -= 1;
-                        pos += head_len;
-                        command += 1;
-                        on(Opcode::Null, [0; 3], false);
-                        continue;
-                    }
-                    Opcode::Ref => {
-                        // the short `0s` and near `10nnn` forms; the general one takes `step`
-                        let p = w << head_len;
-                        let (form_len, (offset, kill_right, kill_left)) = if p >> 63 == 0 {
-                            (2, REF_SHORT[((p >> 62) & 1) as usize])
-                        } else if (p >> 62) & 1 == 0 {
-                            (5, REF_NEAR[((p >> 59) & 7) as usize])
-                        } else {
-                            break;
-                        };
-                        if pos + head_len + form_len > limit {
-                            break;
-                        }
-                        let Some(k) = offset_from_signed(offset, len as usize) else { break };
-                        if len + 1 > max_frontier || len + 1 > cap {
-                            break;
-                        }
-                        max_len = max_len.max(len + 1);
-                        let k = k as u64;
-                        let sk = ((pops + k) & mask) as usize;
-                        let v = buf[sk] & !DEAD;
-                        if kill_right && buf[sk] & DEAD == 0 {
-                            buf[sk] |= DEAD;
-                            live -= 1;
-                        }
-                        let sk1 = ((pops + k - 1) & mask) as usize;
-                        if kill_left && buf[sk1] & DEAD == 0 {
-                            buf[sk1] |= DEAD;
-                            live -= 1;
-                        }
-                        // pop a (live), push a (dead if kill_right), push v (dead if kill_left)
-                        buf[(pushes & mask) as usize] = a | if kill_right { DEAD } else { 0 };
-                        buf[((pushes + 1) & mask) as usize] = v | if kill_left { DEAD } else { 0 };
-                        pushes += 2;
-                        pops += 1;
-                        live = live - 1 + !kill_right as usize + !kill_left as usize;
-                        pos += head_len + form_len;
-                        v
-                    }
-                    _ => break,
-                };
-                command += 1;
-                triangles += 1;
-                deleted += status as u64;
-                on(op, [a, b, third], status);
+            if self.ctx.status_bits {
+                self.run_fast::<true>(&mut on);
+            } else {
+                self.run_fast::<false>(&mut on);
             }
-            // Hand the state back, then one command through `step`.
-            f.pops = pops;
-            f.pushes = pushes;
-            f.live = live;
-            self.reader.set_pos(pos);
-            self.in_component = in_component;
-            self.next_vertex = next_vertex;
-            self.command = command;
-            self.triangles = triangles;
-            self.deleted = deleted;
-            self.max_frontier = max_len as u32;
+            // One command through `step`: a rare or failing one, the component's end, the stream's last bits.
             match self.step()? {
                 Event::Triangle { v, deleted, op, .. } => on(op, v, deleted),
                 Event::NullEdge { .. } => on(Opcode::Null, [0; 3], false),
                 Event::Finished => return Ok(()),
             }
         }
+    }
+
+    /// The fast loop of [`Decoder::run_with`]: decodes the frequent commands from the current one on
+    /// and stops, with the decoder's state written back, before the first command it leaves to `step`
+    /// (any other form, any check that might fail, the end of a component, the stream's last 64 bits).
+    /// `STATUS`: the stream has status bits (a loop for each, so that the other has no status logic).
+    ///
+    /// The state lives in locals. The command bits come from a 64-bit window that is reloaded only when
+    /// fewer than [`FAST_MAX_BITS`] of it are left, so that a command's start depends on the previous
+    /// command's length through a shift, not a load. Every command but a general REF fits in those
+    /// bits; a general REF that runs past the window reloads it at the command. The frontier's growth checks run only when its length reaches
+    /// a new maximum (the buffer's capacity and the header's limit are both at least every maximum
+    /// reached so far).
+    #[inline(always)]
+    fn run_fast<const STATUS: bool>(&mut self, on: &mut impl FnMut(Opcode, [u32; 3], bool)) {
+        use crate::command::{REF_NEAR, REF_SHORT};
+        use crate::frontier::DEAD;
+        if !self.in_component {
+            return;
+        }
+        let traversed = self.header.traversed_vertices();
+        let max_frontier = self.header.max_frontier as u64;
+        let (data, pos, limit) = self.reader.raw();
+        // A window may be loaded at `pos` while its 64 bits lie inside both the bytes and the stream.
+        let Some(last_window) = limit.min(data.len() as u64 * 8).checked_sub(64) else { return };
+        let f = &mut self.frontier;
+        let buf = &mut f.buf[..];
+        // The buffer's length is a power of two, so `n & mask` is in bounds.
+        if !buf.len().is_power_of_two() {
+            return;
+        }
+        let mask = buf.len() - 1;
+        // A length above both the header's limit and the buffer's capacity takes `step`.
+        let grow_limit = max_frontier.min(buf.len() as u64);
+        let (mut pops, mut pushes, mut live) = (f.pops, f.pushes, f.live);
+        let mut next_vertex = self.next_vertex;
+        // Faces are the commands but the NULLs.
+        let (mut command, mut nulls, mut deleted) = (self.command, 0u64, self.deleted);
+        let command0 = command;
+        // The largest length reached (at most the capacity); a longer one is checked against the
+        // header's limit and the capacity first.
+        let mut max_len = (self.max_frontier as u64).min(grow_limit);
+        if pos > last_window {
+            return;
+        }
+        // The window's bits not yet decoded, `avail` of them, end at bit `window_end`: the position of
+        // the next command is `window_end - avail`.
+        let (mut w, mut avail) = fast_window(data, pos);
+        let mut window_end = pos + avail as u64;
+        loop {
+            if avail < FAST_MAX_BITS {
+                let pos = window_end - avail as u64;
+                if pos > last_window {
+                    break;
+                }
+                (w, avail) = fast_window(data, pos);
+                window_end = pos + avail as u64;
+            }
+            // Implicit steps (Frontier::settle without hooks); a component whose edges are all dead
+            // ends in `step`.
+            if live == 0 {
+                break;
+            }
+            let mut a = buf[pops as usize & mask];
+            while a & DEAD != 0 {
+                if buf[pushes.wrapping_sub(1) as usize & mask] & DEAD == 0 {
+                    buf[pushes as usize & mask] = a;
+                    pushes += 1;
+                }
+                pops += 1;
+                a = buf[pops as usize & mask];
+            }
+            let len = pushes - pops;
+            // The opcode is the count of leading ones: NEW, CLOSE_RIGHT, CLOSE_LEFT, REF, NULL.
+            let rank = (!w).leading_zeros();
+            if rank > 4 || len < 3 {
+                break;
+            }
+            let has_status = STATUS && rank != 4;
+            let status = has_status && (w << (rank + 1)) >> 63 != 0;
+            let head_len = rank + 1 + has_status as u32;
+            let b = buf[(pops + 1) as usize & mask] & !DEAD;
+            let (op, third, used) = match rank {
+                0 => {
+                    if len + 1 > max_len {
+                        if len + 1 > grow_limit {
+                            break;
+                        }
+                        max_len = len + 1;
+                    }
+                    if next_vertex >= traversed {
+                        break;
+                    }
+                    let v = next_vertex;
+                    next_vertex += 1;
+                    // extend: pop a, push a, push v (a is live: the head after the implicit steps)
+                    buf[pushes as usize & mask] = a;
+                    buf[(pushes + 1) as usize & mask] = v;
+                    pushes += 2;
+                    pops += 1;
+                    live += 1;
+                    (Opcode::New, v, head_len)
+                }
+                1 => {
+                    let e1 = buf[(pops + 1) as usize & mask];
+                    let v = buf[(pops + 2) as usize & mask] & !DEAD;
+                    // pop a, pop b, push a
+                    live -= (e1 & DEAD == 0) as usize;
+                    buf[pushes as usize & mask] = a;
+                    pushes += 1;
+                    pops += 2;
+                    (Opcode::CloseRight, v, head_len)
+                }
+                2 => {
+                    let ti = pushes.wrapping_sub(1) as usize & mask;
+                    let t = buf[ti];
+                    // pop a; the tail's edge becomes live
+                    pops += 1;
+                    if t & DEAD != 0 {
+                        buf[ti] = t & !DEAD;
+                    } else {
+                        live -= 1;
+                    }
+                    (Opcode::CloseLeft, t & !DEAD, head_len)
+                }
+                3 => {
+                    // the short `0s`, near `10nnn` and general `11 R L S gamma(m)` forms
+                    let p = w << head_len;
+                    let (form_len, (offset, kill_right, kill_left)) = if p >> 63 == 0 {
+                        (2, REF_SHORT[((p >> 62) & 1) as usize])
+                    } else if (p >> 62) & 1 == 0 {
+                        (5, REF_NEAR[((p >> 59) & 7) as usize])
+                    } else {
+                        // gamma(m): `zeros` zeros, then m's `zeros + 1` bits (its top bit set, so m >= 1)
+                        let g = p << 5;
+                        let zeros = g.leading_zeros();
+                        if zeros > FAST_GAMMA_ZEROS {
+                            break;
+                        }
+                        let form_len = 5 + 2 * zeros + 1;
+                        if head_len + form_len > avail {
+                            // Past the window: decode it again from a window reloaded at this command.
+                            let pos = window_end - avail as u64;
+                            if avail >= 64 - 7 || pos > last_window {
+                                break;
+                            }
+                            (w, avail) = fast_window(data, pos);
+                            window_end = pos + avail as u64;
+                            continue;
+                        }
+                        let m = ((g << zeros) >> (63 - zeros)) as i64;
+                        let offset = if (p >> 59) & 1 != 0 { -m } else { m + 1 };
+                        (form_len, (offset, (p >> 61) & 1 != 0, (p >> 60) & 1 != 0))
+                    };
+                    let Some(k) = offset_from_signed(offset, len as usize) else { break };
+                    if len + 1 > max_len {
+                        if len + 1 > grow_limit {
+                            break;
+                        }
+                        max_len = len + 1;
+                    }
+                    let k = k as u64;
+                    let sk = (pops + k) as usize & mask;
+                    let v = buf[sk] & !DEAD;
+                    if kill_right && buf[sk] & DEAD == 0 {
+                        buf[sk] |= DEAD;
+                        live -= 1;
+                    }
+                    let sk1 = (pops + k - 1) as usize & mask;
+                    if kill_left && buf[sk1] & DEAD == 0 {
+                        buf[sk1] |= DEAD;
+                        live -= 1;
+                    }
+                    // pop a (live), push a (dead if kill_right), push v (dead if kill_left)
+                    buf[pushes as usize & mask] = a | if kill_right { DEAD } else { 0 };
+                    buf[(pushes + 1) as usize & mask] = v | if kill_left { DEAD } else { 0 };
+                    pushes += 2;
+                    pops += 1;
+                    live = live - 1 + !kill_right as usize + !kill_left as usize;
+                    (Opcode::Ref, v, head_len + form_len)
+                }
+                _ => {
+                    // NULL: pop a, push a dead
+                    buf[pushes as usize & mask] = a | DEAD;
+                    pushes += 1;
+                    pops += 1;
+                    live -= 1;
+                    w <<= head_len;
+                    avail -= head_len;
+                    command += 1;
+                    nulls += 1;
+                    on(Opcode::Null, [0; 3], false);
+                    continue;
+                }
+            };
+            w <<= used;
+            avail -= used;
+            command += 1;
+            deleted += status as u64;
+            on(op, [a, b, third], status);
+        }
+        // Hand the state back.
+        f.pops = pops;
+        f.pushes = pushes;
+        f.live = live;
+        self.reader.set_pos(window_end - avail as u64);
+        self.next_vertex = next_vertex;
+        self.command = command;
+        self.triangles += command - command0 - nulls;
+        self.deleted = deleted;
+        self.max_frontier = self.max_frontier.max(max_len as u32);
     }
 
     /// [`Decoder::run_with`] through `step` alone.
@@ -843,6 +897,24 @@ fn decode_with(bytes: &[u8], keep_faces: bool) -> Result<Decoded, StreamError> {
         decode_commands(d, bytes, keep_faces, v1_vertices)
     })
 }
+
+/// The longest command [`Decoder::run_fast`] decodes but a general REF: a near REF (4 code bits, a
+/// status bit, 5 of payload). Its window is reloaded when fewer bits than this are left in it.
+const FAST_MAX_BITS: u32 = 10;
+
+/// The 64 bits from bit `pos` of `data` on (8 bytes from `pos / 8` in bounds), left-aligned, and how
+/// many of them are the stream's (at least 57). Out of line: inlined, its arithmetic is hoisted into
+/// every command of [`Decoder::run_fast`] rather than the one in about 17 that reloads.
+#[inline(never)]
+fn fast_window(data: &[u8], pos: u64) -> (u64, u32) {
+    let byte = (pos >> 3) as usize;
+    let w = u64::from_be_bytes(data[byte..byte + 8].try_into().unwrap()) << (pos & 7);
+    (w, 64 - (pos & 7) as u32)
+}
+
+/// The longest gamma code [`Decoder::run_fast`] decodes itself: `zeros` zeros and `zeros + 1` bits,
+/// with the REF's head and 5 form bits within a window's 57 (longer ones take `step`).
+const FAST_GAMMA_ZEROS: u32 = 23;
 
 /// Vertices from which a version 1 vertex array is decoded beside the commands.
 const PARALLEL_VERTICES: u32 = 1 << 16;
