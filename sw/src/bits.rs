@@ -17,6 +17,11 @@ impl BitWriter {
         Self::default()
     }
 
+    /// An empty writer with room for `bytes` bytes.
+    pub fn with_capacity(bytes: usize) -> Self {
+        BitWriter { bytes: Vec::with_capacity(bytes), ..Self::default() }
+    }
+
     /// Writes the low `n` bits of `value`, most significant first. `n <= 57`.
     #[inline]
     pub fn write(&mut self, value: u64, n: u32) {

@@ -293,26 +293,25 @@ pub fn compress_on_grid(
     }
     let grid_step = check_grid(lo, hi, opts.quant_bits)?;
 
-    let ctx = CodeContext { status_bits: opts.status_bits, vertex_id_bits: format::id_bits((nv as u32).max(1)) };
-    let mut traversal = traverse(nv, &tris, opts.max_frontier, &mut stats);
+    // The traversal meets every referenced vertex (each is a corner of a kept face), so the stream's
+    // vertex count, and with it the width of OLD's vertex id, is known before it: the commands are
+    // written as the traversal makes them.
+    let unreferenced = referenced.iter().filter(|&&r| !r).count();
+    let vcount = (nv - if opts.keep_unreferenced { 0 } else { unreferenced }) as u32;
+    let ctx = CodeContext { status_bits: opts.status_bits, vertex_id_bits: format::id_bits(vcount.max(1)) };
+    let mut w = BitWriter::with_capacity(tris.len() / 2 + 16);
+    let mut traversal = traverse(nv, &tris, opts.max_frontier, &mut stats, &mut w, &ctx);
     let traversed = traversal.order.len();
     if opts.keep_unreferenced {
         traversal.order.extend((0..nv as u32).filter(|&v| !referenced[v as usize]));
     }
     let isolated = (traversal.order.len() - traversed) as u32;
-    // The vertex-id width depends on the final vertex count, so the commands are written after the
-    // traversal.
-    let vcount = traversal.order.len() as u32;
-    let ctx = CodeContext { vertex_id_bits: format::id_bits(vcount.max(1)), ..ctx };
-    let mut w = BitWriter::new();
-    for cmd in &traversal.commands {
-        write_command(&mut w, &ctx, cmd);
-    }
+    debug_assert_eq!(traversal.order.len() as u32, vcount, "the traversal numbers every referenced vertex");
     let (cmd_bytes, cmd_bits) = w.finish();
     stats.connectivity_bits = cmd_bits;
     stats.vertices = vcount as usize;
     stats.triangles = tris.len();
-    stats.commands = traversal.commands.len();
+    stats.commands = traversal.commands;
 
     let header = Header {
         version: 1,
@@ -326,7 +325,7 @@ pub fn compress_on_grid(
         bbox_max: hi,
         vertex_count: vcount,
         triangle_count: tris.len() as u32,
-        command_count: traversal.commands.len() as u32,
+        command_count: traversal.commands as u32,
         component_count: stats.components as u32,
         max_frontier: stats.max_frontier as u32,
         isolated_vertices: isolated,
@@ -443,17 +442,24 @@ pub fn to_version2(v1: &[u8], values: &[crate::positions::Values], window_bits: 
 }
 
 struct Traversal {
-    commands: Vec<Command>,
+    /// Commands written.
+    commands: usize,
     /// Input vertex of each stream vertex, in first-appearance order.
     order: Vec<u32>,
 }
 
 /// The corners of a component's seed: NEW for a vertex the traversal has not met (which it numbers
 /// next), OLD with its stream id otherwise.
-fn seed_corners(seed: [u32; 3], stream_id: &mut [u32], order: &mut Vec<u32>) -> [Corner; 3] {
+fn seed_corners(
+    seed: [u32; 3],
+    stream_id: &mut [u32],
+    numbered: &mut BitSlice<u64>,
+    order: &mut Vec<u32>,
+) -> [Corner; 3] {
     let mut corners = [Corner::New; 3];
     for (c, &v) in corners.iter_mut().zip(&seed) {
-        if stream_id[v as usize] == u32::MAX {
+        if !numbered[v as usize] {
+            numbered.set(v as usize, true);
             stream_id[v as usize] = order.len() as u32;
             order.push(v);
         } else {
@@ -463,21 +469,33 @@ fn seed_corners(seed: [u32; 3], stream_id: &mut [u32], order: &mut Vec<u32>) -> 
     corners
 }
 
-fn traverse(nv: usize, tris: &[[u32; 3]], max_frontier: usize, stats: &mut EncodeStats) -> Traversal {
+/// Traverses the faces, writing each command to `out` as it is made (in `ctx`'s code).
+fn traverse(
+    nv: usize,
+    tris: &[[u32; 3]],
+    max_frontier: usize,
+    stats: &mut EncodeStats,
+    out: &mut BitWriter,
+    ctx: &CodeContext,
+) -> Traversal {
     let he = HalfEdges::new(nv, tris);
     // A bit per face (a byte each was 8x the cache footprint of these random reads).
     let mut visited: BitVec<u64> = BitVec::repeat(false, tris.len());
     let mut stream_id = crate::hugepage::filled(nv, u32::MAX);
+    // Whether a vertex has its stream id: the question asked of every face's third vertex, from a bit
+    // per vertex (55 KB on dragon_vrip, cache-resident) rather than its id (1.7 MB, a miss each).
+    let mut numbered: BitVec<u64> = BitVec::repeat(false, nv);
     let mut order: Vec<u32> = Vec::new();
-    let mut commands = crate::hugepage::with_capacity(tris.len() + tris.len() / 8 + 2);
+    let mut commands = 0usize;
     let mut fr = Frontier::with_tracking(nv);
     let mut next_seed = 0usize;
     // Per opcode (an array: a map lookup per command showed in the encoder's profile).
     let mut hist = [0u64; 9];
 
-    let mut emit = |commands: &mut Vec<Command>, c: Command| {
+    let mut emit = |commands: &mut usize, c: Command| {
         hist[c.opcode() as usize] += 1;
-        commands.push(c);
+        *commands += 1;
+        write_command(out, ctx, &c);
     };
 
     loop {
@@ -491,7 +509,7 @@ fn traverse(nv: usize, tris: &[[u32; 3]], max_frontier: usize, stats: &mut Encod
         let seed = tris[next_seed];
         visited.set(next_seed, true);
         stats.components += 1;
-        let corners = seed_corners(seed, &mut stream_id, &mut order);
+        let corners = seed_corners(seed, &mut stream_id, &mut numbered, &mut order);
         emit(&mut commands, Command::Start { status: false, corners });
         fr.seed(seed);
 
@@ -502,10 +520,16 @@ fn traverse(nv: usize, tris: &[[u32; 3]], max_frontier: usize, stats: &mut Encod
             }
             let a = fr.vertex(0);
             let b = fr.vertex(1);
-            // Most commands advance the head by one: F[2] and F[3] start the next two edges, whose
-            // half-edges are cache misses on a large mesh; ask for them now.
+            // Most commands advance the head by one: F[2], F[3] and F[4] start the next edges, whose
+            // half-edges are cache misses on a large mesh; ask for them now, and for where F[5]'s
+            // start (read by the next command's requests). One command ahead was too late: the
+            // traversal waited on the first half-edge's load 20% of its time.
             let len = fr.len();
-            if len > 3 {
+            if len > 5 {
+                he.prefetch_start(fr.vertex(5));
+                he.prefetch_edges(fr.vertex(4));
+                he.prefetch_edges(fr.vertex(3));
+            } else if len > 3 {
                 he.prefetch_start(fr.vertex(3));
             }
             if len > 2 {
@@ -523,7 +547,7 @@ fn traverse(nv: usize, tris: &[[u32; 3]], max_frontier: usize, stats: &mut Encod
             // kills): let those misses overlap the one of its stream id.
             fr.prefetch_occurrences(w);
             he.prefetch_start(w);
-            if stream_id[w as usize] == u32::MAX {
+            if !numbered[w as usize] {
                 if grows(&fr) {
                     stats.forced_nulls += 1;
                     emit(&mut commands, Command::Null);
@@ -531,10 +555,11 @@ fn traverse(nv: usize, tris: &[[u32; 3]], max_frontier: usize, stats: &mut Encod
                     continue;
                 }
                 visited.set(f as usize, true);
+                numbered.set(w as usize, true);
                 stream_id[w as usize] = order.len() as u32;
                 order.push(w);
                 emit(&mut commands, Command::New { status: false });
-                fr.extend(w);
+                fr.extend_new(w);
                 continue;
             }
             if len == 3 && fr.vertex(2) == w && !fr.is_dead(1) && !fr.is_dead(2) {

@@ -22,14 +22,20 @@ pub use watch::Watch;
 
 /// Entries live at `buf[push_number & mask]`: the head is push number `pops`, the tail `pushes - 1`, so an
 /// entry's position is `push_number - pops`, exactly as in hardware with free-running pointers.
+///
+/// `repr(C)` with the three counters that every transition updates (`pushes`, `pops`, `live`) apart
+/// from each other: laid out side by side, LLVM merges two increments into one 16-byte read-modify-write,
+/// whose read waits for the 8-byte store of the transition before (a failed store forward, 12% of the
+/// encoder's traversal on dragon_vrip).
 #[derive(Clone, Debug)]
+#[repr(C)]
 pub struct Frontier {
     pub(crate) buf: Vec<u32>,
-    pub(crate) mask: u64,
-    pub(crate) live: usize,
     pub(crate) pushes: u64,
+    pub(crate) mask: u64,
     pub(crate) pops: u64,
     max_len: usize,
+    pub(crate) live: usize,
     track: Option<Occurrences>,
     /// When set, the dead flag of every popped entry, indexed by push number from `pop_log_base`.
     pop_log: Option<bitvec::vec::BitVec<u64>>,
@@ -386,6 +392,34 @@ impl Frontier {
         let (a, _) = self.pop();
         self.push(a, false);
         self.push(w, false);
+    }
+
+    /// [`Self::extend`] for a vertex `w` that has never stood on the frontier (the encoder's NEW). With
+    /// the occurrence table as the only hook, the head's pop and push are one update of its record
+    /// (the count stays), and `w`'s record is written without being read: it is a cache miss on a
+    /// large mesh that nothing needs to wait for.
+    #[inline(always)]
+    pub fn extend_new(&mut self, w: u32) {
+        if self.watch.is_some() || self.pop_log.is_some() || self.track.is_none() || self.written.is_some() {
+            return self.extend(w);
+        }
+        if self.len() >= self.buf.len() {
+            self.grow();
+        }
+        let e = self.buf[(self.pops & self.mask) as usize];
+        self.pops += 1;
+        let a = e & !DEAD;
+        // pop a, push a (live), push w (live): one more live edge if a's was dead
+        self.live += 1 + (e & DEAD != 0) as usize;
+        let pa = self.pushes;
+        self.buf[(pa & self.mask) as usize] = a;
+        self.buf[((pa + 1) & self.mask) as usize] = w;
+        self.pushes = pa + 2;
+        self.max_len = self.max_len.max(self.len());
+        if let Some(t) = &mut self.track {
+            t.repushed(a, pa);
+            t.pushed_first(w, pa + 1);
+        }
     }
 
     /// REF: w = F[k]; optional twin kills of (w -> F[k+1], new a -> w) and (F[k-1] -> w, new w -> b).

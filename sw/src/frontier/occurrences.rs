@@ -101,6 +101,30 @@ impl Occurrences {
         r.last_push = p;
     }
 
+    /// Vertex `v`, on the frontier nowhere, was pushed as the entry with push number `p`: its record is
+    /// written, not read.
+    #[inline]
+    pub(crate) fn pushed_first(&mut self, v: u32, p: u64) {
+        if let Some(r) = self.vertex.get_mut(v as usize) {
+            debug_assert_eq!(r.count, 0, "a first push of a vertex on the frontier");
+            *r = Record { last_push: p, count: 1, slot: NONE };
+        }
+    }
+
+    /// Vertex `v`'s oldest entry was popped and `v` pushed again as entry `p`: [`Self::popped`] then
+    /// [`Self::pushed`], as one update (its count does not change; its list, if any, rotates).
+    #[inline]
+    pub(crate) fn repushed(&mut self, v: u32, p: u64) {
+        let Some(r) = self.vertex.get_mut(v as usize) else { return };
+        debug_assert!(r.count >= 1, "a pop of a vertex not on the frontier");
+        if r.count >= 2 {
+            let l = &mut self.lists[r.slot as usize];
+            l.pop_front();
+            l.push_back(p);
+        }
+        r.last_push = p;
+    }
+
     /// An entry of vertex `v` was popped (its oldest: the frontier pops in push order).
     #[inline]
     pub(crate) fn popped(&mut self, v: u32) {
