@@ -211,10 +211,14 @@ fn read_ref(r: &mut BitReader) -> Result<Option<(i64, bool, bool)>, OutOfBits> {
 pub fn write_command(w: &mut BitWriter, ctx: &CodeContext, cmd: &Command) {
     let op = cmd.opcode();
     let r = op.rank();
-    w.write_ones(r, r != MAX_RANK);
+    // The head in one write: `r` ones, the terminating zero (but after the longest code) and the
+    // status bit (MAX_RANK + 1 <= 9 bits).
+    let (mut code, mut len) = if r == MAX_RANK { ((1u64 << r) - 1, r) } else { (((1u64 << r) - 1) << 1, r + 1) };
     if op.enumerates_face() && ctx.status_bits {
-        w.write_bit(cmd.status());
+        code = code << 1 | cmd.status() as u64;
+        len += 1;
     }
+    w.write(code, len);
     match *cmd {
         Command::Ref { offset, kill_right, kill_left, .. } => write_ref(w, offset, kill_right, kill_left),
         Command::Old { vertex, .. } => w.write(vertex as u64, ctx.vertex_id_bits),

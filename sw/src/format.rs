@@ -405,13 +405,29 @@ pub enum StreamError {
 // ---------------------------------------------------------------------------------------------------
 // Geometry
 
-/// Quantizes a coordinate onto the stream's grid.
+/// Quantizes a coordinate onto the stream's grid: `((x - min) / step)` rounded half away from zero,
+/// clamped to `0..=2^bits - 1` (0 for NaN or a bad step).
+///
+/// The rounding is done by hand: `f64::round` is a libm call on baseline x86-64 (three per vertex in
+/// the encoder). For `0 < y < 2^16` the integer part `t` is exact, and so is `y - t` (Sterbenz), so
+/// comparing the fraction with 0.5 gives exactly `y.round()`; `tests::quantize_rounds_as_f64_round`
+/// checks it against the library's.
+#[inline]
 pub fn quantize(x: f64, min: f64, step: f64, bits: u8) -> u32 {
     let max_q = ((1u64 << bits) - 1) as f64;
     if step <= 0.0 || !step.is_finite() {
         return 0;
     }
-    ((x - min) / step).round().clamp(0.0, max_q) as u32
+    let y = (x - min) / step;
+    // Negative, zero or NaN: round() gives at most 0, and the clamp (or the cast of NaN) 0.
+    if !(y > 0.0) {
+        return 0;
+    }
+    if y >= max_q {
+        return max_q as u32;
+    }
+    let t = y as u32;
+    t + (y - t as f64 >= 0.5) as u32
 }
 
 /// The coordinate of quantized value `q` on an axis from `min` in steps of `step`.
@@ -428,4 +444,43 @@ pub fn pack_colour(c: [u8; 3]) -> u16 {
 pub fn unpack_colour(w: u16) -> [u8; 3] {
     let e = |x: u16| ((x & 31) << 3 | (x & 31) >> 2) as u8;
     [e(w >> 10), e(w >> 5), e(w)]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The hand rounding of `quantize` against `f64::round` and the clamp: values at and near every
+    /// half step, both ends of the grid, outside it, NaN and infinities, and random ones, every width.
+    #[test]
+    fn quantize_rounds_as_f64_round() {
+        fn reference(x: f64, min: f64, step: f64, bits: u8) -> u32 {
+            let max_q = ((1u64 << bits) - 1) as f64;
+            if step <= 0.0 || !step.is_finite() {
+                return 0;
+            }
+            ((x - min) / step).round().clamp(0.0, max_q) as u32
+        }
+        let mut rng = crate::generate::SplitMix64(99);
+        let mut ys = vec![f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 0.0, -0.0, 0.5, -0.5, 0.49999999999999994];
+        for k in 0..70_000u32 {
+            let h = k as f64 * 0.5;
+            ys.extend([h, -h, f64::from_bits(h.to_bits() + 1), f64::from_bits(h.to_bits().saturating_sub(1))]);
+        }
+        for _ in 0..100_000 {
+            ys.push((rng.next_u64() as f64 / u64::MAX as f64) * 140_000.0 - 70_000.0);
+            ys.push(f64::from_bits(rng.next_u64()));
+        }
+        for bits in [1u8, 2, 7, 8, 12, 15, 16] {
+            for &(min, step) in &[(0.0, 1.0), (-3.25, 0.001), (1e-3, 7.5e-5), (0.0, 0.0), (0.0, f64::NAN)] {
+                for &y in &ys {
+                    // Grid coordinates y as positions (and the raw values themselves).
+                    let scaled = if step > 0.0 { y * step + min } else { y };
+                    for x in [scaled, y] {
+                        assert_eq!(quantize(x, min, step, bits), reference(x, min, step, bits), "x {x}, bits {bits}");
+                    }
+                }
+            }
+        }
+    }
 }
