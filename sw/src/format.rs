@@ -420,7 +420,7 @@ pub fn quantize(x: f64, min: f64, step: f64, bits: u8) -> u32 {
     }
     let y = (x - min) / step;
     // Negative, zero or NaN: round() gives at most 0, and the clamp (or the cast of NaN) 0.
-    if !(y > 0.0) {
+    if y.is_nan() || y <= 0.0 {
         return 0;
     }
     if y >= max_q {
