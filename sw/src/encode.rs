@@ -194,16 +194,21 @@ impl HalfEdges {
         for i in 0..vertices {
             start[i + 1] += start[i];
         }
-        let mut fill = start.clone();
+        // Each list filled from its end (`start[a + 1]`, moved down a slot per half-edge), the faces
+        // taken last to first: the same order as filling forward from a copy of `start`, without the
+        // copy. `start[a + 1]` ends at a's first slot.
         let mut edges = crate::hugepage::filled(tris.len() * 3, HalfEdge::default());
-        for (f, t) in tris.iter().enumerate() {
-            for i in 0..3 {
+        for (f, t) in tris.iter().enumerate().rev() {
+            for i in (0..3).rev() {
                 let a = t[i] as usize;
-                let slot = fill[a] as usize;
-                fill[a] += 1;
+                start[a + 1] -= 1;
+                let slot = start[a + 1] as usize;
                 edges[slot] = HalfEdge { to: t[(i + 1) % 3], face: f as u32, third: t[(i + 2) % 3] };
             }
         }
+        // The fill moved each vertex's end down to its start: shift back to starts with a final end.
+        start.rotate_left(1);
+        start[vertices] = (tris.len() * 3) as u32;
         HalfEdges { start, edges }
     }
 
@@ -258,25 +263,27 @@ pub fn compress_on_grid(
     let nv = mesh.positions.len();
     let mut stats = EncodeStats { input_vertices: nv, input_triangles: mesh.triangles.len(), ..Default::default() };
 
-    // Drop faces with a repeated vertex; check indices.
-    let mut tris = Vec::with_capacity(mesh.triangles.len());
+    // Drop faces with a repeated vertex; check indices. Without any such face the input's own faces
+    // are traversed (a copy is 12 bytes a face of fresh pages to fault in).
+    let degenerate = |t: &[u32; 3]| t[0] == t[1] || t[1] == t[2] || t[0] == t[2];
     for (f, t) in mesh.triangles.iter().enumerate() {
         for &v in t {
             if v as usize >= nv {
                 return Err(EncodeError::VertexOutOfRange { face: f, vertex: v, count: nv });
             }
         }
-        if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
-            stats.degenerate_dropped += 1;
-        } else {
-            tris.push(*t);
-        }
+        stats.degenerate_dropped += degenerate(t) as usize;
     }
+    let tris: std::borrow::Cow<[[u32; 3]]> = if stats.degenerate_dropped == 0 {
+        std::borrow::Cow::Borrowed(&mesh.triangles)
+    } else {
+        std::borrow::Cow::Owned(mesh.triangles.iter().filter(|t| !degenerate(t)).copied().collect())
+    };
     if tris.len() as u64 > u32::MAX as u64 / 2 || nv as u64 > MAX_VERTICES as u64 {
         return Err(EncodeError::TooLarge { what: "mesh size", count: tris.len().max(nv) as u64 });
     }
     let mut referenced = vec![false; nv];
-    for t in &tris {
+    for t in tris.iter() {
         for &v in t {
             referenced[v as usize] = true;
         }
@@ -380,7 +387,8 @@ fn bounding_box(mesh: &Mesh, kept: impl Fn(usize) -> bool) -> Result<([f64; 3], 
 /// The vertex array: the records of the input vertices `order` in that order, quantized from `lo` in
 /// steps of `step` with `quant_bits` bits, plus a packed colour when the mesh has colours.
 fn vertex_array(mesh: &Mesh, order: &[u32], lo: [f64; 3], step: f64, quant_bits: u8) -> Vec<u8> {
-    let mut vw = BitWriter::new();
+    let record_bits = 3 * quant_bits as usize + if mesh.colors.is_some() { 16 } else { 0 };
+    let mut vw = BitWriter::with_capacity((order.len() * record_bits).div_ceil(8) + 8);
     for (i, &v) in order.iter().enumerate() {
         prefetch_position(mesh, order, i);
         let p = mesh.positions[v as usize];
