@@ -354,7 +354,7 @@ pub fn compress_on_grid(
         bytes = to_version2(&bytes, &values, opts.window_bits);
     }
 
-    let mut index_map = vec![-1i64; nv];
+    let mut index_map = crate::hugepage::filled(nv, -1i64);
     for (i, &v) in traversal.order.iter().enumerate() {
         index_map[v as usize] = i as i64;
     }

@@ -15,11 +15,41 @@ pub fn with_capacity<T>(n: usize) -> Vec<T> {
     v
 }
 
-/// `n` copies of `x`, written after the advice (`vec![x; n]` would touch every page first).
+/// `n` copies of `x`, written after the advice (`vec![x; n]` would touch every page first). The fill
+/// writes every page, so an array of [`POPULATE_BYTES`] or more has its pages put in first by one
+/// call (`MADV_POPULATE_WRITE`) rather than a page fault each (about 3 µs apiece on this project's
+/// virtual machines).
 pub fn filled<T: Clone>(n: usize, x: T) -> Vec<T> {
     let mut v = with_capacity(n);
+    populate(v.as_ptr(), n * std::mem::size_of::<T>());
     v.resize(n, x);
     v
+}
+
+/// Arrays from this many bytes are populated before [`filled`] writes them.
+const POPULATE_BYTES: usize = 256 << 10;
+
+fn populate<T>(ptr: *const T, bytes: usize) {
+    #[cfg(target_os = "linux")]
+    {
+        const PAGE: usize = 4096;
+        if bytes < POPULATE_BYTES {
+            return;
+        }
+        let start = (ptr as usize).next_multiple_of(PAGE);
+        let end = (ptr as usize + bytes) & !(PAGE - 1);
+        if end > start {
+            // SAFETY: MADV_POPULATE_WRITE faults in the pages of a range inside an allocation this
+            // function's caller owns (page-aligned inward), as writes to them would; it changes no
+            // byte of them (new pages are zero, present ones untouched), and a failure (an older
+            // kernel) leaves them to be faulted in by the fill.
+            unsafe {
+                libc::madvise(start as *mut libc::c_void, end - start, libc::MADV_POPULATE_WRITE);
+            }
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = (ptr, bytes);
 }
 
 fn advise<T>(ptr: *const T, bytes: usize) {
