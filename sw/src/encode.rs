@@ -392,9 +392,10 @@ fn vertex_array(mesh: &Mesh, order: &[u32], lo: [f64; 3], step: f64, quant_bits:
     for (i, &v) in order.iter().enumerate() {
         prefetch_position(mesh, order, i);
         let p = mesh.positions[v as usize];
-        for i in 0..3 {
-            vw.write(format::quantize(p[i], lo[i], step, quant_bits) as u64, quant_bits as u32);
-        }
+        // The three coordinates (at most 48 bits) in one write.
+        let q = |i: usize| format::quantize(p[i], lo[i], step, quant_bits) as u64;
+        let b = quant_bits as u32;
+        vw.write((q(0) << (2 * b)) | (q(1) << b) | q(2), 3 * b);
         if let Some(c) = &mesh.colors {
             vw.write(format::pack_colour(c[v as usize]) as u64, 16);
         }
