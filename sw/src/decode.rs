@@ -894,7 +894,13 @@ fn decode_with(bytes: &[u8], keep_faces: bool) -> Result<Decoded, StreamError> {
     std::thread::scope(|scope| {
         let v1_vertices = (!v2 && h.vertex_count >= PARALLEL_VERTICES)
             .then(|| scope.spawn(move || decode_vertices(&h, vertex_bytes)));
-        decode_commands(d, bytes, keep_faces, v1_vertices)
+        // One loop for each kind of output, so that the per-face work tests no flag.
+        match (keep_faces, v2) {
+            (false, false) => decode_commands::<false, false>(d, bytes, v1_vertices),
+            (false, true) => decode_commands::<false, true>(d, bytes, v1_vertices),
+            (true, false) => decode_commands::<true, false>(d, bytes, v1_vertices),
+            (true, true) => decode_commands::<true, true>(d, bytes, v1_vertices),
+        }
     })
 }
 
@@ -920,40 +926,40 @@ const FAST_GAMMA_ZEROS: u32 = 23;
 const PARALLEL_VERTICES: u32 = 1 << 16;
 
 /// The rest of [`decode_with`]: the commands, then the vertices (`v1_vertices`: being decoded on a
-/// second thread).
-fn decode_commands(
+/// second thread). `KEEP_FACES`: fill [`Decoded::faces`]; `V2`: a version 2 stream, whose vertex
+/// section is decoded with the predictors the faces give.
+fn decode_commands<const KEEP_FACES: bool, const V2: bool>(
     mut d: Decoder<'_>,
     bytes: &[u8],
-    keep_faces: bool,
     v1_vertices: Option<std::thread::ScopedJoinHandle<'_, Vertices>>,
 ) -> Result<Decoded, StreamError> {
     let h = *d.header();
     let cap = (h.triangle_count as usize).min(bytes.len() * 8);
-    let mut faces = crate::hugepage::with_capacity(if keep_faces { cap } else { 0 });
+    let mut faces = crate::hugepage::with_capacity(if KEEP_FACES { cap } else { 0 });
     let mut triangles = crate::hugepage::with_capacity(cap);
-    let mut face_count = 0u64;
     let mut stats = DecodeStats { connectivity_bits: h.command_bits, ..Default::default() };
     let mut hist = [0u64; 9];
     let mut del_hist = [0u64; 9];
-    let v2 = h.version >= 2;
+    let v2 = V2;
     let mut intro =
-        crate::positions::Introductions::with_capacity(if v2 { cap.min(h.vertex_count as usize) } else { 0 });
+        crate::positions::Introductions::with_capacity(if V2 { cap.min(h.vertex_count as usize) } else { 0 });
+    // Face commands are counted from the histogram afterwards.
     d.run_with(|op, v, deleted| {
-        if v2 {
+        if V2 {
             intro.face(op, v);
         }
         hist[op as usize] += 1;
         if op != Opcode::Null {
-            if keep_faces {
+            if KEEP_FACES {
                 faces.push((v, deleted));
             }
-            face_count += 1;
             if !deleted {
                 triangles.push(v);
             }
             del_hist[op as usize] += deleted as u64;
         }
     })?;
+    let face_count: u64 = Opcode::ALL.iter().filter(|&&op| op != Opcode::Null).map(|&op| hist[op as usize]).sum();
     hist[Opcode::End as usize] += 1;
     let (positions, colors) = if v2 {
         decode_v2_vertices(&h, bytes, d.vertex_bytes, intro.predictors())?
