@@ -140,6 +140,12 @@ pub struct BackgroundWriter {
 /// The chunk a [`BackgroundWriter`] hands over, and how many may wait.
 const CHUNK: usize = 1 << 20;
 const CHUNKS_WAITING: usize = 3;
+/// The writing thread hands a chunk to the kernel this much at a time. Larger writes let the kernel
+/// back the page cache with large folios, whose allocation (and zeroing) was most of a traced run's
+/// time on this project's machines: `cde sim dragon_vrip.bft --vcd`, four rounds, 0.69-0.87 s with
+/// 16 KB writes against 0.95-1.70 s with whole 1 MB chunks (system time 0.31-0.44 s against
+/// 0.52-1.61 s).
+const WRITE_AT_ONCE: usize = 16 << 10;
 
 impl BackgroundWriter {
     fn hand_over(&mut self) -> io::Result<()> {
@@ -184,7 +190,9 @@ pub fn write_in_background<W: Write + Send, T>(
         let writer = s.spawn(move || -> io::Result<()> {
             let mut out = out;
             for chunk in source.chunks.iter() {
-                out.write_all(&chunk)?;
+                for piece in chunk.chunks(WRITE_AT_ONCE) {
+                    out.write_all(piece)?;
+                }
                 source.give_back(chunk);
             }
             out.flush()
