@@ -12,7 +12,6 @@ use crate::command::{write_command, CodeContext, Command, Corner, Opcode};
 use crate::format::{self, Header, CRC_LEN, FLAG_COLOURS, FLAG_STATUS_BITS, HEADER_LEN, MAX_VERTICES};
 use crate::frontier::Frontier;
 use crate::mesh::Mesh;
-use bitvec::{slice::BitSlice, vec::BitVec};
 use std::collections::BTreeMap;
 use thiserror::Error;
 
@@ -167,6 +166,26 @@ pub struct Encoded {
     pub index_map: Vec<i64>,
 }
 
+/// A flag per face or vertex, read for every half-edge the traversal looks at: plain words and shifts
+/// (bitvec's indexing computes a general bit address on every read).
+struct Flags(Vec<u64>);
+
+impl Flags {
+    fn new(n: usize) -> Self {
+        Flags(vec![0; n.div_ceil(64)])
+    }
+
+    #[inline(always)]
+    fn get(&self, i: usize) -> bool {
+        self.0[i >> 6] >> (i & 63) & 1 != 0
+    }
+
+    #[inline(always)]
+    fn set(&mut self, i: usize) {
+        self.0[i >> 6] |= 1 << (i & 63);
+    }
+}
+
 /// Outgoing half-edges of every vertex in CSR form, each with its face and the face's third vertex side
 /// by side: the traversal's lookups are cache misses on large meshes, so a lookup reads one place (the
 /// face's corners are not read again; they were 18% of the encoder's time on dragon_vrip).
@@ -230,9 +249,9 @@ impl HalfEdges {
 
     /// An unvisited face containing the directed edge a -> b, and its third vertex.
     #[inline]
-    fn find(&self, a: u32, b: u32, visited: &BitSlice<u64>) -> Option<(u32, u32)> {
+    fn find(&self, a: u32, b: u32, visited: &Flags) -> Option<(u32, u32)> {
         let (s, e) = (self.start[a as usize] as usize, self.start[a as usize + 1] as usize);
-        self.edges[s..e].iter().find(|h| h.to == b && !visited[h.face as usize]).map(|h| (h.face, h.third))
+        self.edges[s..e].iter().find(|h| h.to == b && !visited.get(h.face as usize)).map(|h| (h.face, h.third))
     }
 }
 
@@ -459,16 +478,11 @@ struct Traversal {
 
 /// The corners of a component's seed: NEW for a vertex the traversal has not met (which it numbers
 /// next), OLD with its stream id otherwise.
-fn seed_corners(
-    seed: [u32; 3],
-    stream_id: &mut [u32],
-    numbered: &mut BitSlice<u64>,
-    order: &mut Vec<u32>,
-) -> [Corner; 3] {
+fn seed_corners(seed: [u32; 3], stream_id: &mut [u32], numbered: &mut Flags, order: &mut Vec<u32>) -> [Corner; 3] {
     let mut corners = [Corner::New; 3];
     for (c, &v) in corners.iter_mut().zip(&seed) {
-        if !numbered[v as usize] {
-            numbered.set(v as usize, true);
+        if !numbered.get(v as usize) {
+            numbered.set(v as usize);
             stream_id[v as usize] = order.len() as u32;
             order.push(v);
         } else {
@@ -489,11 +503,11 @@ fn traverse(
 ) -> Traversal {
     let he = HalfEdges::new(nv, tris);
     // A bit per face (a byte each was 8x the cache footprint of these random reads).
-    let mut visited: BitVec<u64> = BitVec::repeat(false, tris.len());
+    let mut visited = Flags::new(tris.len());
     let mut stream_id = crate::hugepage::filled(nv, u32::MAX);
     // Whether a vertex has its stream id: the question asked of every face's third vertex, from a bit
     // per vertex (55 KB on dragon_vrip, cache-resident) rather than its id (1.7 MB, a miss each).
-    let mut numbered: BitVec<u64> = BitVec::repeat(false, nv);
+    let mut numbered = Flags::new(nv);
     let mut order: Vec<u32> = Vec::new();
     let mut commands = 0usize;
     let mut fr = Frontier::with_tracking(nv);
@@ -509,14 +523,14 @@ fn traverse(
 
     loop {
         // Seed the next component from the first unvisited face.
-        while next_seed < tris.len() && visited[next_seed] {
+        while next_seed < tris.len() && visited.get(next_seed) {
             next_seed += 1;
         }
         if next_seed == tris.len() {
             break;
         }
         let seed = tris[next_seed];
-        visited.set(next_seed, true);
+        visited.set(next_seed);
         stats.components += 1;
         let corners = seed_corners(seed, &mut stream_id, &mut numbered, &mut order);
         emit(&mut commands, Command::Start { status: false, corners });
@@ -556,15 +570,15 @@ fn traverse(
             // kills): let those misses overlap the one of its stream id.
             fr.prefetch_occurrences(w);
             he.prefetch_start(w);
-            if !numbered[w as usize] {
+            if !numbered.get(w as usize) {
                 if grows(&fr) {
                     stats.forced_nulls += 1;
                     emit(&mut commands, Command::Null);
                     fr.null();
                     continue;
                 }
-                visited.set(f as usize, true);
-                numbered.set(w as usize, true);
+                visited.set(f as usize);
+                numbered.set(w as usize);
                 stream_id[w as usize] = order.len() as u32;
                 order.push(w);
                 emit(&mut commands, Command::New { status: false });
@@ -572,19 +586,19 @@ fn traverse(
                 continue;
             }
             if len == 3 && fr.vertex(2) == w && !fr.is_dead(1) && !fr.is_dead(2) {
-                visited.set(f as usize, true);
+                visited.set(f as usize);
                 emit(&mut commands, Command::CloseBoth { status: false });
                 fr.close_both();
                 continue;
             }
             if len >= 3 && fr.vertex(2) == w && !fr.is_dead(1) {
-                visited.set(f as usize, true);
+                visited.set(f as usize);
                 emit(&mut commands, Command::CloseRight { status: false });
                 fr.close_right();
                 continue;
             }
             if len >= 3 && fr.vertex(len - 1) == w && !fr.tail_dead() {
-                visited.set(f as usize, true);
+                visited.set(f as usize);
                 emit(&mut commands, Command::CloseLeft { status: false });
                 fr.close_left();
                 continue;
@@ -595,7 +609,7 @@ fn traverse(
                 fr.null();
                 continue;
             }
-            visited.set(f as usize, true);
+            visited.set(f as usize);
             if let Some(d) = nearest::nearest_offset(&fr, w) {
                 let k = crate::frontier::offset_from_signed(d, len).expect("nearest offset is a valid REF");
                 // Twin kills: the new edge a -> w against w -> F[k+1] == a, and the new w -> b against
