@@ -30,11 +30,19 @@ impl BitWriter {
             return;
         }
         let v = value & ((1u64 << n) - 1);
+        // Fewer than 8 bits wait in `acc`, so at most 64 after the new ones.
         self.acc = (self.acc << n) | v;
         self.acc_bits += n;
-        while self.acc_bits >= 8 {
-            self.acc_bits -= 8;
-            self.bytes.push((self.acc >> self.acc_bits) as u8);
+        if self.acc_bits >= 8 {
+            // The whole bytes, at once: all eight bytes of the left-aligned bits are appended with
+            // one store and the length cut back to the whole ones (a push per byte was most of the
+            // encoder's vertex-array time).
+            let whole = (self.acc_bits / 8) as usize;
+            let top = self.acc << (64 - self.acc_bits);
+            let len = self.bytes.len();
+            self.bytes.extend_from_slice(&top.to_be_bytes());
+            self.bytes.truncate(len + whole);
+            self.acc_bits -= 8 * whole as u32;
         }
         self.acc &= (1u64 << self.acc_bits) - 1;
     }

@@ -166,6 +166,42 @@ pub struct Encoded {
     pub index_map: Vec<i64>,
 }
 
+/// The REF statistics ([`EncodeStats::ref_offsets`], [`EncodeStats::ref_joint`]) while the traversal
+/// runs: a dense array for the offsets within [`RefCounts::NEAR`] of the head or tail, which are nearly
+/// all of them (two map updates per REF showed in the encoder's profile), the maps for the rest.
+struct RefCounts {
+    near: Vec<u64>,
+}
+
+impl Default for RefCounts {
+    fn default() -> Self {
+        RefCounts { near: vec![0; (2 * Self::NEAR as usize + 1) * 4] }
+    }
+}
+
+impl RefCounts {
+    const NEAR: i64 = 64;
+
+    #[inline]
+    fn add(&mut self, d: i64, kill_right: bool, kill_left: bool, stats: &mut EncodeStats) {
+        if d.abs() <= Self::NEAR {
+            self.near[((d + Self::NEAR) as usize) * 4 + 2 * kill_right as usize + kill_left as usize] += 1;
+        } else {
+            *stats.ref_offsets.entry(d).or_default() += 1;
+            *stats.ref_joint.entry((d, kill_right, kill_left)).or_default() += 1;
+        }
+    }
+
+    /// Adds the dense counts to the maps (only offsets that occurred get an entry, as before).
+    fn fold_into(self, stats: &mut EncodeStats) {
+        for (i, &n) in self.near.iter().enumerate().filter(|&(_, &n)| n > 0) {
+            let d = (i / 4) as i64 - Self::NEAR;
+            *stats.ref_offsets.entry(d).or_default() += n;
+            *stats.ref_joint.entry((d, i & 2 != 0, i & 1 != 0)).or_default() += n;
+        }
+    }
+}
+
 /// A flag per face or vertex, read for every half-edge the traversal looks at: plain words and shifts
 /// (bitvec's indexing computes a general bit address on every read).
 struct Flags(Vec<u64>);
@@ -514,6 +550,7 @@ fn traverse(
     let mut next_seed = 0usize;
     // Per opcode (an array: a map lookup per command showed in the encoder's profile).
     let mut hist = [0u64; 9];
+    let mut ref_counts = RefCounts::default();
 
     let mut emit = |commands: &mut usize, c: Command| {
         hist[c.opcode() as usize] += 1;
@@ -625,8 +662,7 @@ fn traverse(
                     && he.find(w, b, &visited).is_none()
                     && he.find(b, w, &visited).is_none();
                 stats.twin_kills += kill_right as u64 + kill_left as u64;
-                *stats.ref_offsets.entry(d).or_default() += 1;
-                *stats.ref_joint.entry((d, kill_right, kill_left)).or_default() += 1;
+                ref_counts.add(d, kill_right, kill_left, stats);
                 emit(&mut commands, Command::Ref { status: false, offset: d, kill_right, kill_left });
                 fr.reference(k, kill_right, kill_left);
             } else {
@@ -637,6 +673,7 @@ fn traverse(
         stats.max_frontier = stats.max_frontier.max(fr.max_len());
     }
     emit(&mut commands, Command::End);
+    ref_counts.fold_into(stats);
     stats.max_frontier = stats.max_frontier.max(fr.max_len());
     // Decoder-side vertex ids: the encoder's frontier held input ids; commands carry stream ids already.
     stats.histogram =

@@ -29,24 +29,14 @@ pub fn filled<T: Clone>(n: usize, x: T) -> Vec<T> {
 /// Arrays from this many bytes are populated before [`filled`] writes them.
 const POPULATE_BYTES: usize = 256 << 10;
 
+/// Puts in the pages of the `bytes` bytes at `ptr` that [`filled`] is about to write.
 fn populate<T>(ptr: *const T, bytes: usize) {
     #[cfg(target_os = "linux")]
-    {
-        const PAGE: usize = 4096;
-        if bytes < POPULATE_BYTES {
-            return;
-        }
-        let start = (ptr as usize).next_multiple_of(PAGE);
-        let end = (ptr as usize + bytes) & !(PAGE - 1);
-        if end > start {
-            // SAFETY: MADV_POPULATE_WRITE faults in the pages of a range inside an allocation this
-            // function's caller owns (page-aligned inward), as writes to them would; it changes no
-            // byte of them (new pages are zero, present ones untouched), and a failure (an older
-            // kernel) leaves them to be faulted in by the fill.
-            unsafe {
-                libc::madvise(start as *mut libc::c_void, end - start, libc::MADV_POPULATE_WRITE);
-            }
-        }
+    if bytes >= POPULATE_BYTES {
+        // SAFETY: MADV_POPULATE_WRITE faults in the pages as writes to them would; it changes no byte
+        // of them (new pages are zero, present ones untouched), and a failure (an older kernel)
+        // leaves them to be faulted in by the fill.
+        unsafe { madvise_inward(ptr as usize, bytes, libc::MADV_POPULATE_WRITE) }
     }
     #[cfg(not(target_os = "linux"))]
     let _ = (ptr, bytes);
@@ -54,25 +44,31 @@ fn populate<T>(ptr: *const T, bytes: usize) {
 
 fn advise<T>(ptr: *const T, bytes: usize) {
     #[cfg(target_os = "linux")]
-    {
-        const PAGE: usize = 4096;
-        if bytes < MIN_BYTES {
-            return;
-        }
-        let start = (ptr as usize).next_multiple_of(PAGE);
-        let end = (ptr as usize + bytes) & !(PAGE - 1);
-        if end > start {
-            // SAFETY: MADV_HUGEPAGE changes only how the kernel backs the pages of a range inside an
-            // allocation this function's caller owns (page-aligned inward, so no byte outside it);
-            // it never changes their contents or their validity, and a failure (another page size,
-            // THP off) leaves everything as it was.
-            unsafe {
-                libc::madvise(start as *mut libc::c_void, end - start, libc::MADV_HUGEPAGE);
-            }
-        }
+    if bytes >= MIN_BYTES {
+        // SAFETY: MADV_HUGEPAGE changes only how the kernel backs the pages; it never changes their
+        // contents or their validity, and a failure (another page size, THP off) leaves everything
+        // as it was.
+        unsafe { madvise_inward(ptr as usize, bytes, libc::MADV_HUGEPAGE) }
     }
     #[cfg(not(target_os = "linux"))]
     let _ = (ptr, bytes);
+}
+
+/// `madvise(advice)` on the whole pages inside `bytes` bytes from `start`.
+///
+/// # Safety
+/// The range must lie inside one allocation the caller owns (it is rounded inward to whole pages, so
+/// no byte outside it is named), and `advice` must be one that changes no byte of it.
+#[cfg(target_os = "linux")]
+unsafe fn madvise_inward(start: usize, bytes: usize, advice: libc::c_int) {
+    const PAGE: usize = 4096;
+    let (first, end) = (start.next_multiple_of(PAGE), (start + bytes) & !(PAGE - 1));
+    if end > first {
+        // SAFETY: the caller's contract above; the result is ignored (a hint).
+        unsafe {
+            libc::madvise(first as *mut libc::c_void, end - first, advice);
+        }
+    }
 }
 
 #[cfg(test)]
