@@ -2,6 +2,10 @@
 //! are first touched) and the best of N more (warm), with the connectivity-only loop beside it.
 //! `cargo run --release -p cde-sw --example decode_time -- STREAM.bft [N]`
 use std::time::Instant;
+#[path = "common/faults.rs"]
+mod faults;
+use faults::minor_faults;
+
 fn main() {
     let path = std::env::args().nth(1).expect("usage: decode_time STREAM.bft [N]");
     let reps: usize = std::env::args().nth(2).map(|s| s.parse().expect("N")).unwrap_or(5);
@@ -59,19 +63,4 @@ fn count_only_pass(bytes: &[u8]) -> u64 {
     })
     .expect("decode");
     n
-}
-
-/// Minor page faults of this process so far.
-fn minor_faults() -> i64 {
-    #[cfg(target_os = "linux")]
-    {
-        let mut u = std::mem::MaybeUninit::<libc::rusage>::zeroed();
-        // SAFETY: getrusage writes one rusage into the zeroed buffer it is given.
-        unsafe {
-            libc::getrusage(libc::RUSAGE_SELF, u.as_mut_ptr());
-            u.assume_init().ru_minflt
-        }
-    }
-    #[cfg(not(target_os = "linux"))]
-    0
 }

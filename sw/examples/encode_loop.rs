@@ -1,4 +1,8 @@
 //! `encode_loop MESH [N] [VERSION]`: the mesh loaded once, then encoded N times (for profiles of the encoder alone).
+#[path = "common/faults.rs"]
+mod faults;
+use faults::minor_faults;
+
 fn main() {
     let path = std::env::args().nth(1).expect("mesh");
     let n: usize = std::env::args().nth(2).map(|s| s.parse().unwrap()).unwrap_or(10);
@@ -30,19 +34,4 @@ fn main() {
         best * 1e3,
         best * 1e9 / m.triangles.len() as f64
     );
-}
-
-/// Minor page faults of this process so far.
-fn minor_faults() -> i64 {
-    #[cfg(target_os = "linux")]
-    {
-        let mut u = std::mem::MaybeUninit::<libc::rusage>::zeroed();
-        // SAFETY: getrusage writes one rusage into the zeroed buffer it is given.
-        unsafe {
-            libc::getrusage(libc::RUSAGE_SELF, u.as_mut_ptr());
-            u.assume_init().ru_minflt
-        }
-    }
-    #[cfg(not(target_os = "linux"))]
-    0
 }

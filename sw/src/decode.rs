@@ -300,9 +300,9 @@ impl<'a> Decoder<'a> {
     /// The state lives in locals. The command bits come from a 64-bit window that is reloaded only when
     /// fewer than [`FAST_MAX_BITS`] of it are left, so that a command's start depends on the previous
     /// command's length through a shift, not a load. Every command but a general REF fits in those
-    /// bits; a general REF that runs past the window reloads it at the command. The frontier's growth checks run only when its length reaches
-    /// a new maximum (the buffer's capacity and the header's limit are both at least every maximum
-    /// reached so far).
+    /// bits; a general REF that runs past the window reloads it at the command. The frontier's growth
+    /// checks run only when its length reaches a new maximum (the buffer's capacity and the header's
+    /// limit are both at least every maximum reached so far).
     #[inline(always)]
     fn run_fast<const STATUS: bool>(&mut self, on: &mut impl FnMut(Opcode, [u32; 3], bool)) {
         use crate::command::{REF_NEAR, REF_SHORT};
@@ -374,11 +374,8 @@ impl<'a> Decoder<'a> {
             let b = buf[(pops + 1) as usize & mask] & !DEAD;
             let (op, third, used) = match rank {
                 0 => {
-                    if len + 1 > max_len {
-                        if len + 1 > grow_limit {
-                            break;
-                        }
-                        max_len = len + 1;
+                    if !reach(len + 1, &mut max_len, grow_limit) {
+                        break;
                     }
                     if next_vertex >= traversed {
                         break;
@@ -445,11 +442,8 @@ impl<'a> Decoder<'a> {
                         (form_len, (offset, (p >> 61) & 1 != 0, (p >> 60) & 1 != 0))
                     };
                     let Some(k) = offset_from_signed(offset, len as usize) else { break };
-                    if len + 1 > max_len {
-                        if len + 1 > grow_limit {
-                            break;
-                        }
-                        max_len = len + 1;
+                    if !reach(len + 1, &mut max_len, grow_limit) {
+                        break;
                     }
                     let k = k as u64;
                     let sk = (pops + k) as usize & mask;
@@ -907,6 +901,19 @@ fn decode_with(bytes: &[u8], keep_faces: bool) -> Result<Decoded, StreamError> {
 /// The longest command [`Decoder::run_fast`] decodes but a general REF: a near REF (4 code bits, a
 /// status bit, 5 of payload). Its window is reloaded when fewer bits than this are left in it.
 const FAST_MAX_BITS: u32 = 10;
+
+/// Whether the frontier may grow to `len`: at most the largest length reached so far (`max_len`), or
+/// within `limit` (the header's limit and the buffer's capacity), when it becomes the new largest.
+#[inline(always)]
+fn reach(len: u64, max_len: &mut u64, limit: u64) -> bool {
+    if len > *max_len {
+        if len > limit {
+            return false;
+        }
+        *max_len = len;
+    }
+    true
+}
 
 /// The 64 bits from bit `pos` of `data` on (8 bytes from `pos / 8` in bounds), left-aligned, and how
 /// many of them are the stream's (at least 57). Out of line: inlined, its arithmetic is hoisted into

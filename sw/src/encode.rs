@@ -343,8 +343,9 @@ pub fn compress_on_grid(
             referenced[v as usize] = true;
         }
     }
+    let unreferenced = referenced.iter().filter(|&&r| !r).count();
     if !opts.keep_unreferenced {
-        stats.unreferenced_dropped = referenced.iter().filter(|&&r| !r).count();
+        stats.unreferenced_dropped = unreferenced;
     }
     let kept = |v: usize| opts.keep_unreferenced || referenced[v];
 
@@ -358,7 +359,6 @@ pub fn compress_on_grid(
     // The traversal meets every referenced vertex (each is a corner of a kept face), so the stream's
     // vertex count, and with it the width of OLD's vertex id, is known before it: the commands are
     // written as the traversal makes them.
-    let unreferenced = referenced.iter().filter(|&&r| !r).count();
     let vcount = (nv - if opts.keep_unreferenced { 0 } else { unreferenced }) as u32;
     let ctx = CodeContext { status_bits: opts.status_bits, vertex_id_bits: format::id_bits(vcount.max(1)) };
     let mut w = BitWriter::with_capacity(tris.len() / 2 + 16);
