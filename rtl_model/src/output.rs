@@ -357,7 +357,7 @@ impl VertexChannel {
     /// FIFO pops and pushes.
     #[inline]
     pub fn commit(&mut self, n: Option<VtxNext>) {
-        let Some(n) = n else { return };
+        let Some(n) = &n else { return };
         if n.step.is_some() || n.intro.is_some() || n.parsed.is_some() || n.ovr_load.1 > 0 {
             self.v2.commit(n.step.as_ref(), self.produced, n.intro.as_ref(), n.parsed, n.ovr_load);
         }

@@ -120,6 +120,10 @@ impl<T> ChunkPipe<T> {
         let chunk = std::mem::replace(buf, self.fresh());
         self.full.send(chunk).is_ok()
     }
+    /// Sends a chunk; false once the consumer has stopped.
+    pub(crate) fn send_chunk(&self, chunk: Vec<T>) -> bool {
+        self.full.send(chunk).is_ok()
+    }
 }
 
 impl<T> ChunkSource<T> {
@@ -131,25 +135,57 @@ impl<T> ChunkSource<T> {
 }
 
 /// The bytes of a [`write_in_background`] producer: gathered into large chunks and handed to the
-/// thread that writes them.
+/// thread that writes them. Each chunk's bytes start at a [`DIRECT_ALIGN`] boundary of its buffer
+/// (after [`lead`] padding bytes, which are never written), so that the writing thread can hand
+/// them to the disk without a copy ([`StagedWriter`]'s direct writes).
 pub struct BackgroundWriter {
     buf: Vec<u8>,
+    /// The padding before the chunk's first byte in `buf`.
+    lead: usize,
     pipe: ChunkPipe<u8>,
 }
 
 /// The chunk a [`BackgroundWriter`] hands over, and how many may wait.
 const CHUNK: usize = 1 << 20;
 const CHUNKS_WAITING: usize = 3;
-/// The writing thread hands a chunk to the kernel this much at a time. Larger writes let the kernel
-/// back the page cache with large folios, whose allocation (and zeroing) was most of a traced run's
-/// time on this project's machines: `cde sim dragon_vrip.bft --vcd`, four rounds, 0.69-0.87 s with
-/// 16 KB writes against 0.95-1.70 s with whole 1 MB chunks (system time 0.31-0.44 s against
-/// 0.52-1.61 s).
+/// The writing thread hands a chunk to the kernel's page cache this much at a time. Larger writes
+/// let the kernel back the page cache with large folios, whose allocation (and zeroing) was most of
+/// a traced run's time on this project's machines: `cde sim dragon_vrip.bft --vcd`, four rounds,
+/// 0.69-0.87 s with 16 KB writes against 0.95-1.70 s with whole 1 MB chunks (system time 0.31-0.44 s
+/// against 0.52-1.61 s).
 const WRITE_AT_ONCE: usize = 16 << 10;
+/// Direct writes (`O_DIRECT`, past the page cache) need their buffer, length and file offset
+/// aligned to the device's logical block: 4096 covers the usual 512 and 4096.
+const DIRECT_ALIGN: usize = 4096;
+
+/// The padding that puts a chunk's first byte on a [`DIRECT_ALIGN`] boundary of `buf`'s allocation
+/// (0 where the pointer cannot be aligned; then the chunk goes through the page cache).
+fn lead(buf: &[u8]) -> usize {
+    let off = buf.as_ptr().align_offset(DIRECT_ALIGN);
+    if off < DIRECT_ALIGN {
+        off
+    } else {
+        0
+    }
+}
 
 impl BackgroundWriter {
+    fn new(pipe: ChunkPipe<u8>) -> Self {
+        let mut w = BackgroundWriter { buf: Vec::new(), lead: 0, pipe };
+        w.take_fresh();
+        w
+    }
+    /// A fresh (or given-back) chunk buffer, padded to its aligned start.
+    fn take_fresh(&mut self) {
+        self.buf = self.pipe.fresh();
+        self.lead = lead(&self.buf);
+        self.buf.resize(self.lead, 0);
+    }
     fn hand_over(&mut self) -> io::Result<()> {
-        if self.pipe.send(&mut self.buf) {
+        let chunk = std::mem::take(&mut self.buf);
+        let sent = self.pipe.send_chunk(chunk);
+        self.take_fresh();
+        if sent {
             Ok(())
         } else {
             Err(io::Error::other("the writing thread stopped"))
@@ -159,9 +195,10 @@ impl BackgroundWriter {
 
 impl Write for BackgroundWriter {
     fn write(&mut self, data: &[u8]) -> io::Result<usize> {
-        let n = data.len().min(CHUNK - self.buf.len());
+        // Within the buffer's capacity (CHUNK + DIRECT_ALIGN): it never moves, so the padding stays right.
+        let n = data.len().min(CHUNK - (self.buf.len() - self.lead));
         self.buf.extend_from_slice(&data[..n]);
-        if self.buf.len() == CHUNK {
+        if self.buf.len() - self.lead == CHUNK {
             self.hand_over()?;
         }
         Ok(n)
@@ -169,10 +206,97 @@ impl Write for BackgroundWriter {
 
     /// Hands over what is gathered (without waiting for it to be written).
     fn flush(&mut self) -> io::Result<()> {
-        if self.buf.is_empty() {
+        if self.buf.len() == self.lead {
             return Ok(());
         }
         self.hand_over()
+    }
+}
+
+/// Where the writing thread of [`write_in_background`] puts the chunks, in order.
+trait ChunkSink: Send {
+    fn put(&mut self, data: &[u8]) -> io::Result<()>;
+    fn finish(&mut self) -> io::Result<()>;
+}
+
+/// Any writer, through the page cache in [`WRITE_AT_ONCE`] pieces.
+struct Plain<W>(W);
+
+impl<W: Write + Send> ChunkSink for Plain<W> {
+    fn put(&mut self, data: &[u8]) -> io::Result<()> {
+        for piece in data.chunks(WRITE_AT_ONCE) {
+            self.0.write_all(piece)?;
+        }
+        Ok(())
+    }
+    fn finish(&mut self) -> io::Result<()> {
+        self.0.flush()
+    }
+}
+
+/// A staged file written with direct writes where its file system takes them: whole aligned blocks
+/// go straight from the chunk to the disk (`O_DIRECT`), the rest (the last chunk's tail) through the
+/// page cache. On this project's machines buffered writes of a fresh file run at about 0.6 GB/s,
+/// most of it the kernel allocating and filling page-cache pages, and direct ones at about 2 GB/s
+/// (`dd bs=1M count=600`, with and without `oflag=direct`). A file system that refuses direct writes
+/// (tmpfs, or a larger alignment) gets every byte through the page cache instead.
+#[cfg(unix)]
+struct DirectFile {
+    direct: Option<File>,
+    plain: File,
+    pos: u64,
+}
+
+#[cfg(unix)]
+impl DirectFile {
+    /// The sink for `w`'s temporary, writing from its current end.
+    fn open(w: &mut StagedWriter) -> io::Result<DirectFile> {
+        use std::io::Seek;
+        w.out.flush()?;
+        let pos = w.out.get_mut().stream_position()?;
+        let plain = w.out.get_ref().try_clone()?;
+        Ok(DirectFile { direct: open_direct(&w.staged.tmp), plain, pos })
+    }
+}
+
+#[cfg(target_os = "linux")]
+fn open_direct(path: &Path) -> Option<File> {
+    use std::os::unix::fs::OpenOptionsExt;
+    fs::OpenOptions::new().write(true).custom_flags(libc::O_DIRECT).open(path).ok()
+}
+
+#[cfg(all(unix, not(target_os = "linux")))]
+fn open_direct(_: &Path) -> Option<File> {
+    None
+}
+
+#[cfg(unix)]
+impl ChunkSink for DirectFile {
+    fn put(&mut self, data: &[u8]) -> io::Result<()> {
+        use std::os::unix::fs::FileExt;
+        let aligned =
+            self.pos.is_multiple_of(DIRECT_ALIGN as u64) && (data.as_ptr() as usize).is_multiple_of(DIRECT_ALIGN);
+        let whole = if aligned && self.direct.is_some() { data.len() / DIRECT_ALIGN * DIRECT_ALIGN } else { 0 };
+        if let (Some(f), true) = (&self.direct, whole > 0) {
+            match f.write_all_at(&data[..whole], self.pos) {
+                Ok(()) => self.pos += whole as u64,
+                // The file system wants another alignment: the page cache from here on (rewriting
+                // whatever part of these bytes got through, at the same place).
+                Err(e) if e.kind() == io::ErrorKind::InvalidInput => {
+                    self.direct = None;
+                    return self.put(data);
+                }
+                Err(e) => return Err(e),
+            }
+        }
+        for piece in data[whole..].chunks(WRITE_AT_ONCE) {
+            self.plain.write_all_at(piece, self.pos)?;
+            self.pos += piece.len() as u64;
+        }
+        Ok(())
+    }
+    fn finish(&mut self) -> io::Result<()> {
+        Ok(())
     }
 }
 
@@ -185,19 +309,36 @@ pub fn write_in_background<W: Write + Send, T>(
     out: W,
     produce: impl FnOnce(&mut BackgroundWriter) -> T,
 ) -> (T, io::Result<()>) {
+    run_in_background(Plain(out), produce)
+}
+
+/// [`write_in_background`] into a staged file, with direct writes where its file system takes them
+/// (see `DirectFile`); the same bytes either way.
+pub fn write_staged_in_background<T>(
+    out: &mut StagedWriter,
+    produce: impl FnOnce(&mut BackgroundWriter) -> T,
+) -> (T, io::Result<()>) {
+    #[cfg(unix)]
+    if let Ok(sink) = DirectFile::open(out) {
+        return run_in_background(sink, produce);
+    }
+    run_in_background(Plain(out.writer()), produce)
+}
+
+fn run_in_background<S: ChunkSink, T>(
+    mut sink: S,
+    produce: impl FnOnce(&mut BackgroundWriter) -> T,
+) -> (T, io::Result<()>) {
     std::thread::scope(|s| {
-        let (pipe, source) = chunk_pipe(CHUNK, CHUNKS_WAITING);
+        let (pipe, source) = chunk_pipe(CHUNK + DIRECT_ALIGN, CHUNKS_WAITING);
         let writer = s.spawn(move || -> io::Result<()> {
-            let mut out = out;
             for chunk in source.chunks.iter() {
-                for piece in chunk.chunks(WRITE_AT_ONCE) {
-                    out.write_all(piece)?;
-                }
+                sink.put(&chunk[lead(&chunk)..])?;
                 source.give_back(chunk);
             }
-            out.flush()
+            sink.finish()
         });
-        let mut w = BackgroundWriter { buf: pipe.fresh(), pipe };
+        let mut w = BackgroundWriter::new(pipe);
         let t = produce(&mut w);
         let handed = w.flush();
         drop(w);
@@ -488,6 +629,71 @@ mod tests {
         written.unwrap();
         assert_eq!(n, expect.len());
         assert!(got == expect, "{} bytes arrived, {} written", got.len(), expect.len());
+    }
+
+    /// The pseudo-random pieces of `background_writes_arrive_whole_and_in_order`, written through `w`.
+    fn write_pieces(w: &mut BackgroundWriter, rounds: usize, flush_every: usize) -> Vec<u8> {
+        let mut expect = Vec::new();
+        let mut x = 11u32;
+        for round in 0..rounds {
+            let len = [1, 13, CHUNK / 2 + 3, CHUNK + CHUNK / 2, 0, DIRECT_ALIGN, 3 * DIRECT_ALIGN - 1][round % 7];
+            let piece: Vec<u8> = (0..len)
+                .map(|_| {
+                    x = x.wrapping_mul(1_103_515_245).wrapping_add(12_345);
+                    (x >> 16) as u8
+                })
+                .collect();
+            w.write_all(&piece).unwrap();
+            expect.extend_from_slice(&piece);
+            if flush_every > 0 && round % flush_every == 0 {
+                w.flush().unwrap();
+            }
+        }
+        expect
+    }
+
+    /// A staged file written in the background (direct writes where the scratch directory's file
+    /// system takes them) holds exactly the bytes written: whole chunks, a last partial one, and
+    /// flushes that leave the file's end unaligned (from there on the page cache takes the bytes).
+    #[test]
+    fn staged_background_writes_arrive_whole() {
+        let d = scratch("direct");
+        for (i, flush_every) in [0usize, 5, 1].into_iter().enumerate() {
+            let p = d.join(format!("w{i}.bin"));
+            let mut out = StagedWriter::open(&p).unwrap();
+            let (expect, written) = write_staged_in_background(&mut out, |w| write_pieces(w, 30, flush_every));
+            written.unwrap();
+            out.close_unsynced().unwrap().commit().unwrap();
+            let got = fs::read(&p).unwrap();
+            assert!(got == expect, "flush every {flush_every}: {} bytes arrived, {} written", got.len(), expect.len());
+        }
+        fs::remove_dir_all(&d).unwrap();
+    }
+
+    /// What the direct sink gets, chunk by chunk: whole aligned blocks of a chunk go past the page cache
+    /// only while the file's end is aligned; the bytes land in order either way.
+    #[cfg(unix)]
+    #[test]
+    fn direct_sink_keeps_offsets() {
+        let d = scratch("sink");
+        let p = d.join("s.bin");
+        let mut out = StagedWriter::open(&p).unwrap();
+        let mut sink = DirectFile::open(&mut out).unwrap();
+        // An aligned buffer: a Vec's allocation padded as the background writer pads it.
+        let mut buf: Vec<u8> = Vec::with_capacity(4 * DIRECT_ALIGN + DIRECT_ALIGN);
+        let l = lead(&buf);
+        buf.extend((0..l + 4 * DIRECT_ALIGN).map(|i| (i % 251) as u8));
+        let data = &buf[l..];
+        sink.put(&data[..2 * DIRECT_ALIGN]).unwrap();
+        sink.put(&data[..100]).unwrap();
+        sink.put(&data[..2 * DIRECT_ALIGN]).unwrap();
+        sink.finish().unwrap();
+        assert_eq!(sink.pos, (4 * DIRECT_ALIGN + 100) as u64);
+        drop(sink);
+        out.close_unsynced().unwrap().commit().unwrap();
+        let expect: Vec<u8> = [&data[..2 * DIRECT_ALIGN], &data[..100], &data[..2 * DIRECT_ALIGN]].concat();
+        assert!(fs::read(&p).unwrap() == expect);
+        fs::remove_dir_all(&d).unwrap();
     }
 
     /// A sink that fails after `left` bytes.

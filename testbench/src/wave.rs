@@ -5,7 +5,7 @@ use anyhow::Result;
 use std::path::{Path, PathBuf};
 
 use crate::files::cannot;
-use crate::output::{commit_together, write_bytes_atomic, write_in_background, BackgroundWriter, StagedWriter};
+use crate::output::{commit_together, write_bytes_atomic, write_staged_in_background, BackgroundWriter, StagedWriter};
 use crate::scoreboard::Mismatch;
 use crate::stimulus::Stimulus;
 use crate::vcd_out::{
@@ -82,7 +82,7 @@ pub fn write_wave_files(
     // `run_writers`), and the VCD's bytes are written by a third while the run goes on (the FST writer
     // seeks, and compresses in its own blocks: it writes from the second).
     let (run, written) = match vcd_out.as_mut() {
-        Some(o) => write_in_background(o.writer(), |w| {
+        Some(o) => write_staged_in_background(o, |w| {
             run_writers(cfg, bytes, |_| pat.next_cycle(), &run_opts, Some(w), fst_writer)
         }),
         None => (
