@@ -881,6 +881,16 @@ pub fn decode_mesh(bytes: &[u8]) -> Result<Decoded, StreamError> {
 fn decode_with(bytes: &[u8], keep_faces: bool) -> Result<Decoded, StreamError> {
     let d = Decoder::new(bytes)?;
     let h = *d.header();
+    // Positions on a grid whose far points are beyond f64 would come out infinite: a stream no encoder
+    // writes (it refuses such a box). The connectivity and the quantized records do not depend on it,
+    // so the header parser (and the hardware) accept it; the positions are refused here.
+    if let Some(o) = format::grid_overflow(h.bbox_min, h.bbox_max, h.quant_bits) {
+        let (axis, reason) = match o {
+            format::GridOverflow::Extent(a) => (a, "bounding box extent overflows f64: positions would be infinite"),
+            format::GridOverflow::Grid(a) => (a, "quantization grid overflows f64: positions would be infinite"),
+        };
+        return Err(FormatError::BadHeader { field: "bbox", value: axis as u64, reason }.into());
+    }
     let v2 = h.version >= 2;
     // A version 1 vertex array does not depend on the commands: a large one is decoded on a second
     // thread while this one runs the connectivity (about 5 and 24 ms on dragon_vrip).

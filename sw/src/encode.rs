@@ -91,22 +91,17 @@ pub enum EncodeError {
 
 const AXES: [char; 3] = ['x', 'y', 'z'];
 
-/// Checks that the quantization grid on the box `lo`..`hi` can be coded: the largest extent is
-/// finite and on every axis the grid's last point, `min + (2^bits - 1) * step` (the step is the
-/// largest extent over `2^bits - 1`, as [`Header::step`] computes it), is finite. Every quantized
-/// value then decodes to a finite coordinate ([`format::dequantize`] is monotonic in `q`), also the
-/// ones an editor may write anywhere in the box. Returns the step.
+/// Checks that the quantization grid on the box `lo`..`hi` can be coded ([`format::grid_overflow`]).
+/// Returns the step.
 fn check_grid(lo: [f64; 3], hi: [f64; 3], bits: u8) -> Result<f64, EncodeError> {
-    let max_q = (1u32 << bits) - 1;
-    if let Some(axis) = (0..3).find(|&i| !(hi[i] - lo[i]).is_finite()) {
-        return Err(EncodeError::ExtentOverflow { axis, min: lo[axis], max: hi[axis] });
-    }
     let extent = (0..3).map(|i| hi[i] - lo[i]).fold(0.0, f64::max);
-    let step = extent / max_q as f64;
-    if let Some(axis) = (0..3).find(|&i| !format::dequantize(max_q, lo[i], step).is_finite()) {
-        return Err(EncodeError::GridOverflow { axis, min: lo[axis], extent });
+    match format::grid_overflow(lo, hi, bits) {
+        Some(format::GridOverflow::Extent(axis)) => {
+            Err(EncodeError::ExtentOverflow { axis, min: lo[axis], max: hi[axis] })
+        }
+        Some(format::GridOverflow::Grid(axis)) => Err(EncodeError::GridOverflow { axis, min: lo[axis], extent }),
+        None => Ok(extent / ((1u32 << bits) - 1) as f64),
     }
-    Ok(step)
 }
 
 /// Statistics of one compression.

@@ -163,6 +163,50 @@ fn non_finite_or_inverted_bbox_is_rejected() {
     }
 }
 
+/// A finite box whose extent or quantization grid overflows `f64` (the encoder refuses such a box): the
+/// connectivity and the quantized records do not depend on it, so the header parses (as the hardware's
+/// does), but the decoders that produce positions refuse the stream instead of giving infinite
+/// coordinates; the largest grids that fit decode to finite positions.
+#[test]
+fn bbox_whose_grid_overflows_gives_no_positions() {
+    let verdict = |b: &[u8]| -> String {
+        assert!(Decoder::new(b).is_ok(), "the header parses");
+        for decode in [sw::decode_all, sw::decode_mesh] {
+            if let Err(e) = decode(b) {
+                return format!("{e}");
+            }
+        }
+        let d = sw::decode_all(b).unwrap();
+        assert!(d.mesh.positions.iter().flatten().all(|c| c.is_finite()), "a position decoded to infinity");
+        "Ok".into()
+    };
+    for s in all_samples() {
+        let h = header_of(&s.bytes);
+        for axis in 0..3 {
+            // The extent itself overflows.
+            let mut hh = h;
+            hh.bbox_min[axis] = -f64::MAX;
+            hh.bbox_max[axis] = f64::MAX;
+            let v = verdict(&with_header(&s.bytes, &hh));
+            assert!(v.contains("extent overflows"), "{}: extent on {axis}: {v}", s.name);
+            // A finite extent on another axis, laid from near f64::MAX on this one.
+            let other = (axis + 1) % 3;
+            let mut hh = h;
+            hh.bbox_min = [0.0; 3];
+            hh.bbox_max = [0.0; 3];
+            hh.bbox_max[other] = f64::MAX / 2.0;
+            hh.bbox_min[axis] = f64::MAX * 0.75;
+            hh.bbox_max[axis] = f64::MAX * 0.75;
+            let v = verdict(&with_header(&s.bytes, &hh));
+            assert!(v.contains("quantization grid overflows"), "{}: grid on {axis}: {v}", s.name);
+            // The same extent from 0 fits.
+            hh.bbox_min[axis] = 0.0;
+            hh.bbox_max[axis] = 0.0;
+            assert_eq!(verdict(&with_header(&s.bytes, &hh)), "Ok", "{}: fitting grid on {axis}", s.name);
+        }
+    }
+}
+
 /// Header fields that would size huge buffers or overflow a length computation: rejected quickly and
 /// without any large allocation.
 #[test]
