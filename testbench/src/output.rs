@@ -295,8 +295,11 @@ impl ChunkSink for DirectFile {
         }
         Ok(())
     }
+    /// Leaves the file's offset at its end (the writes above name their offsets), so that a later
+    /// write through the staged writer appends.
     fn finish(&mut self) -> io::Result<()> {
-        Ok(())
+        use std::io::Seek;
+        self.plain.seek(io::SeekFrom::Start(self.pos)).map(|_| ())
     }
 }
 
@@ -661,8 +664,11 @@ mod tests {
         for (i, flush_every) in [0usize, 5, 1].into_iter().enumerate() {
             let p = d.join(format!("w{i}.bin"));
             let mut out = StagedWriter::open(&p).unwrap();
-            let (expect, written) = write_staged_in_background(&mut out, |w| write_pieces(w, 30, flush_every));
+            let (mut expect, written) = write_staged_in_background(&mut out, |w| write_pieces(w, 30, flush_every));
             written.unwrap();
+            // A write through the staged writer afterwards appends.
+            out.writer().write_all(b"tail").unwrap();
+            expect.extend_from_slice(b"tail");
             out.close_unsynced().unwrap().commit().unwrap();
             let got = fs::read(&p).unwrap();
             assert!(got == expect, "flush every {flush_every}: {} bytes arrived, {} written", got.len(), expect.len());
