@@ -609,32 +609,14 @@ mod tests {
     /// (one byte, a chunk and a half, a flush between), and the producer's value comes back.
     #[test]
     fn background_writes_arrive_whole_and_in_order() {
-        let mut expect = Vec::new();
         let mut got = Vec::new();
-        let (n, written) = write_in_background(&mut got, |w| {
-            let mut x = 7u32;
-            for round in 0..40usize {
-                let len = [1, 13, CHUNK / 2 + 3, CHUNK + CHUNK / 2, 0][round % 5];
-                let piece: Vec<u8> = (0..len)
-                    .map(|_| {
-                        x = x.wrapping_mul(1_103_515_245).wrapping_add(12_345);
-                        (x >> 16) as u8
-                    })
-                    .collect();
-                w.write_all(&piece).unwrap();
-                expect.extend_from_slice(&piece);
-                if round % 7 == 0 {
-                    w.flush().unwrap();
-                }
-            }
-            expect.len()
-        });
+        let (expect, written) = write_in_background(&mut got, |w| write_pieces(w, 40, 7));
         written.unwrap();
-        assert_eq!(n, expect.len());
         assert!(got == expect, "{} bytes arrived, {} written", got.len(), expect.len());
     }
 
-    /// The pseudo-random pieces of `background_writes_arrive_whole_and_in_order`, written through `w`.
+    /// Pseudo-random pieces of many sizes (one byte, a chunk and a half, whole and partial direct-write
+    /// blocks, none), written through `w` with a flush every `flush_every` pieces (0: none); the bytes.
     fn write_pieces(w: &mut BackgroundWriter, rounds: usize, flush_every: usize) -> Vec<u8> {
         let mut expect = Vec::new();
         let mut x = 11u32;
