@@ -198,8 +198,13 @@ impl<'a> Decoder<'a> {
         read_vertex_record(&self.header, self.vertex_bytes, i)
     }
 
-    /// Decoded position of stream vertex `i`.
+    /// Decoded position of stream vertex `i` of a version 1 stream (None also when the header's
+    /// quantization grid overflows f64, as [`decode_all`] refuses it: the position would be infinite).
     pub fn position(&self, i: u32) -> Option<[f64; 3]> {
+        let h = &self.header;
+        if format::grid_overflow(h.bbox_min, h.bbox_max, h.quant_bits).is_some() {
+            return None;
+        }
         let (q, _) = self.vertex_record(i)?;
         let step = self.header.step();
         Some([0, 1, 2].map(|k| format::dequantize(q[k], self.header.bbox_min[k], step)))

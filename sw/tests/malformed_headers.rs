@@ -170,7 +170,12 @@ fn non_finite_or_inverted_bbox_is_rejected() {
 #[test]
 fn bbox_whose_grid_overflows_gives_no_positions() {
     let verdict = |b: &[u8]| -> String {
-        assert!(Decoder::new(b).is_ok(), "the header parses");
+        let d = Decoder::new(b).expect("the header parses");
+        let h = *d.header();
+        let grid_ok = sw::format::grid_overflow(h.bbox_min, h.bbox_max, h.quant_bits).is_none();
+        if h.version == 1 && h.vertex_count > 0 {
+            assert_eq!(d.position(0).is_some(), grid_ok, "Decoder::position agrees with decode_all");
+        }
         for decode in [sw::decode_all, sw::decode_mesh] {
             if let Err(e) = decode(b) {
                 return format!("{e}");
