@@ -202,12 +202,9 @@ impl<'a> Decoder<'a> {
     /// quantization grid overflows f64, as [`decode_all`] refuses it: the position would be infinite).
     pub fn position(&self, i: u32) -> Option<[f64; 3]> {
         let h = &self.header;
-        if format::grid_overflow(h.bbox_min, h.bbox_max, h.quant_bits).is_some() {
-            return None;
-        }
+        let step = format::grid_step(h.bbox_min, h.bbox_max, h.quant_bits).ok()?;
         let (q, _) = self.vertex_record(i)?;
-        let step = self.header.step();
-        Some([0, 1, 2].map(|k| format::dequantize(q[k], self.header.bbox_min[k], step)))
+        Some([0, 1, 2].map(|k| format::dequantize(q[k], h.bbox_min[k], step)))
     }
 
     #[cold]
@@ -889,10 +886,12 @@ fn decode_with(bytes: &[u8], keep_faces: bool) -> Result<Decoded, StreamError> {
     // Positions on a grid whose far points are beyond f64 would come out infinite: a stream no encoder
     // writes (it refuses such a box). The connectivity and the quantized records do not depend on it,
     // so the header parser (and the hardware) accept it; the positions are refused here.
-    if let Some(o) = format::grid_overflow(h.bbox_min, h.bbox_max, h.quant_bits) {
+    if let Err(o) = format::grid_step(h.bbox_min, h.bbox_max, h.quant_bits) {
         let (axis, reason) = match o {
             format::GridOverflow::Extent(a) => (a, "bounding box extent overflows f64: positions would be infinite"),
-            format::GridOverflow::Grid(a) => (a, "quantization grid overflows f64: positions would be infinite"),
+            format::GridOverflow::Grid { axis, .. } => {
+                (axis, "quantization grid overflows f64: positions would be infinite")
+            }
         };
         return Err(FormatError::BadHeader { field: "bbox", value: axis as u64, reason }.into());
     }

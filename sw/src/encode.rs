@@ -91,17 +91,13 @@ pub enum EncodeError {
 
 const AXES: [char; 3] = ['x', 'y', 'z'];
 
-/// Checks that the quantization grid on the box `lo`..`hi` can be coded ([`format::grid_overflow`]).
+/// Checks that the quantization grid on the box `lo`..`hi` can be coded ([`format::grid_step`]).
 /// Returns the step.
 fn check_grid(lo: [f64; 3], hi: [f64; 3], bits: u8) -> Result<f64, EncodeError> {
-    let extent = (0..3).map(|i| hi[i] - lo[i]).fold(0.0, f64::max);
-    match format::grid_overflow(lo, hi, bits) {
-        Some(format::GridOverflow::Extent(axis)) => {
-            Err(EncodeError::ExtentOverflow { axis, min: lo[axis], max: hi[axis] })
-        }
-        Some(format::GridOverflow::Grid(axis)) => Err(EncodeError::GridOverflow { axis, min: lo[axis], extent }),
-        None => Ok(extent / ((1u32 << bits) - 1) as f64),
-    }
+    format::grid_step(lo, hi, bits).map_err(|o| match o {
+        format::GridOverflow::Extent(axis) => EncodeError::ExtentOverflow { axis, min: lo[axis], max: hi[axis] },
+        format::GridOverflow::Grid { axis, extent } => EncodeError::GridOverflow { axis, min: lo[axis], extent },
+    })
 }
 
 /// Statistics of one compression.

@@ -290,30 +290,38 @@ impl Header {
     }
 }
 
-/// Why a quantization grid cannot be coded ([`grid_overflow`]), with the axis (0 = x).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Why a quantization grid cannot be coded ([`grid_step`]), with the axis (0 = x).
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum GridOverflow {
     /// The box's extent on this axis is beyond `f64`.
     Extent(usize),
     /// The grid's last point on this axis, `min + (2^bits - 1) * step`, is beyond `f64`.
-    Grid(usize),
+    Grid {
+        /// The axis.
+        axis: usize,
+        /// The largest extent, which sets the step.
+        extent: f64,
+    },
 }
 
-/// Whether the quantization grid on the box `lo`..`hi` (finite, `lo <= hi`) with `bits`-bit values
-/// (1..=16) overflows: the largest extent must be finite and on every axis the grid's last point
-/// (the step is the largest extent over `2^bits - 1`, as [`Header::step`] computes it) too. Every
-/// quantized value then decodes to a finite coordinate ([`dequantize`] is monotonic in `q`), also the
-/// ones an editor may write anywhere in the box. The encoder refuses such a box; the decoders that
-/// produce positions refuse a stream that declares one (the connectivity and the quantized records,
-/// which the hardware delivers, do not depend on it).
-pub fn grid_overflow(lo: [f64; 3], hi: [f64; 3], bits: u8) -> Option<GridOverflow> {
+/// The quantization step of the box `lo`..`hi` (finite, `lo <= hi`) with `bits`-bit values (1..=16),
+/// the largest extent over `2^bits - 1` as [`Header::step`] computes it, if the grid fits in `f64`:
+/// the largest extent finite and on every axis the grid's last point too. Every quantized value then
+/// decodes to a finite coordinate ([`dequantize`] is monotonic in `q`), also the ones an editor may
+/// write anywhere in the box. The encoder refuses a box that does not fit; the decoders that produce
+/// positions refuse a stream that declares one (the connectivity and the quantized records, which the
+/// hardware delivers, do not depend on it).
+pub fn grid_step(lo: [f64; 3], hi: [f64; 3], bits: u8) -> Result<f64, GridOverflow> {
     let max_q = (1u32 << bits) - 1;
     if let Some(axis) = (0..3).find(|&i| !(hi[i] - lo[i]).is_finite()) {
-        return Some(GridOverflow::Extent(axis));
+        return Err(GridOverflow::Extent(axis));
     }
     let extent = (0..3).map(|i| hi[i] - lo[i]).fold(0.0, f64::max);
     let step = extent / max_q as f64;
-    (0..3).find(|&i| !dequantize(max_q, lo[i], step).is_finite()).map(GridOverflow::Grid)
+    match (0..3).find(|&i| !dequantize(max_q, lo[i], step).is_finite()) {
+        Some(axis) => Err(GridOverflow::Grid { axis, extent }),
+        None => Ok(step),
+    }
 }
 
 fn bad(field: &'static str, value: u64, reason: &'static str) -> FormatError {

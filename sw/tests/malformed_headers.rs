@@ -172,7 +172,7 @@ fn bbox_whose_grid_overflows_gives_no_positions() {
     let verdict = |b: &[u8]| -> String {
         let d = Decoder::new(b).expect("the header parses");
         let h = *d.header();
-        let grid_ok = sw::format::grid_overflow(h.bbox_min, h.bbox_max, h.quant_bits).is_none();
+        let grid_ok = sw::format::grid_step(h.bbox_min, h.bbox_max, h.quant_bits).is_ok();
         if h.version == 1 && h.vertex_count > 0 {
             assert_eq!(d.position(0).is_some(), grid_ok, "Decoder::position agrees with decode_all");
         }

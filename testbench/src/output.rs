@@ -118,7 +118,7 @@ impl<T> ChunkPipe<T> {
     /// Sends `buf`'s chunk and leaves an empty one in its place; false once the consumer has stopped.
     pub(crate) fn send(&self, buf: &mut Vec<T>) -> bool {
         let chunk = std::mem::replace(buf, self.fresh());
-        self.full.send(chunk).is_ok()
+        self.send_chunk(chunk)
     }
     /// Sends a chunk; false once the consumer has stopped.
     pub(crate) fn send_chunk(&self, chunk: Vec<T>) -> bool {
